@@ -1,0 +1,41 @@
+"""Builds a node tree from scene IR: the add-on's API for making scenes in code (the demo,
+tests, pipelines). The inverse of to_ir.convert, with a tidy left-to-right layout."""
+
+from __future__ import annotations
+
+import bpy
+
+from ..sdf_engine import ir
+from ..sdf_engine.registry import COLOR
+from .nodes import SDFNodeOutput, node_idname
+from .tree import TREE_IDNAME
+
+COLUMN, ROW = 260.0, 220.0
+
+
+def build_tree(name: str, root: ir.Node):
+    """A new SDFNodeTree named `name` whose Scene Output is fed by `root`."""
+    tree = bpy.data.node_groups.new(name, TREE_IDNAME)
+    output = tree.nodes.new(SDFNodeOutput.bl_idname)
+    output.location = (0.0, 0.0)
+    made: dict[int, bpy.types.Node] = {}
+    rows = [0]
+
+    def make(n: ir.Node, depth: int):
+        if id(n) in made:
+            return made[id(n)]
+        node = tree.nodes.new(node_idname(n.op))
+        made[id(n)] = node
+        op = n.definition
+        for param in op.params:
+            value = n.params[param.name]
+            node.inputs[param.name].default_value = (*value, 1.0) if param.type is COLOR else value
+        for name, child in zip(op.inputs, n.inputs):
+            tree.links.new(make(child, depth + 1).outputs["shape"], node.inputs[name])
+        if not n.inputs:
+            rows[0] += 1
+        node.location = (-COLUMN * depth, -ROW * rows[0])
+        return node
+
+    tree.links.new(make(root, 1).outputs["shape"], output.inputs["shape"])
+    return tree

@@ -1,0 +1,28 @@
+"""The node tree type that holds a Spheretracer scene."""
+
+import bpy
+
+TREE_IDNAME = "SDFNodeTree"
+
+
+class SDFNodeTree(bpy.types.NodeTree):
+    """Signed distance scene for the Spheretracer render engine"""
+
+    bl_idname = TREE_IDNAME
+    bl_label = "Spheretracer"
+    bl_icon = 'META_BALL'
+
+    sdf_data_version: bpy.props.IntProperty(
+        name="Data Version",
+        description="Version of the Spheretracer add-on data this tree was saved with",
+        default=1,
+        options={'HIDDEN'},
+    )
+
+
+def register() -> None:
+    bpy.utils.register_class(SDFNodeTree)
+
+
+def unregister() -> None:
+    bpy.utils.unregister_class(SDFNodeTree)

@@ -1,0 +1,81 @@
+"""A final render (F12, `blender -b -f`, `bpy.ops.render.render()`): scene -> IR and frame
+data -> shader -> tiles -> render result passes, with progress, cancellation and errors."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ...node_tree.to_ir import TreeError, convert
+from .. import codegen, ir
+from ..frame import Frame, pack
+from . import extract, gpu_runtime
+from .passes import list_passes
+from .properties import settings_of
+
+SHADERS = gpu_runtime.ShaderCache()  # why: one per process; compiled shaders outlive a render
+
+
+class FinalRender:
+    def __init__(self, engine):
+        self.engine = engine
+
+    def fail(self, message: str) -> None:
+        # error_set shows in the image editor and the report; bpy.ops.render.render() raises it
+        self.engine.error_set(f"Spheretracer: {message}")
+
+    def render(self, depsgraph) -> None:
+        scene = depsgraph.scene
+        warnings: list[str] = []
+        try:
+            film = extract.film_of(scene)
+            camera = extract.camera_of(depsgraph)
+            conversion = convert(scene.sdf.node_tree)
+            lights = extract.lights_of(depsgraph, warnings)
+            world = extract.world_color_of(scene, warnings)
+        except (TreeError, extract.SceneError) as error:
+            self.fail(str(error))
+            return
+        warnings += conversion.warnings
+        for warning in warnings:
+            self.engine.report({'WARNING'}, f"Spheretracer: {warning}")
+        root = conversion.root
+        frame = Frame(camera, film, settings_of(scene), lights, world,
+                      step_scale=1.0 / ir.lipschitz(root))  # fmt: skip
+        program = codegen.generate(root)
+        self.engine.update_stats("", "Compiling shader")
+        try:
+            compiled = SHADERS.get(program)
+        except gpu_runtime.ShaderError as error:
+            self.fail(f"internal error, please report it: {error}")
+            return
+        self._trace(compiled, frame, codegen.pack_params(root), depsgraph.view_layer, scene)
+
+    def _trace(self, compiled, frame: Frame, params: np.ndarray, view_layer, scene) -> None:
+        film = frame.film
+        tile_size = scene.sdf.tile_size
+        total = len(list(gpu_runtime.tiles(film.width, film.height, tile_size)))
+        specs = list(list_passes(view_layer))
+        done = 0
+        started = time.perf_counter()
+
+        def on_tile(tile: gpu_runtime.Tile, images: dict[str, np.ndarray]) -> bool:
+            nonlocal done
+            result = self.engine.begin_result(tile.x, tile.y, tile.width, tile.height,
+                                              layer=view_layer.name)  # fmt: skip
+            layer = result.layers[0]
+            for spec in specs:
+                rect = layer.passes.find_by_name(spec.name, "")
+                if rect is not None:
+                    values = images[spec.target][..., list(spec.components)]
+                    rect.rect.foreach_set(np.ascontiguousarray(values, dtype=np.float32).ravel())
+            self.engine.end_result(result)
+            done += 1
+            self.engine.update_progress(done / total)
+            elapsed = time.perf_counter() - started
+            self.engine.update_stats("", f"Tile {done}/{total} | {elapsed:.2f} s")
+            return not self.engine.test_break()
+
+        gpu_runtime.draw_tiles(compiled, pack(frame), params, film.width, film.height, tile_size,
+                               on_tile)  # fmt: skip

@@ -1,0 +1,128 @@
+"""GPU side: compiles assembled shaders (cached by topology), uploads the two uniform blocks,
+draws tiles into float targets and reads them back as numpy arrays. Touches `gpu` only inside
+a GPU context (RenderEngine.render with bl_use_gpu_context, or view_draw)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Iterator
+
+import numpy as np
+
+from .. import shader
+from ..codegen import Program
+
+TARGETS = ("color", "normal", "aux")  # fragment outputs, in slot order; see glsl/main.glsl
+
+
+class ShaderError(Exception):
+    pass
+
+
+@dataclass(frozen=True)
+class Tile:
+    x: int
+    y: int
+    width: int
+    height: int
+
+
+def tiles(width: int, height: int, size: int) -> Iterator[Tile]:
+    """Row-major tiles from the bottom-left, as Blender's render result counts rows."""
+    for y in range(0, height, size):
+        for x in range(0, width, size):
+            yield Tile(x, y, min(size, width - x), min(size, height - y))
+
+
+class CompiledShader:
+    def __init__(self, program: Program):
+        import gpu
+        from gpu_extras.batch import batch_for_shader
+
+        src = shader.assemble(program)
+        info = gpu.types.GPUShaderCreateInfo()
+        info.typedef_source(src.typedefs)
+        info.uniform_buf(0, "SdfFrame", "F")
+        info.uniform_buf(1, "SdfParams", "P")
+        info.push_constant('VEC2', "tile_offset")
+        info.vertex_in(0, 'VEC2', "pos")
+        for slot, name in enumerate(TARGETS):
+            info.fragment_out(slot, 'VEC4', f"out_{name}")
+        info.vertex_source(src.vertex)
+        info.fragment_source(src.fragment)
+        try:
+            self.shader = gpu.shader.create_from_info(info)
+        except Exception as error:  # gpu raises a bare Exception; the GLSL log went to stderr
+            raise ShaderError(f"generated shader {program.key} failed to compile: {error}") from None
+        # One triangle that covers the whole target: no diagonal seam, fewer vertices.
+        self.batch = batch_for_shader(self.shader, 'TRIS', {"pos": [(-1, -1), (3, -1), (-1, 3)]})
+        self.n_param_slots = src.n_param_slots
+
+
+class ShaderCache:
+    """Compiled shaders by topology key. `compiles` counts real compilations (tests and the
+    viewport benchmark use it: a value edit must not add one)."""
+
+    def __init__(self):
+        self._shaders: dict[str, CompiledShader] = {}
+        self.compiles = 0
+
+    def get(self, program: Program) -> CompiledShader:
+        compiled = self._shaders.get(program.key)
+        if compiled is None:
+            compiled = CompiledShader(program)
+            self.compiles += 1
+            self._shaders[program.key] = compiled
+        return compiled
+
+    def clear(self) -> None:
+        self._shaders.clear()
+
+
+def _uniform_buffer(block: np.ndarray, n_vec4: int):
+    import gpu
+
+    data = np.zeros((n_vec4, 4), dtype=np.float32)
+    data[: len(block)] = block
+    return gpu.types.GPUUniformBuf(gpu.types.Buffer('FLOAT', data.size, data.ravel().tolist()))
+
+
+def _read(texture, width: int, height: int) -> np.ndarray:
+    buffer = texture.read()
+    buffer.dimensions = width * height * 4  # why: numpy reads the 3-D Buffer wrongly (DESIGN.md)
+    return np.array(buffer, dtype=np.float32).reshape(height, width, 4)
+
+
+def draw_tiles(
+    compiled: CompiledShader,
+    frame_block: np.ndarray,
+    params: np.ndarray,
+    width: int,
+    height: int,
+    tile_size: int,
+    on_tile: Callable[[Tile, dict[str, np.ndarray]], bool],
+) -> None:
+    """Draws the frame tile by tile; `on_tile(tile, {target: (h, w, 4) array})` returns False to
+    stop (cancellation takes effect between tiles)."""
+    import gpu
+
+    frame_ubo = _uniform_buffer(frame_block, len(frame_block))
+    param_ubo = _uniform_buffer(params, compiled.n_param_slots)
+    targets: dict[tuple[int, int], tuple] = {}
+    for tile in tiles(width, height, tile_size):
+        size = (tile.width, tile.height)
+        if size not in targets:
+            textures = [gpu.types.GPUTexture(size, format='RGBA32F') for _ in TARGETS]
+            targets[size] = (textures, gpu.types.GPUFrameBuffer(color_slots=textures))
+        textures, framebuffer = targets[size]
+        with framebuffer.bind():
+            gpu.state.blend_set('NONE')
+            gpu.state.depth_test_set('NONE')
+            compiled.shader.bind()
+            compiled.shader.uniform_block("F", frame_ubo)
+            compiled.shader.uniform_block("P", param_ubo)
+            compiled.shader.uniform_float("tile_offset", (float(tile.x), float(tile.y)))
+            compiled.batch.draw(compiled.shader)
+        images = {name: _read(tex, tile.width, tile.height) for name, tex in zip(TARGETS, textures)}
+        if not on_tile(tile, images):
+            return

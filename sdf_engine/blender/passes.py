@@ -1,0 +1,37 @@
+"""The render passes: one table saying which view-layer switch enables each pass and where
+its values come from in the tracer's outputs (see glsl/main.glsl)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PassSpec:
+    name: str  # Blender's pass name
+    chan_id: str  # channel letters
+    type: str  # 'COLOR', 'VECTOR', 'VALUE'
+    flag: str | None  # ViewLayer property that enables it; None: always on
+    target: str  # which tracer output holds it
+    components: tuple[int, ...]  # which components of that output
+
+    @property
+    def channels(self) -> int:
+        return len(self.components)
+
+
+# fmt: off
+PASSES = (
+    PassSpec("Combined", "RGBA", 'COLOR', None, "color", (0, 1, 2, 3)),
+    PassSpec("Depth", "Z", 'VALUE', "use_pass_z", "aux", (0,)),
+    PassSpec("Normal", "XYZ", 'VECTOR', "use_pass_normal", "normal", (0, 1, 2)),
+    PassSpec("IndexMA", "X", 'VALUE', "use_pass_material_index", "aux", (2,)),
+)
+# fmt: on
+
+
+def list_passes(view_layer):
+    """The passes this view layer asks for."""
+    for spec in PASSES:
+        if spec.flag is None or getattr(view_layer, spec.flag, False):
+            yield spec

@@ -1,0 +1,80 @@
+"""Scene settings of the engine, all under `scene.sdf`."""
+
+import bpy
+
+from ...node_tree.tree import TREE_IDNAME
+from ..frame import Settings
+
+_DEFAULTS = Settings()
+
+
+def _is_sdf_tree(self, tree):
+    return tree.bl_idname == TREE_IDNAME
+
+
+class SDFSceneSettings(bpy.types.PropertyGroup):
+    # why: a pointer from the Scene keeps the tree alive on save (unreferenced trees are dropped)
+    node_tree: bpy.props.PointerProperty(
+        name="Scene Tree",
+        type=bpy.types.NodeTree,
+        poll=_is_sdf_tree,
+        description="The Spheretracer node tree that describes this scene",
+    )
+    max_steps: bpy.props.IntProperty(
+        name="Max Steps",
+        description="Most sphere-tracing steps per ray; rays that use them all count as misses",
+        default=_DEFAULTS.max_steps, min=1, max=4096, soft_max=1024,
+    )  # fmt: skip
+    max_distance: bpy.props.FloatProperty(
+        name="Max Distance",
+        description="Rays that travel this far without a hit show the world",
+        default=_DEFAULTS.max_distance, min=1e-3, soft_max=10000.0, subtype='DISTANCE',
+    )  # fmt: skip
+    epsilon: bpy.props.FloatProperty(
+        name="Surface Epsilon",
+        description="A ray hits when the distance falls below this fraction of the distance "
+        "travelled, so far surfaces need less precision than near ones",
+        default=_DEFAULTS.epsilon, min=1e-7, max=0.1, precision=6, step=0.001,
+    )  # fmt: skip
+    bounces: bpy.props.IntProperty(
+        name="Reflection Bounces",
+        description="How many times a ray may follow mirror reflections",
+        default=_DEFAULTS.bounces, min=0, max=16,
+    )  # fmt: skip
+    shadows: bpy.props.BoolProperty(
+        name="Shadows", description="Trace shadow rays towards every light", default=True
+    )
+    ao_strength: bpy.props.FloatProperty(
+        name="Ambient Occlusion",
+        description="How much nearby geometry darkens the world's ambient light",
+        default=_DEFAULTS.ao_strength, min=0.0, max=10.0, soft_max=2.0,
+    )  # fmt: skip
+    tile_size: bpy.props.IntProperty(
+        name="Tile Size",
+        description="Final renders are traced in square tiles of this size, so a large frame "
+        "never stalls the GPU for long and can be cancelled between tiles",
+        default=512, min=16, max=8192, subtype='PIXEL',
+    )  # fmt: skip
+
+
+def settings_of(scene) -> Settings:
+    s = scene.sdf
+    return Settings(
+        max_steps=s.max_steps,
+        max_distance=s.max_distance,
+        epsilon=s.epsilon,
+        bounces=s.bounces,
+        shadows=s.shadows,
+        ao_strength=s.ao_strength,
+        film_transparent=scene.render.film_transparent,
+    )
+
+
+def register() -> None:
+    bpy.utils.register_class(SDFSceneSettings)
+    bpy.types.Scene.sdf = bpy.props.PointerProperty(type=SDFSceneSettings)
+
+
+def unregister() -> None:
+    del bpy.types.Scene.sdf
+    bpy.utils.unregister_class(SDFSceneSettings)

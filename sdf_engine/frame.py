@@ -1,0 +1,104 @@
+"""The per-frame block: camera, film, tracing settings, lights and world, packed into std140
+vec4s. The GLSL struct is generated from `FIELDS`, so the layout is written in one place."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .camera import Camera, Film, camera_rows, view_plane
+
+MAX_LIGHTS = 32  # why: the light loop has a fixed bound; more lights are reported, not dropped silently
+LIGHT_TYPES = {'POINT': 0, 'SUN': 1, 'SPOT': 2}
+
+# fmt: off
+FIELDS = (                 # name, vec4 count
+    ("camera", 3),         # camera-to-world rows: basis columns xyz, origin w
+    ("view_plane", 1),     # xmin, xmax, ymin, ymax
+    ("lens", 1),           # ortho (0/1), clip_start, clip_end, unused
+    ("film", 1),           # width, height, unused, unused (pixels)
+    ("march", 1),          # max_steps, max_distance, epsilon, step scale (1 / Lipschitz bound)
+    ("shading", 1),        # bounces, shadows (0/1), film transparent (0/1), light count
+    ("world", 1),          # background radiance rgb, ambient occlusion strength
+    ("light", MAX_LIGHTS * 4),
+)
+# fmt: on
+
+
+@dataclass(frozen=True)
+class Light:
+    type: str  # 'POINT', 'SUN' or 'SPOT'
+    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    power: float = 1000.0  # W for point and spot lights, W/m^2 (strength) for the sun
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    direction: tuple[float, float, float] = (0.0, 0.0, -1.0)  # where the light points
+    size: float = 0.0  # radius (point, spot) or angular diameter in radians (sun)
+    spot_size: float = math.pi  # full cone angle
+    spot_blend: float = 0.15
+
+
+@dataclass(frozen=True)
+class Settings:
+    max_steps: int = 256
+    max_distance: float = 100.0
+    epsilon: float = 1e-4  # hit threshold relative to the distance travelled
+    bounces: int = 1
+    shadows: bool = True
+    ao_strength: float = 1.0
+    film_transparent: bool = False
+
+
+@dataclass(frozen=True)
+class Frame:
+    camera: Camera
+    film: Film
+    settings: Settings = Settings()
+    lights: tuple[Light, ...] = ()
+    world_color: tuple[float, float, float] = (0.05, 0.05, 0.05)
+    step_scale: float = 1.0
+    warnings: tuple[str, ...] = field(default=())
+
+
+def glsl_struct() -> str:
+    body = "".join(f"    vec4 {n}[{c}];\n" if c > 1 else f"    vec4 {n};\n" for n, c in FIELDS)
+    return "struct SdfFrame {\n" + body + "};\n"
+
+
+def n_vec4() -> int:
+    return sum(c for _, c in FIELDS)
+
+
+def radiance_scale(light: Light) -> float:
+    """Blender's light units: the sun's strength is irradiance in W/m^2; a point or spot light of
+    P watts has intensity P / (4 pi) W/sr (checked against Cycles: a 100 W point light 2 m above
+    a white diffuse plane gives 100 / (4 pi^2 2^2) = 0.633, Cycles 0.628)."""
+    return light.power if light.type == 'SUN' else light.power / (4.0 * math.pi)
+
+
+def pack(frame: Frame) -> np.ndarray:
+    """(n_vec4(), 4) float32 in the order of FIELDS."""
+    s, cam, film = frame.settings, frame.camera, frame.film
+    lights = frame.lights[:MAX_LIGHTS]
+    light_rows = np.zeros((MAX_LIGHTS * 4, 4))
+    for i, light in enumerate(lights):
+        direction = np.asarray(light.direction, dtype=np.float64)
+        direction = direction / max(float(np.linalg.norm(direction)), 1e-12)
+        cos_outer = math.cos(min(light.spot_size, math.pi) * 0.5)
+        light_rows[4 * i + 0] = (*light.position, LIGHT_TYPES[light.type])
+        light_rows[4 * i + 1] = (*(np.asarray(light.color) * radiance_scale(light)), light.size)
+        light_rows[4 * i + 2] = (*direction, cos_outer)
+        light_rows[4 * i + 3] = (max(light.spot_blend, 1e-4) * (1.0 - cos_outer), 0, 0, 0)
+    parts = {
+        "camera": camera_rows(cam),
+        "view_plane": view_plane(cam, film),
+        "lens": (1.0 if cam.type == 'ORTHO' else 0.0, cam.clip_start, cam.clip_end, 0.0),
+        "film": (film.width, film.height, 0.0, 0.0),
+        "march": (s.max_steps, s.max_distance, s.epsilon, frame.step_scale),
+        "shading": (s.bounces, float(s.shadows), float(s.film_transparent), len(lights)),
+        "world": (*frame.world_color, s.ao_strength),
+        "light": light_rows,
+    }
+    rows = [np.asarray(parts[name], dtype=np.float64).reshape(count, 4) for name, count in FIELDS]
+    return np.concatenate(rows).astype(np.float32)

@@ -1,0 +1,98 @@
+// Direct lighting from Blender's lights with shadow rays, plus world ambient light.
+
+// Visibility towards a light along rd up to t_end. tan_half is the light's angular radius as
+// seen from the point: 0 gives a hard shadow; otherwise the nearest miss h at distance t
+// covers h / (t tan_half) of the light's disc (the penumbra estimate of Quilez, "soft shadows").
+float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
+    float scale = F.march.w;
+    float visible = 1.0;
+    float t = eps;
+    int max_steps = int(F.march.x);
+    for (int i = 0; i < max_steps && t < t_end; i++) {
+        float h = sdf_map(ro + rd * t) * scale;
+        if (h < eps) {
+            return 0.0;
+        }
+        if (tan_half > 0.0) {
+            visible = min(visible, h / (t * tan_half));
+        }
+        t += h;
+    }
+    visible = clamp(visible, 0.0, 1.0);
+    return visible * visible * (3.0 - 2.0 * visible);
+}
+
+// Ambient occlusion from the field: how far the distance along the normal falls short of the
+// distance travelled, over five taps (Evans 2006, "Fast approximations for global illumination
+// on dynamic scenes").
+float sdf_ambient_occlusion(vec3 p, vec3 n) {
+    float occlusion = 0.0;
+    float weight = 1.0;
+    for (int i = 1; i <= 5; i++) {
+        float h = 0.03 * float(i * i);
+        occlusion += weight * max(h - sdf_map(p + n * h) * F.march.w, 0.0);
+        weight *= 0.6;
+    }
+    return clamp(1.0 - 2.5 * occlusion * F.world.w, 0.0, 1.0);
+}
+
+// Microfacet specular (GGX distribution, Smith-Schlick masking, Schlick Fresnel) times n.l.
+vec3 sdf_specular(vec3 n, vec3 v, vec3 l, float roughness, vec3 f0) {
+    vec3 h = normalize(v + l);
+    float a = max(roughness * roughness, 1e-3);
+    float a2 = a * a;
+    float nh = max(dot(n, h), 0.0);
+    float nv = max(dot(n, v), 1e-4);
+    float nl = max(dot(n, l), 0.0);
+    float denom = nh * nh * (a2 - 1.0) + 1.0;
+    float distribution = a2 / (SDF_PI * denom * denom);
+    float k = a * 0.5;
+    float masking = (nv / (nv * (1.0 - k) + k)) * (nl / (nl * (1.0 - k) + k));
+    vec3 fresnel = f0 + (1.0 - f0) * pow(1.0 - max(dot(v, h), 0.0), 5.0);
+    return distribution * masking * fresnel / (4.0 * nv);
+}
+
+// Radiance leaving p towards v. Light rows: (position, type), (radiance scale rgb, size),
+// (direction, cos outer cone), (cone blend width) as packed by frame.pack().
+vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps) {
+    vec3 albedo = m.base_color * (1.0 - m.metallic);
+    vec3 f0 = mix(vec3(0.04), m.base_color, m.metallic);
+    vec3 ro = p + n * (4.0 * eps);
+    vec3 result = vec3(0.0);
+    int count = int(F.shading.w);
+    for (int i = 0; i < count; i++) {
+        vec4 a = F.light[4 * i];
+        vec4 b = F.light[4 * i + 1];
+        vec4 c = F.light[4 * i + 2];
+        int type = int(a.w);
+        vec3 l;
+        vec3 irradiance;
+        float dist;
+        float tan_half;
+        if (type == 1) {  // sun: strength is irradiance; size is the angular diameter
+            l = -c.xyz;
+            irradiance = b.rgb;
+            dist = F.march.y;
+            tan_half = tan(0.5 * b.w);
+        } else {  // point and spot: intensity over distance squared; size is the radius
+            vec3 to_light = a.xyz - p;
+            dist = length(to_light);
+            l = to_light / max(dist, 1e-6);
+            irradiance = b.rgb / max(dist * dist, 1e-8);
+            tan_half = b.w / max(dist, 1e-6);
+            if (type == 2) {
+                float cos_angle = dot(-l, c.xyz);
+                irradiance *= smoothstep(c.w, c.w + F.light[4 * i + 3].x, cos_angle);
+            }
+        }
+        float nl = dot(n, l);
+        if (nl <= 0.0 || max(irradiance.r, max(irradiance.g, irradiance.b)) <= 0.0) {
+            continue;
+        }
+        float visible = F.shading.y > 0.5 ? sdf_shadow(ro, l, dist, tan_half, eps) : 1.0;
+        vec3 brdf = albedo / SDF_PI + sdf_specular(n, v, l, m.roughness, f0) / nl;
+        result += brdf * irradiance * nl * visible;
+    }
+    float ao = F.world.w > 0.0 ? sdf_ambient_occlusion(p, n) : 1.0;
+    return result + albedo * F.world.rgb * ao;
+}

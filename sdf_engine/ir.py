@@ -1,0 +1,120 @@
+"""The scene IR: an immutable tree (a DAG when subtrees are shared) of op applications.
+
+Topology (which ops, how they are linked) decides the generated GLSL; values only fill the
+parameter block. `topology_key()` is what the shader cache is keyed by. Pure Python.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from typing import Any, Iterator, Mapping
+
+from . import registry
+from .registry import Kind
+
+IR_VERSION = 1
+
+
+@dataclass(frozen=True, eq=False)
+class Node:
+    """One op application. `params` hold user values (already coerced to the op's types);
+    `source` names the node-editor node it came from, for error messages only: it never reaches
+    generated code."""
+
+    op: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+    inputs: tuple["Node", ...] = ()
+    source: str | None = None
+
+    def __post_init__(self) -> None:
+        definition = registry.get(self.op)
+        if len(self.inputs) != len(definition.inputs):
+            raise ValueError(
+                f"{definition.label} takes {len(definition.inputs)} shape inputs, "
+                f"got {len(self.inputs)}"
+            )
+        full = definition.defaults()
+        full.update(self.params)
+        unknown = set(full) - {p.name for p in definition.params}
+        if unknown:
+            raise ValueError(f"{definition.label} has no parameter {sorted(unknown)[0]!r}")
+        object.__setattr__(
+            self, "params", {p.name: p.coerce(full[p.name]) for p in definition.params}
+        )
+        object.__setattr__(self, "op", definition.id)  # resolves aliases to the current id
+
+    @property
+    def definition(self) -> registry.Op:
+        return registry.get(self.op)
+
+
+def node(op_id: str, *inputs: Node, source: str | None = None, **params: Any) -> Node:
+    """Shorthand for building trees in code: node("union", node("sphere"), node("box"))."""
+    return Node(op_id, params, tuple(inputs), source)
+
+
+def walk(root: Node) -> Iterator[Node]:
+    """Each distinct node once, children before parents, in a stable order. Codegen, packing and
+    the evaluator all use this order, so slot numbers agree between them."""
+    seen: set[int] = set()
+    stack: list[tuple[Node, bool]] = [(root, False)]
+    while stack:
+        n, expanded = stack.pop()
+        if id(n) in seen:
+            continue
+        if expanded:
+            seen.add(id(n))
+            yield n
+            continue
+        stack.append((n, True))
+        for child in reversed(n.inputs):
+            if id(child) not in seen:
+                stack.append((child, False))
+
+
+def topology(root: Node) -> list[tuple[str, tuple[int, ...]]]:
+    """The shape of the graph without values: (op id, child indices) per node in walk order."""
+    index = {id(n): i for i, n in enumerate(walk(root))}
+    return [(n.op, tuple(index[id(c)] for c in n.inputs)) for n in walk(root)]
+
+
+def topology_key(root: Node) -> str:
+    return hashlib.sha1(json.dumps(topology(root)).encode()).hexdigest()[:16]
+
+
+def lipschitz(root: Node) -> float:
+    """Bound on the gradient of the whole field: per-op factors multiplied down the tree (a
+    combinator is as steep as its steepest child). The tracer divides each step by it."""
+    bound: dict[int, float] = {}
+    for n in walk(root):
+        child = max((bound[id(c)] for c in n.inputs), default=1.0)
+        bound[id(n)] = n.definition.lipschitz_of(n.params) * child
+    return bound[id(root)]
+
+
+def materials(root: Node) -> list[Node]:
+    """The Material nodes, in walk order; material index i + 1 is the i-th (0 is the default)."""
+    return [n for n in walk(root) if n.definition.kind is Kind.MATERIAL]
+
+
+def to_dict(root: Node) -> dict[str, Any]:
+    """A JSON-able form (for failure reports and fixtures): nodes in walk order, by index."""
+    nodes = list(walk(root))
+    index = {id(n): i for i, n in enumerate(nodes)}
+    return {
+        "ir_version": IR_VERSION,
+        "root": index[id(root)],
+        "nodes": [
+            {"op": n.op, "params": dict(n.params), "inputs": [index[id(c)] for c in n.inputs]}
+            for n in nodes
+        ],
+    }
+
+
+def from_dict(data: Mapping[str, Any]) -> Node:
+    built: list[Node] = []
+    for entry in data["nodes"]:
+        built.append(Node(entry["op"], entry["params"], tuple(built[i] for i in entry["inputs"])))
+    return built[data["root"]]

@@ -1,0 +1,26 @@
+"""Union: the nearer of two bodies. Exact outside both (Hart 1996); takes the nearer material."""
+
+import numpy as np
+
+from ...registry import Kind, op
+
+
+@op(
+    id="union",
+    kind=Kind.COMBINE,
+    label="Union",
+    category="Combine",
+    icon='SELECT_EXTEND',
+    inputs=("a", "b"),
+    pick_fn=lambda a, b: b < a,
+    glsl_name="opUnion",
+    glsl="""
+float opUnion(float a, float b) {
+    return min(a, b);
+}
+bool opUnionPick(float a, float b) {
+    return b < a;
+}""",
+)
+def op_union(a, b):
+    return np.minimum(a, b)

@@ -1,0 +1,192 @@
+"""The op registry: one declarative `Op` per primitive, combinator, domain op or material.
+
+Everything else (node classes, menus, GLSL generation, the numpy evaluator, tests) is derived
+from these definitions, so adding an op means adding one file under `ops/`. Pure Python + numpy.
+"""
+
+from __future__ import annotations
+
+import enum
+import importlib
+import math
+import pkgutil
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Sequence, Union
+
+import numpy as np
+
+
+class Kind(enum.Enum):
+    """How an op takes part in the field; codegen dispatches on this, never on an op id."""
+
+    PRIMITIVE = "primitive"  # float sdX(vec3 p, args...)
+    COMBINE = "combine"  # float opX(float a[, float b], args...)
+    DOMAIN = "domain"  # vec3 opX(vec3 p, args...) for the child, then optional distance post
+    MATERIAL = "material"  # assigns a material to its subtree; the distance passes through
+
+
+class ParamType(enum.Enum):
+    # (name, GLSL type, components): the name keeps members distinct (Enum merges equal values)
+    FLOAT = ("float", "float", 1)
+    INT = ("int", "int", 1)
+    BOOL = ("bool", "bool", 1)
+    VEC3 = ("vec3", "vec3", 3)
+    COLOR = ("color", "vec3", 3)  # linear RGB; alpha is not used by the tracer
+
+    def __init__(self, _name: str, glsl: str, width: int):
+        self.glsl = glsl
+        self.width = width
+
+
+FLOAT, INT, BOOL, VEC3, COLOR = (
+    ParamType.FLOAT,
+    ParamType.INT,
+    ParamType.BOOL,
+    ParamType.VEC3,
+    ParamType.COLOR,
+)
+
+
+@dataclass(frozen=True)
+class Param:
+    """A user-facing parameter. `name` is one identifier everywhere: IR key, socket identifier."""
+
+    name: str
+    type: ParamType
+    default: Any
+    min: float = -math.inf
+    max: float = math.inf
+    subtype: str = 'NONE'  # Blender property/socket subtype: 'DISTANCE', 'ANGLE', 'FACTOR', ...
+    label: str = ""
+    description: str = ""
+
+    @property
+    def ui_label(self) -> str:
+        return self.label or self.name.replace("_", " ").title()
+
+    def coerce(self, value: Any) -> Any:
+        """A value of this param's type, clamped to its range (the tracer must stay bounded)."""
+        if self.type is BOOL:
+            return bool(value)
+        if self.type in (VEC3, COLOR):
+            values = tuple(value)
+            if len(values) < 3:
+                raise ValueError(f"{self.ui_label} needs 3 components, got {len(values)}")
+            return tuple(self._clamp(v) for v in values[:3])
+        if self.type is INT:
+            return int(round(self._clamp(value)))
+        return self._clamp(value)
+
+    def _clamp(self, value: Any) -> float:
+        v = float(value)
+        if not math.isfinite(v):
+            raise ValueError(f"{self.ui_label} is {v}, not a finite number")
+        return min(max(v, self.min), self.max)
+
+
+@dataclass(frozen=True)
+class GpuArg:
+    """An argument of the GLSL function after `p` (or the child distances): one vec4 slot."""
+
+    name: str
+    glsl: str  # 'float', 'vec3', 'vec4', 'int'
+
+
+Number = Union[float, Callable[[Mapping[str, Any]], float]]
+
+
+@dataclass(frozen=True)
+class Op:
+    id: str  # stable forever: stored in .blend files and IR JSON
+    kind: Kind
+    label: str
+    category: str
+    glsl: str  # the GLSL function(s); the main one is named `glsl_name`
+    glsl_name: str
+    fn: Callable[..., np.ndarray]  # numpy twin of glsl_name, same argument order
+    params: tuple[Param, ...] = ()
+    inputs: tuple[str, ...] = ()  # names of the shape inputs (children)
+    exact: bool = False  # distance is the Euclidean distance (not only a bound)
+    lipschitz: Number = 1.0  # bound on |grad| of this op w.r.t. its input distance/point
+    # GPU packing: params -> the GLSL function's extra arguments. Default: the params as they are.
+    pack: Callable[[Mapping[str, Any]], Mapping[str, Any]] | None = None
+    gpu_args: tuple[GpuArg, ...] | None = None
+    # DOMAIN only: a distance correction applied after the child (e.g. scale), GLSL + numpy.
+    post_glsl_name: str | None = None
+    post_fn: Callable[..., np.ndarray] | None = None
+    # COMBINE only: which child's material the result takes: numpy twin of `<glsl_name>Pick`,
+    # returns True where the second child wins. GLSL: `bool <glsl_name>Pick(float a, float b)`.
+    pick_fn: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    icon: str = 'NONE'
+    description: str = ""
+    aliases: tuple[str, ...] = ()
+
+    def lipschitz_of(self, params: Mapping[str, Any]) -> float:
+        return float(self.lipschitz(params) if callable(self.lipschitz) else self.lipschitz)
+
+    def defaults(self) -> dict[str, Any]:
+        return {p.name: p.default for p in self.params}
+
+    def packed(self, params: Mapping[str, Any]) -> dict[str, Any]:
+        return dict(self.pack(params)) if self.pack else {p.name: params[p.name] for p in self.params}
+
+    def arguments(self) -> tuple[GpuArg, ...]:
+        if self.gpu_args is not None:
+            return self.gpu_args
+        return tuple(GpuArg(p.name, p.type.glsl) for p in self.params)
+
+    def param(self, name: str) -> Param:
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+
+_REGISTRY: dict[str, Op] = {}
+_ALIASES: dict[str, str] = {}
+
+
+def op(**kwargs: Any) -> Callable[[Callable[..., np.ndarray]], Callable[..., np.ndarray]]:
+    """Decorator: registers the decorated numpy function as the twin of one op's GLSL."""
+
+    def wrap(fn: Callable[..., np.ndarray]) -> Callable[..., np.ndarray]:
+        kwargs.setdefault("kind", Kind.PRIMITIVE)
+        kwargs["params"] = tuple(kwargs.get("params", ()))
+        kwargs["inputs"] = tuple(kwargs.get("inputs", ()))
+        defn = Op(fn=fn, **kwargs)
+        if defn.id in _REGISTRY:
+            raise ValueError(f"op id {defn.id!r} registered twice")
+        _REGISTRY[defn.id] = defn
+        for alias in defn.aliases:
+            _ALIASES[alias] = defn.id
+        fn.op = defn  # type: ignore[attr-defined]
+        return fn
+
+    return wrap
+
+
+def _discover() -> None:
+    from . import ops
+
+    for info in pkgutil.walk_packages(ops.__path__, ops.__name__ + "."):
+        importlib.import_module(info.name)
+
+
+def all_ops() -> Sequence[Op]:
+    """Every registered op, in a stable order (category, then id)."""
+    if not _REGISTRY:
+        _discover()
+    return sorted(_REGISTRY.values(), key=lambda o: (o.category, o.id))
+
+
+def get(op_id: str) -> Op:
+    if not _REGISTRY:
+        _discover()
+    return _REGISTRY[_ALIASES.get(op_id, op_id)]
+
+
+def exists(op_id: str) -> bool:
+    if not _REGISTRY:
+        _discover()
+    return _ALIASES.get(op_id, op_id) in _REGISTRY
+
