@@ -4,6 +4,7 @@ raise `SceneError`; things we approximate become warnings for the render report.
 from __future__ import annotations
 
 import math
+from warnings import catch_warnings, simplefilter
 
 from ..camera import Camera, Film
 from ..frame import MAX_LIGHTS, Light
@@ -31,7 +32,8 @@ def camera_of(depsgraph) -> Camera:
         raise SceneError(f"the active camera \"{obj.name}\" is a {obj.type.lower()}, not a camera")
     data = obj.data
     if data.type not in ('PERSP', 'ORTHO'):
-        raise SceneError(f"camera \"{obj.name}\": {data.type.lower()} cameras are not supported; "
+        kind = {'PANO': "panoramic"}.get(data.type, data.type.lower())
+        raise SceneError(f"camera \"{obj.name}\": {kind} cameras are not supported; "
                          "use Perspective or Orthographic")  # fmt: skip
     return Camera(
         matrix_world=tuple(tuple(row) for row in obj.matrix_world),
@@ -84,7 +86,10 @@ def world_color_of(scene, warnings: list[str]) -> tuple[float, float, float]:
     world = scene.world
     if world is None:
         return (0.0, 0.0, 0.0)
-    tree = world.node_tree if getattr(world, "use_nodes", True) else None
+    with catch_warnings():
+        simplefilter("ignore", DeprecationWarning)  # 5.0 deprecates use_nodes (always on)
+        uses_nodes = getattr(world, "use_nodes", True)
+    tree = world.node_tree if uses_nodes else None
     if tree is not None:
         for node in tree.nodes:
             if node.type != 'OUTPUT_WORLD' or not node.is_active_output:

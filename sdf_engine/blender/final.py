@@ -22,7 +22,8 @@ class FinalRender:
         self.engine = engine
 
     def fail(self, message: str) -> None:
-        # error_set shows in the image editor and the report; bpy.ops.render.render() raises it
+        # report(ERROR) makes bpy.ops.render.render() raise; error_set shows it over the image
+        self.engine.report({'ERROR'}, f"Spheretracer: {message}")
         self.engine.error_set(f"Spheretracer: {message}")
 
     def render(self, depsgraph) -> None:

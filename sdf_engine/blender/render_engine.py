@@ -1,6 +1,8 @@
 """The RenderEngine: a thin adapter that forwards to the final-render session (like Cycles'
 CyclesRender); heavy modules are imported when a render starts, not at register time."""
 
+import traceback
+
 import bpy
 
 ENGINE_ID = "SPHERETRACER"
@@ -21,7 +23,11 @@ class SDFRenderEngine(bpy.types.RenderEngine):
         from .final import FinalRender
 
         self.session = FinalRender(self)
-        self.session.render(depsgraph)
+        try:
+            self.session.render(depsgraph)
+        except Exception as error:  # why: an uncaught error would leave a silent black frame
+            traceback.print_exc()
+            self.session.fail(f"internal error, please report it: {type(error).__name__}: {error}")
 
     def update_render_passes(self, scene=None, renderlayer=None):
         from .passes import list_passes

@@ -1,0 +1,35 @@
+"""Shared test set-up: the repository imported as the package `spheretracer` (as Blender
+loads an extension), and Blender's user resources pointed at a temporary folder before bpy is
+imported, so no test reads or writes the real user configuration."""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+TESTS = Path(__file__).resolve().parent
+ROOT = TESTS.parent
+sys.path.insert(0, str(ROOT / "tools"))
+sys.path.insert(0, str(TESTS))
+
+os.environ["BLENDER_USER_RESOURCES"] = tempfile.mkdtemp(prefix="spheretracer-user-")
+
+from addon_loader import load_addon  # noqa: E402
+
+load_addon()
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def addon():
+    """The add-on registered into the pip bpy module, once for the whole session."""
+    pytest.importorskip("bpy", reason="needs the pip bpy module (make test installs it)")
+    import spheretracer
+
+    spheretracer.register()
+    yield spheretracer
+    spheretracer.unregister()

@@ -1,0 +1,85 @@
+"""GLSL generation: values live in the parameter block, so the source depends on topology only."""
+
+import re
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from spheretracer.sdf_engine import codegen, ir, shader
+from spheretracer.sdf_engine.ir import node
+
+finite = st.floats(-50, 50, allow_nan=False)
+positive = st.floats(0.001, 20, allow_nan=False)
+vec3 = st.tuples(finite, finite, finite)
+
+
+def scene(radius, half_size, k, location, rotation, color):
+    return node(
+        "smooth_union",
+        node("material", node("transform", node("sphere", radius=radius), location=location,
+                              rotation=rotation), base_color=color),
+        node("difference", node("box", half_size=half_size), node("torus")),
+        k=k,
+    )  # fmt: skip
+
+
+BASE = scene(0.5, (0.5, 0.5, 0.5), 0.2, (0, 0, 0), (0, 0, 0), (0.8, 0.8, 0.8))
+
+
+@settings(max_examples=60, deadline=None)
+@given(positive, st.tuples(positive, positive, positive), positive, vec3, vec3,
+       st.tuples(*[st.floats(0, 1)] * 3))  # fmt: skip
+def test_changing_values_leaves_the_generated_source_unchanged(r, b, k, loc, rot, col):
+    changed = scene(r, b, k, loc, rot, col)
+    assert codegen.generate(changed).source == codegen.generate(BASE).source
+    assert ir.topology_key(changed) == ir.topology_key(BASE)
+    assert np.all(np.isfinite(codegen.pack_params(changed)))
+
+
+def test_no_user_value_appears_as_a_literal_in_the_source():
+    odd = scene(0.123457, (0.2468, 0.3579, 0.4681), 0.7531, (1.9753, 2.8642, 3.7531),
+                (0.1111, 0.2222, 0.3333), (0.4444, 0.5555, 0.6666))  # fmt: skip
+    source = codegen.generate(odd).source
+    for literal in ["0.1234", "0.2468", "0.7531", "1.9753", "0.4444", "0.1111"]:
+        assert literal not in source
+
+
+def test_a_topology_change_changes_the_source_and_the_key():
+    other = node("union", BASE, node("sphere"))
+    assert codegen.generate(other).key != codegen.generate(BASE).key
+    assert codegen.generate(other).source != codegen.generate(BASE).source
+
+
+def test_generation_is_deterministic():
+    assert codegen.generate(BASE).source == codegen.generate(scene(
+        0.5, (0.5, 0.5, 0.5), 0.2, (0, 0, 0), (0, 0, 0), (0.8, 0.8, 0.8))).source  # fmt: skip
+
+
+def test_the_parameter_block_has_one_row_per_slot_the_source_reads():
+    program = codegen.generate(BASE)
+    block = codegen.pack_params(BASE)
+    assert block.shape == (program.n_slots, 4)
+    read = {int(i) for i in re.findall(r"P\.v\[(\d+)\]", program.source)}
+    assert read == set(range(program.n_slots))
+
+
+def test_each_used_op_function_is_emitted_once():
+    tree = node("union", node("sphere"), node("union", node("sphere"), node("sphere")))
+    source = codegen.generate(tree).source
+    assert source.count("float sdSphere(") == 1
+    assert source.count("float opUnion(") == 1
+
+
+def test_a_shared_subtree_is_evaluated_once_per_point():
+    shared = node("box")
+    tree = node("union", shared, node("smooth_union", shared, node("sphere")))
+    body = codegen.generate(tree).scene.split("int sdf_material_id")[0]
+    assert body.count("sdBox(") == 1
+
+
+def test_the_assembled_shader_declares_blocks_and_has_a_main():
+    src = shader.assemble(codegen.generate(BASE))
+    assert "struct SdfFrame" in src.typedefs and "struct SdfParams" in src.typedefs
+    assert "void main()" in src.fragment
+    assert "#version" not in src.fragment  # Blender adds its own header

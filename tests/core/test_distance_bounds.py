@@ -1,0 +1,76 @@
+"""Distance fields: exact primitives measure the true Euclidean distance, and every op keeps
+|f(x) - f(y)| <= L |x - y| for its declared Lipschitz factor L."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from spheretracer.sdf_engine import evaluate, ir, registry
+from spheretracer.sdf_engine.ir import node
+from spheretracer.sdf_engine.registry import Kind
+
+EXACT_PRIMITIVES = [o for o in registry.all_ops() if o.kind is Kind.PRIMITIVE and o.exact]
+
+
+def _surface_samples(root, n=400_000, seed=3):
+    """Points on the zero set: random rays bisected across sign changes (brute force)."""
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(-1.2, 1.2, size=(n, 3))
+    b = rng.uniform(-1.2, 1.2, size=(n, 3))
+    da, db = evaluate.distance(root, a), evaluate.distance(root, b)
+    keep = np.sign(da) != np.sign(db)
+    a, b, da = a[keep], b[keep], da[keep]
+    for _ in range(40):
+        m = 0.5 * (a + b)
+        dm = evaluate.distance(root, m)
+        left = np.sign(dm) == np.sign(da)
+        a = np.where(left[:, None], m, a)
+        da = np.where(left, dm, da)
+        b = np.where(left[:, None], b, m)
+    return 0.5 * (a + b)
+
+
+@pytest.mark.parametrize("op", EXACT_PRIMITIVES, ids=lambda o: o.id)
+def test_exact_primitives_equal_the_distance_to_sampled_surface_points(op):
+    root = node(op.id)
+    surface = _surface_samples(root)
+    assert len(surface) > 5000
+    rng = np.random.default_rng(7)
+    queries = rng.uniform(-1.0, 1.0, size=(60, 3))
+    d = evaluate.distance(root, queries)
+    outside = d > 0.05
+    nearest = np.min(np.linalg.norm(queries[outside, None] - surface[None], axis=-1), axis=1)
+    # Surface sampling leaves gaps of about 0.01; the exact distance can only be smaller.
+    assert np.all(d[outside] <= nearest + 1e-6)
+    assert np.all(nearest - d[outside] < 0.03)
+
+
+vec = st.tuples(*[st.floats(-2, 2, allow_nan=False)] * 3)
+
+
+def _random_params(op: registry.Op, draw):
+    params = {}
+    for p in op.params:
+        lo = max(p.min, -3.0) if p.min > -np.inf else -3.0
+        hi = min(p.max, 3.0) if p.max < np.inf else 3.0
+        if p.type.width == 3:
+            params[p.name] = draw(st.tuples(*[st.floats(lo, hi)] * 3))
+        elif p.type is registry.INT:
+            params[p.name] = draw(st.integers(int(lo), int(hi)))
+        else:
+            params[p.name] = draw(st.floats(lo, hi))
+    return params
+
+
+@pytest.mark.parametrize("op", registry.all_ops(), ids=lambda o: o.id)
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_every_op_is_lipschitz_with_its_declared_factor(op, data):
+    children = (node("sphere"), node("box", half_size=(0.3, 0.6, 0.2)))[: len(op.inputs)]
+    root = ir.Node(op.id, _random_params(op, data.draw), children)
+    x = np.array([data.draw(vec) for _ in range(16)])
+    y = x + np.array([data.draw(vec) for _ in range(16)]) * 0.1
+    fx, fy = evaluate.distance(root, x), evaluate.distance(root, y)
+    bound = ir.lipschitz(root) * np.linalg.norm(x - y, axis=-1)
+    assert np.all(np.abs(fx - fy) <= bound + 1e-9)  # float64 round-off only

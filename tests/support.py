@@ -1,0 +1,98 @@
+"""Helpers for tests that drive the real bpy: a clean scene, rendering to a multilayer EXR
+and reading its passes back through OpenImageIO, and saving failure evidence."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+FAILURES = ROOT / "test_failures"
+
+
+def new_scene(root=None, *, size=(64, 36), camera_location=(0.0, -6.0, 0.0),
+              camera_rotation=(1.5707963, 0.0, 0.0)):  # fmt: skip
+    """Factory-fresh file with the engine on, a camera on -Y looking at the origin, one sun,
+    and (if given) the IR `root` as the scene tree."""
+    import bpy
+
+    from spheretracer.node_tree.build import build_tree
+    from spheretracer.sdf_engine.blender.render_engine import ENGINE_ID
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.engine = ENGINE_ID
+    scene.render.resolution_x, scene.render.resolution_y = size
+    scene.render.resolution_percentage = 100
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    camera.location = camera_location
+    camera.rotation_euler = camera_rotation
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", 'SUN'))
+    sun.data.energy = 3.0  # why: lights made through bpy.data default to 10
+    sun.rotation_euler = (0.9, 0.0, 0.8)
+    scene.collection.objects.link(sun)
+    scene.world = bpy.data.worlds.new("World")
+    scene.world.color = (0.1, 0.1, 0.1)
+    if getattr(scene.world, "node_tree", None) is not None:  # 5.0: new worlds use nodes
+        scene.world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.1,) * 3 + (1,)
+    if root is not None:
+        scene.sdf.node_tree = build_tree("Scene", root)
+    return scene
+
+
+def render_passes(scene, path: Path) -> dict[str, np.ndarray]:
+    """Renders through bpy.ops.render.render() and reads the multilayer EXR it writes.
+    -> {pass name: (H, W, C) float32}, rows bottom-up like Blender's render result."""
+    import bpy
+    import OpenImageIO as oiio
+
+    from spheretracer.sdf_engine.blender.image_formats import use_multilayer_exr
+
+    use_multilayer_exr(scene.render.image_settings)
+    scene.render.filepath = str(path)
+    scene.render.use_file_extension = False
+    bpy.ops.render.render(write_still=True)
+    return read_exr(path)
+
+
+def read_exr(path: Path) -> dict[str, np.ndarray]:
+    import OpenImageIO as oiio
+
+    passes: dict[str, np.ndarray] = {}
+    image = oiio.ImageInput.open(str(path))
+    assert image is not None, oiio.geterror()
+    try:
+        subimage = 0
+        while image.seek_subimage(subimage, 0):
+            spec = image.spec()
+            pixels = image.read_image(oiio.FLOAT)  # the current subimage, all channels
+            names = spec.channelnames
+            pass_name = names[0].split(".")[-2]  # "ViewLayer.Depth.Z" -> "Depth"
+            passes[pass_name] = np.asarray(pixels)[::-1].copy()  # top-down file -> bottom-up
+            subimage += 1
+    finally:
+        image.close()
+    return passes
+
+
+def save_failure(name: str, images: dict[str, np.ndarray], ir_dict=None) -> Path:
+    """Writes evidence of a failed comparison to test_failures/<name>/ for a person to look at."""
+    import OpenImageIO as oiio
+
+    folder = FAILURES / name
+    folder.mkdir(parents=True, exist_ok=True)
+    for key, array in images.items():
+        a = np.asarray(array, dtype=np.float32)
+        a = a[..., None] if a.ndim == 2 else a
+        spec = oiio.ImageSpec(a.shape[1], a.shape[0], a.shape[2], oiio.FLOAT)
+        out = oiio.ImageOutput.create(str(folder / f"{key}.exr"))
+        out.open(str(folder / f"{key}.exr"), spec)
+        out.write_image(np.ascontiguousarray(a[::-1]))
+        out.close()
+    if ir_dict is not None:
+        (folder / "scene_ir.json").write_text(json.dumps(ir_dict, indent=1))
+    return folder
