@@ -30,7 +30,7 @@ def build_tree(name: str, root: ir.Node):
         for param in op.params:
             value = n.params[param.name]
             node.inputs[param.name].default_value = (*value, 1.0) if param.type is COLOR else value
-        for name, child in zip(op.inputs, n.inputs):
+        for name, child in zip(op.inputs, n.inputs, strict=False):
             tree.links.new(make(child, depth + 1).outputs["shape"], node.inputs[name])
         if not n.inputs:
             rows[0] += 1

@@ -43,9 +43,16 @@ def _draw_add_menu(self, context):
 
 def register() -> None:
     _MENUS[:] = [
-        type(_menu_idname(c), (bpy.types.Menu,),
-             {"bl_idname": _menu_idname(c), "bl_label": c, "sdf_category": c,
-              "draw": _draw_category})  # fmt: skip
+        type(
+            _menu_idname(c),
+            (bpy.types.Menu,),
+            {
+                "bl_idname": _menu_idname(c),
+                "bl_label": c,
+                "sdf_category": c,
+                "draw": _draw_category,
+            },
+        )
         for c in _categories()
     ]
     for cls in _MENUS:

@@ -34,11 +34,13 @@ def node_idname(op_id: str) -> str:
 def _init_from_op(self, context):
     op = registry.get(self.sdf_op)
     for name in op.inputs:
-        self.inputs.new(sockets.SDFSocketShape.bl_idname, name.replace("_", " ").title(),
-                        identifier=name)  # fmt: skip
+        self.inputs.new(
+            sockets.SDFSocketShape.bl_idname, name.replace("_", " ").title(), identifier=name
+        )
     for param in op.params:
-        socket = self.inputs.new(sockets.value_socket_idname(param), param.ui_label,
-                                 identifier=param.name)  # fmt: skip
+        socket = self.inputs.new(
+            sockets.value_socket_idname(param), param.ui_label, identifier=param.name
+        )
         socket.default_value = sockets.default_for_socket(param)
         if param.description:
             socket.description = param.description

@@ -51,7 +51,9 @@ def convert(tree) -> Conversion:
     if not outputs:
         raise TreeError(f"node tree \"{tree.name}\" has no Scene Output node")
     if len(outputs) > 1:
-        raise TreeError(f"node tree \"{tree.name}\" has {len(outputs)} Scene Output nodes; keep one")
+        raise TreeError(
+            f"node tree \"{tree.name}\" has {len(outputs)} Scene Output nodes; keep one"
+        )
     conversion = Conversion(root=None)  # type: ignore[arg-type]
     try:
         conversion.root = _Converter(conversion.warnings).shape_input(outputs[0], "shape")
@@ -104,8 +106,9 @@ class _Converter:
     def value(self, node, param: registry.Param):
         socket = node.inputs[param.name]
         if socket.is_linked:
-            raise TreeError(f"input \"{socket.name}\" is linked; value links are not supported yet",
-                            node)  # fmt: skip
+            raise TreeError(
+                f"input \"{socket.name}\" is linked; value links are not supported yet", node
+            )
         raw = socket.default_value
         raw = tuple(raw) if hasattr(raw, "__len__") else raw
         try:

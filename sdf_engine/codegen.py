@@ -8,8 +8,8 @@ a surface point, plus `SdfMaterial sdf_material(int id)` reading the material ta
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 
@@ -77,7 +77,9 @@ class _Emitter:
         self.lines: list[str] = []
         self.counter = 0
         self.with_material = with_material
-        self.args = {id(n): ", ".join(_read(a, s) for a, s in args) for n, args in slot_layout(root)}
+        self.args = {
+            id(n): ", ".join(_read(a, s) for a, s in args) for n, args in slot_layout(root)
+        }
         self.material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(root))}
         self.memo: dict[tuple[int, str], tuple[str, str]] = {}
 
@@ -157,4 +159,3 @@ def generate(root: ir.Node) -> Program:
     scene = _function(root, False) + "\n" + _function(root, True) + "\n" + _material_table(root)
     n_slots = sum(len(args) for _, args in slot_layout(root))
     return Program(ir.topology_key(root), functions, scene, n_slots)
-

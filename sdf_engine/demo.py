@@ -19,18 +19,35 @@ def scene_tree() -> Node:
     floor = _material(node("plane"), (0.55, 0.55, 0.58), roughness=0.8)
     carved = _material(
         node("difference", node("box", half_size=(0.6, 0.6, 0.6)), node("sphere", radius=0.78)),
-        (0.85, 0.32, 0.12), roughness=0.45,
-    )  # fmt: skip
+        (0.85, 0.32, 0.12),
+        roughness=0.45,
+    )
     blob = _material(
-        node("smooth_union", _at(node("sphere", radius=0.55), 0.0, 0.0, 0.3),
-             _at(node("box", half_size=(0.35, 0.35, 0.35)), 0.55, 0.1, 0.75,
-                 rotation=(0.4, 0.3, 0.6)), k=0.35),
-        (0.15, 0.45, 0.85), roughness=0.3,
-    )  # fmt: skip
-    mirror = _material(node("sphere", radius=0.7), (0.95, 0.95, 0.95), metallic=1.0,
-                       roughness=0.05, reflectivity=0.85)  # fmt: skip
-    torus = _material(node("torus", major_radius=0.55, minor_radius=0.17),
-                      (1.0, 0.71, 0.29), metallic=1.0, roughness=0.25, reflectivity=0.4)  # fmt: skip
+        node(
+            "smooth_union",
+            _at(node("sphere", radius=0.55), 0.0, 0.0, 0.3),
+            _at(
+                node("box", half_size=(0.35, 0.35, 0.35)), 0.55, 0.1, 0.75, rotation=(0.4, 0.3, 0.6)
+            ),
+            k=0.35,
+        ),
+        (0.15, 0.45, 0.85),
+        roughness=0.3,
+    )
+    mirror = _material(
+        node("sphere", radius=0.7),
+        (0.95, 0.95, 0.95),
+        metallic=1.0,
+        roughness=0.05,
+        reflectivity=0.85,
+    )
+    torus = _material(
+        node("torus", major_radius=0.55, minor_radius=0.17),
+        (1.0, 0.71, 0.29),
+        metallic=1.0,
+        roughness=0.25,
+        reflectivity=0.4,
+    )
     column = _material(node("cylinder", radius=0.28, half_height=0.9), (0.9, 0.9, 0.88))
     bodies = [
         _at(carved, -1.6, 0.4, 0.6, rotation=(0.0, 0.0, 0.5)),

@@ -19,7 +19,9 @@ def _evaluate(root: ir.Node, points: np.ndarray, with_material: bool):
     p0 = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(root))}
     memo: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
-    points_alive: list[np.ndarray] = [p0]  # why: keeps transformed points alive, so id() keys stay unique
+    points_alive: list[np.ndarray] = [
+        p0
+    ]  # why: keeps transformed points alive, so id() keys stay unique
 
     def ev(n: ir.Node, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         key = (id(n), id(p))

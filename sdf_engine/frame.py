@@ -10,7 +10,9 @@ import numpy as np
 
 from .camera import Camera, Film, camera_rows, view_plane
 
-MAX_LIGHTS = 32  # why: the light loop has a fixed bound; more lights are reported, not dropped silently
+MAX_LIGHTS = (
+    32  # why: the light loop has a fixed bound; more lights are reported, not dropped silently
+)
 LIGHT_TYPES = {'POINT': 0, 'SUN': 1, 'SPOT': 2}
 
 # fmt: off

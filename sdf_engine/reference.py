@@ -24,7 +24,8 @@ class Trace:
 MISS_DEPTH = 1e10  # why: what Cycles writes into the Depth pass for the background
 
 
-def trace(root: ir.Node, camera: Camera, film: Film, settings: Settings = Settings()) -> Trace:
+def trace(root: ir.Node, camera: Camera, film: Film, settings: Settings | None = None) -> Trace:
+    settings = settings or Settings()
     f32 = np.float32
     origins, dirs, t_start, depth_per_t = rays(camera, film)
     ro, rd = origins.reshape(-1, 3).astype(f32), dirs.reshape(-1, 3).astype(f32)
@@ -57,5 +58,9 @@ def trace(root: ir.Node, camera: Camera, film: Film, settings: Settings = Settin
         p_hit = ro[hit] + rd[hit] * t[hit, None]
         material[hit] = evaluate.material_id(root, p_hit)
     shape = (film.height, film.width)
-    return Trace(hit.reshape(shape), depth.reshape(shape).astype(f32), steps.reshape(shape),
-                 material.reshape(shape))  # fmt: skip
+    return Trace(
+        hit.reshape(shape),
+        depth.reshape(shape).astype(f32),
+        steps.reshape(shape),
+        material.reshape(shape),
+    )

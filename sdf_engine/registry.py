@@ -10,8 +10,9 @@ import enum
 import importlib
 import math
 import pkgutil
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Sequence, Union
+from typing import Any
 
 import numpy as np
 
@@ -92,7 +93,7 @@ class GpuArg:
     glsl: str  # 'float', 'vec3', 'vec4', 'int'
 
 
-Number = Union[float, Callable[[Mapping[str, Any]], float]]
+Number = float | Callable[[Mapping[str, Any]], float]
 
 
 @dataclass(frozen=True)
@@ -128,7 +129,9 @@ class Op:
         return {p.name: p.default for p in self.params}
 
     def packed(self, params: Mapping[str, Any]) -> dict[str, Any]:
-        return dict(self.pack(params)) if self.pack else {p.name: params[p.name] for p in self.params}
+        return (
+            dict(self.pack(params)) if self.pack else {p.name: params[p.name] for p in self.params}
+        )
 
     def arguments(self) -> tuple[GpuArg, ...]:
         if self.gpu_args is not None:
@@ -189,4 +192,3 @@ def exists(op_id: str) -> bool:
     if not _REGISTRY:
         _discover()
     return _ALIASES.get(op_id, op_id) in _REGISTRY
-

@@ -12,12 +12,16 @@ ROOT = Path(__file__).resolve().parents[1]
 FAILURES = ROOT / "test_failures"
 
 
-def new_scene(root=None, *, size=(64, 36), camera_location=(0.0, -6.0, 0.0),
-              camera_rotation=(1.5707963, 0.0, 0.0)):  # fmt: skip
+def new_scene(
+    root=None,
+    *,
+    size=(64, 36),
+    camera_location=(0.0, -6.0, 0.0),
+    camera_rotation=(1.5707963, 0.0, 0.0),
+):
     """Factory-fresh file with the engine on, a camera on -Y looking at the origin, one sun,
     and (if given) the IR `root` as the scene tree."""
     import bpy
-
     from spheretracer.node_tree.build import build_tree
     from spheretracer.sdf_engine.blender.render_engine import ENGINE_ID
 
@@ -48,8 +52,6 @@ def render_passes(scene, path: Path) -> dict[str, np.ndarray]:
     """Renders through bpy.ops.render.render() and reads the multilayer EXR it writes.
     -> {pass name: (H, W, C) float32}, rows bottom-up like Blender's render result."""
     import bpy
-    import OpenImageIO as oiio
-
     from spheretracer.sdf_engine.blender.image_formats import use_multilayer_exr
 
     use_multilayer_exr(scene.render.image_settings)

@@ -48,6 +48,7 @@ def main(argv: list[str]) -> int:
     # The saved file renders to PNGs beside itself: blender -b out/demo.blend -f 1
     use_png(settings)
     scene.render.filepath = "//render/demo_"
+    bpy.context.preferences.filepaths.save_version = 0  # why: no demo.blend1 beside it
     bpy.ops.wm.save_as_mainfile(filepath=str(out / "demo.blend"))
 
     width = scene.render.resolution_x * args.percentage // 100

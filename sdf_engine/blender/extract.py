@@ -33,8 +33,10 @@ def camera_of(depsgraph) -> Camera:
     data = obj.data
     if data.type not in ('PERSP', 'ORTHO'):
         kind = {'PANO': "panoramic"}.get(data.type, data.type.lower())
-        raise SceneError(f"camera \"{obj.name}\": {kind} cameras are not supported; "
-                         "use Perspective or Orthographic")  # fmt: skip
+        raise SceneError(
+            f"camera \"{obj.name}\": {kind} cameras are not supported; "
+            "use Perspective or Orthographic"
+        )
     return Camera(
         matrix_world=tuple(tuple(row) for row in obj.matrix_world),
         type=data.type,
@@ -103,7 +105,9 @@ def world_color_of(scene, warnings: list[str]) -> tuple[float, float, float]:
                 if not color.is_linked and not strength.is_linked:
                     s = strength.default_value
                     return tuple(c * s for c in color.default_value[:3])
-            warnings.append(f"world \"{world.name}\": only a plain Background colour is "
-                            "supported; using the world's viewport colour")  # fmt: skip
+            warnings.append(
+                f"world \"{world.name}\": only a plain Background colour is "
+                "supported; using the world's viewport colour"
+            )
             break
     return tuple(world.color)

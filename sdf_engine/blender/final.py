@@ -42,8 +42,9 @@ class FinalRender:
         for warning in warnings:
             self.engine.report({'WARNING'}, f"Spheretracer: {warning}")
         root = conversion.root
-        frame = Frame(camera, film, settings_of(scene), lights, world,
-                      step_scale=1.0 / ir.lipschitz(root))  # fmt: skip
+        frame = Frame(
+            camera, film, settings_of(scene), lights, world, step_scale=1.0 / ir.lipschitz(root)
+        )
         program = codegen.generate(root)
         self.engine.update_stats("", "Compiling shader")
         try:
@@ -63,8 +64,9 @@ class FinalRender:
 
         def on_tile(tile: gpu_runtime.Tile, images: dict[str, np.ndarray]) -> bool:
             nonlocal done
-            result = self.engine.begin_result(tile.x, tile.y, tile.width, tile.height,
-                                              layer=view_layer.name)  # fmt: skip
+            result = self.engine.begin_result(
+                tile.x, tile.y, tile.width, tile.height, layer=view_layer.name
+            )
             layer = result.layers[0]
             for spec in specs:
                 rect = layer.passes.find_by_name(spec.name, "")
@@ -78,5 +80,6 @@ class FinalRender:
             self.engine.update_stats("", f"Tile {done}/{total} | {elapsed:.2f} s")
             return not self.engine.test_break()
 
-        gpu_runtime.draw_tiles(compiled, pack(frame), params, film.width, film.height, tile_size,
-                               on_tile)  # fmt: skip
+        gpu_runtime.draw_tiles(
+            compiled, pack(frame), params, film.width, film.height, tile_size, on_tile
+        )

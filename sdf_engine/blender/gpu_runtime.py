@@ -4,8 +4,8 @@ a GPU context (RenderEngine.render with bl_use_gpu_context, or view_draw)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Callable, Iterator
 
 import numpy as np
 
@@ -53,7 +53,9 @@ class CompiledShader:
         try:
             self.shader = gpu.shader.create_from_info(info)
         except Exception as error:  # gpu raises a bare Exception; the GLSL log went to stderr
-            raise ShaderError(f"generated shader {program.key} failed to compile: {error}") from None
+            raise ShaderError(
+                f"generated shader {program.key} failed to compile: {error}"
+            ) from None
         # One triangle that covers the whole target: no diagonal seam, fewer vertices.
         self.batch = batch_for_shader(self.shader, 'TRIS', {"pos": [(-1, -1), (3, -1), (-1, 3)]})
         self.n_param_slots = src.n_param_slots
@@ -123,6 +125,9 @@ def draw_tiles(
             compiled.shader.uniform_block("P", param_ubo)
             compiled.shader.uniform_float("tile_offset", (float(tile.x), float(tile.y)))
             compiled.batch.draw(compiled.shader)
-        images = {name: _read(tex, tile.width, tile.height) for name, tex in zip(TARGETS, textures)}
+        images = {
+            name: _read(tex, tile.width, tile.height)
+            for name, tex in zip(TARGETS, textures, strict=False)
+        }
         if not on_tile(tile, images):
             return

@@ -23,38 +23,56 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
     max_steps: bpy.props.IntProperty(
         name="Max Steps",
         description="Most sphere-tracing steps per ray; rays that use them all count as misses",
-        default=_DEFAULTS.max_steps, min=1, max=4096, soft_max=1024,
-    )  # fmt: skip
+        default=_DEFAULTS.max_steps,
+        min=1,
+        max=4096,
+        soft_max=1024,
+    )
     max_distance: bpy.props.FloatProperty(
         name="Max Distance",
         description="Rays that travel this far without a hit show the world",
-        default=_DEFAULTS.max_distance, min=1e-3, soft_max=10000.0, subtype='DISTANCE',
-    )  # fmt: skip
+        default=_DEFAULTS.max_distance,
+        min=1e-3,
+        soft_max=10000.0,
+        subtype='DISTANCE',
+    )
     epsilon: bpy.props.FloatProperty(
         name="Surface Epsilon",
         description="A ray hits when the distance falls below this fraction of the distance "
         "travelled, so far surfaces need less precision than near ones",
-        default=_DEFAULTS.epsilon, min=1e-7, max=0.1, precision=6, step=0.001,
-    )  # fmt: skip
+        default=_DEFAULTS.epsilon,
+        min=1e-7,
+        max=0.1,
+        precision=6,
+        step=0.001,
+    )
     bounces: bpy.props.IntProperty(
         name="Reflection Bounces",
         description="How many times a ray may follow mirror reflections",
-        default=_DEFAULTS.bounces, min=0, max=16,
-    )  # fmt: skip
+        default=_DEFAULTS.bounces,
+        min=0,
+        max=16,
+    )
     shadows: bpy.props.BoolProperty(
         name="Shadows", description="Trace shadow rays towards every light", default=True
     )
     ao_strength: bpy.props.FloatProperty(
         name="Ambient Occlusion",
         description="How much nearby geometry darkens the world's ambient light",
-        default=_DEFAULTS.ao_strength, min=0.0, max=10.0, soft_max=2.0,
-    )  # fmt: skip
+        default=_DEFAULTS.ao_strength,
+        min=0.0,
+        max=10.0,
+        soft_max=2.0,
+    )
     tile_size: bpy.props.IntProperty(
         name="Tile Size",
         description="Final renders are traced in square tiles of this size, so a large frame "
         "never stalls the GPU for long and can be cancelled between tiles",
-        default=512, min=16, max=8192, subtype='PIXEL',
-    )  # fmt: skip
+        default=512,
+        min=16,
+        max=8192,
+        subtype='PIXEL',
+    )
 
 
 def settings_of(scene) -> Settings:

@@ -33,8 +33,9 @@ class SDFRenderEngine(bpy.types.RenderEngine):
         from .passes import list_passes
 
         for spec in list_passes(renderlayer):
-            self.register_pass(scene, renderlayer, spec.name, spec.channels, spec.chan_id,
-                               spec.type)  # fmt: skip
+            self.register_pass(
+                scene, renderlayer, spec.name, spec.channels, spec.chan_id, spec.type
+            )
 
 
 def register() -> None:

@@ -71,8 +71,13 @@ class SDF_PT_render_performance(SDFPanel, bpy.types.Panel):
         layout.prop(context.scene.sdf, "tile_size")
 
 
-CLASSES = (SDF_OT_scene_tree_new, SDF_PT_render_scene, SDF_PT_render_tracing, SDF_PT_render_light_paths,
-           SDF_PT_render_performance)  # fmt: skip
+CLASSES = (
+    SDF_OT_scene_tree_new,
+    SDF_PT_render_scene,
+    SDF_PT_render_tracing,
+    SDF_PT_render_light_paths,
+    SDF_PT_render_performance,
+)
 
 # Stock panels that describe things this engine does not use.
 _EXCLUDED_PANELS = {"RENDER_PT_simplify", "RENDER_PT_motion_blur", "RENDER_PT_freestyle"}

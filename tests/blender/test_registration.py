@@ -1,7 +1,6 @@
 """The add-on registers into Blender the way an artist meets it."""
 
 import bpy
-
 from spheretracer.node_tree.nodes import node_idname
 from spheretracer.sdf_engine import registry
 from spheretracer.sdf_engine.blender.render_engine import ENGINE_ID
@@ -67,8 +66,14 @@ def test_the_node_editor_offers_the_tree_type_and_a_node_per_op():
 
 
 def test_stock_render_panels_show_for_the_engine():
-    for panel in ("RENDER_PT_format", "RENDER_PT_output", "RENDER_PT_color_management",
-                  "RENDER_PT_frame_range", "DATA_PT_light", "DATA_PT_lens"):  # fmt: skip
+    for panel in (
+        "RENDER_PT_format",
+        "RENDER_PT_output",
+        "RENDER_PT_color_management",
+        "RENDER_PT_frame_range",
+        "DATA_PT_light",
+        "DATA_PT_lens",
+    ):
         assert ENGINE_ID in getattr(bpy.types, panel).COMPAT_ENGINES, panel
     for panel in ("SDF_PT_render_scene", "SDF_PT_render_tracing", "SDF_PT_render_light_paths"):
         assert getattr(bpy.types, panel).is_registered

@@ -2,7 +2,6 @@
 
 import bpy
 import pytest
-
 from spheretracer.node_tree.build import build_tree
 from spheretracer.node_tree.nodes import ERRORS
 from spheretracer.node_tree.to_ir import TreeError, convert
@@ -11,12 +10,21 @@ from spheretracer.sdf_engine.ir import node
 
 SCENE = node(
     "smooth_union",
-    node("material", node("transform", node("sphere", radius=0.7), location=(1, 2, 3),
-                          rotation=(0.1, 0.2, 0.3), scale=(1, 2, 1)),
-         base_color=(0.9, 0.2, 0.1), reflectivity=0.5),
+    node(
+        "material",
+        node(
+            "transform",
+            node("sphere", radius=0.7),
+            location=(1, 2, 3),
+            rotation=(0.1, 0.2, 0.3),
+            scale=(1, 2, 1),
+        ),
+        base_color=(0.9, 0.2, 0.1),
+        reflectivity=0.5,
+    ),
     node("difference", node("box", half_size=(0.4, 0.5, 0.6)), node("cylinder")),
     k=0.15,
-)  # fmt: skip
+)
 
 
 @pytest.fixture(autouse=True)
@@ -28,7 +36,7 @@ def test_a_built_tree_converts_back_to_the_same_ir():
     tree = build_tree("T", SCENE)
     back = convert(tree).root
     assert ir.topology_key(back) == ir.topology_key(SCENE)
-    for a, b in zip(ir.walk(back), ir.walk(SCENE)):
+    for a, b in zip(ir.walk(back), ir.walk(SCENE), strict=False):
         assert a.op == b.op
         for name, value in b.params.items():
             assert a.params[name] == pytest.approx(value, abs=1e-6)  # sockets store float32
@@ -79,3 +87,14 @@ def test_nan_values_are_an_error_on_the_node_and_negative_sizes_a_warning():
     sphere.inputs["radius"].default_value = float("nan")
     with pytest.raises(TreeError, match="not a finite number"):
         convert(tree)
+
+
+def test_the_transform_inverts_blenders_own_object_matrix():
+    import numpy as np
+    from mathutils import Euler, Matrix, Vector
+    from spheretracer.sdf_engine.ops.domain.transform import inverse_rows
+
+    location, rotation, scale = (1.0, -2.0, 0.5), (0.3, -1.1, 2.2), (0.5, 2.0, 1.5)
+    world = Matrix.LocRotScale(Vector(location), Euler(rotation, 'XYZ'), Vector(scale))
+    rows, _ = inverse_rows(location, rotation, scale)
+    assert np.allclose(rows, np.array(world.inverted())[:3], atol=1e-6)

@@ -5,8 +5,17 @@ import sys
 
 from support import ROOT
 
-CORE_MODULES = ["registry", "ir", "codegen", "evaluate", "camera", "frame", "reference",
-                "shader", "demo"]  # fmt: skip
+CORE_MODULES = [
+    "registry",
+    "ir",
+    "codegen",
+    "evaluate",
+    "camera",
+    "frame",
+    "reference",
+    "shader",
+    "demo",
+]
 
 
 def test_core_modules_import_with_bpy_gpu_and_mathutils_blocked():

@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-
 from spheretracer.sdf_engine.camera import Camera, Film, rays, view_plane
 
 IDENTITY = ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1))

@@ -5,7 +5,6 @@ import re
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from spheretracer.sdf_engine import codegen, ir, shader
 from spheretracer.sdf_engine.ir import node
 
@@ -17,19 +16,28 @@ vec3 = st.tuples(finite, finite, finite)
 def scene(radius, half_size, k, location, rotation, color):
     return node(
         "smooth_union",
-        node("material", node("transform", node("sphere", radius=radius), location=location,
-                              rotation=rotation), base_color=color),
+        node(
+            "material",
+            node("transform", node("sphere", radius=radius), location=location, rotation=rotation),
+            base_color=color,
+        ),
         node("difference", node("box", half_size=half_size), node("torus")),
         k=k,
-    )  # fmt: skip
+    )
 
 
 BASE = scene(0.5, (0.5, 0.5, 0.5), 0.2, (0, 0, 0), (0, 0, 0), (0.8, 0.8, 0.8))
 
 
 @settings(max_examples=60, deadline=None)
-@given(positive, st.tuples(positive, positive, positive), positive, vec3, vec3,
-       st.tuples(*[st.floats(0, 1)] * 3))  # fmt: skip
+@given(
+    positive,
+    st.tuples(positive, positive, positive),
+    positive,
+    vec3,
+    vec3,
+    st.tuples(*[st.floats(0, 1)] * 3),
+)
 def test_changing_values_leaves_the_generated_source_unchanged(r, b, k, loc, rot, col):
     changed = scene(r, b, k, loc, rot, col)
     assert codegen.generate(changed).source == codegen.generate(BASE).source
@@ -38,8 +46,14 @@ def test_changing_values_leaves_the_generated_source_unchanged(r, b, k, loc, rot
 
 
 def test_no_user_value_appears_as_a_literal_in_the_source():
-    odd = scene(0.123457, (0.2468, 0.3579, 0.4681), 0.7531, (1.9753, 2.8642, 3.7531),
-                (0.1111, 0.2222, 0.3333), (0.4444, 0.5555, 0.6666))  # fmt: skip
+    odd = scene(
+        0.123457,
+        (0.2468, 0.3579, 0.4681),
+        0.7531,
+        (1.9753, 2.8642, 3.7531),
+        (0.1111, 0.2222, 0.3333),
+        (0.4444, 0.5555, 0.6666),
+    )
     source = codegen.generate(odd).source
     for literal in ["0.1234", "0.2468", "0.7531", "1.9753", "0.4444", "0.1111"]:
         assert literal not in source
@@ -52,8 +66,12 @@ def test_a_topology_change_changes_the_source_and_the_key():
 
 
 def test_generation_is_deterministic():
-    assert codegen.generate(BASE).source == codegen.generate(scene(
-        0.5, (0.5, 0.5, 0.5), 0.2, (0, 0, 0), (0, 0, 0), (0.8, 0.8, 0.8))).source  # fmt: skip
+    assert (
+        codegen.generate(BASE).source
+        == codegen.generate(
+            scene(0.5, (0.5, 0.5, 0.5), 0.2, (0, 0, 0), (0, 0, 0), (0.8, 0.8, 0.8))
+        ).source
+    )
 
 
 def test_the_parameter_block_has_one_row_per_slot_the_source_reads():

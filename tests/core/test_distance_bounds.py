@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from spheretracer.sdf_engine import evaluate, ir, registry
 from spheretracer.sdf_engine.ir import node
 from spheretracer.sdf_engine.registry import Kind

@@ -3,7 +3,6 @@
 import math
 
 import pytest
-
 from spheretracer.sdf_engine import ir
 from spheretracer.sdf_engine.ir import node
 
@@ -27,8 +26,12 @@ def test_wrong_arity_and_unknown_parameters_are_rejected():
 
 
 def test_round_trip_through_a_dict_keeps_topology_and_values():
-    tree = node("smooth_union", node("sphere", radius=0.7),
-                node("transform", node("box"), location=(1, 2, 3)), k=0.3)  # fmt: skip
+    tree = node(
+        "smooth_union",
+        node("sphere", radius=0.7),
+        node("transform", node("box"), location=(1, 2, 3)),
+        k=0.3,
+    )
     again = ir.from_dict(ir.to_dict(tree))
     assert ir.topology_key(again) == ir.topology_key(tree)
     assert ir.to_dict(again) == ir.to_dict(tree)
@@ -41,5 +44,9 @@ def test_shared_subtrees_are_listed_once():
 
 
 def test_lipschitz_of_plain_ops_is_one():
-    assert ir.lipschitz(node("union", node("sphere"), node("transform", node("box"),
-                                                        scale=(0.2, 3, 1)))) == 1.0  # fmt: skip
+    assert (
+        ir.lipschitz(
+            node("union", node("sphere"), node("transform", node("box"), scale=(0.2, 3, 1)))
+        )
+        == 1.0
+    )

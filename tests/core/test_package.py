@@ -18,8 +18,13 @@ def test_the_manifest_declares_what_blender_requires():
 
 def test_the_zip_holds_the_add_on_and_none_of_the_development_files(tmp_path):
     names = set(zipfile.ZipFile(build(tmp_path)).namelist())
-    assert {"blender_manifest.toml", "__init__.py", "sdf_engine/glsl/main.glsl",
-            "node_tree/nodes.py", "sdf_engine/ops/primitives/sphere.py"} <= names  # fmt: skip
+    assert {
+        "blender_manifest.toml",
+        "__init__.py",
+        "sdf_engine/glsl/main.glsl",
+        "node_tree/nodes.py",
+        "sdf_engine/ops/primitives/sphere.py",
+    } <= names
     for name in names:
         assert not name.startswith(("tests/", "tools/", ".git", ".ci/", ".venv/", "out/"))
         assert "__pycache__" not in name and name != "Makefile"

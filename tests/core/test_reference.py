@@ -1,7 +1,6 @@
 """The numpy reference tracer against closed-form ray-sphere intersections."""
 
 import numpy as np
-
 from spheretracer.sdf_engine.camera import Camera, Film, rays
 from spheretracer.sdf_engine.frame import Settings
 from spheretracer.sdf_engine.ir import node
@@ -31,10 +30,12 @@ def test_sphere_hits_and_depths_match_the_analytic_intersection():
 
 
 def test_materials_follow_the_nearer_body_of_a_union():
-    red = node("material", node("transform", node("sphere"), location=(-0.8, 0, 0)),
-               base_color=(1, 0, 0))  # fmt: skip
-    blue = node("material", node("transform", node("sphere"), location=(0.8, 0, 0)),
-                base_color=(0, 0, 1))  # fmt: skip
+    red = node(
+        "material", node("transform", node("sphere"), location=(-0.8, 0, 0)), base_color=(1, 0, 0)
+    )
+    blue = node(
+        "material", node("transform", node("sphere"), location=(0.8, 0, 0)), base_color=(0, 0, 1)
+    )
     result = trace(node("union", red, blue), Camera(LOOK_Y), Film(40, 20))
     left, right = result.material[:, :20], result.material[:, 20:]
     assert set(np.unique(left[result.hit[:, :20]])) == {1}

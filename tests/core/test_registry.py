@@ -7,7 +7,6 @@ import re
 
 import numpy as np
 import pytest
-
 from spheretracer.sdf_engine import evaluate, ir, ops, registry
 from spheretracer.sdf_engine.registry import Kind
 
@@ -29,8 +28,19 @@ def test_every_module_under_ops_registers_exactly_one_op():
 
 
 def test_the_foundation_ops_exist():
-    for op_id in ["sphere", "box", "torus", "cylinder", "plane", "union", "intersection",
-                  "difference", "smooth_union", "transform", "material"]:  # fmt: skip
+    for op_id in [
+        "sphere",
+        "box",
+        "torus",
+        "cylinder",
+        "plane",
+        "union",
+        "intersection",
+        "difference",
+        "smooth_union",
+        "transform",
+        "material",
+    ]:
         assert registry.exists(op_id)
 
 
@@ -49,7 +59,7 @@ def test_glsl_defines_its_function_once_with_the_argument_names(op):
     assert len(found) == 1, f"{op.glsl_name} defined {len(found)} times"
     names = [arg.split()[-1] for arg in found[0].split(",")]
     expected = [a.name for a in op.arguments()]
-    assert names[len(names) - len(expected):] == expected
+    assert names[len(names) - len(expected) :] == expected
 
 
 def _default_tree(op: registry.Op) -> ir.Node:
@@ -67,8 +77,9 @@ def test_numpy_twin_returns_finite_distances_and_a_nonempty_surface(op):
     assert (d < 0).any() and (d > 0).any(), "the defaults should give a surface in [-1.5, 1.5]^3"
 
 
-@pytest.mark.parametrize("op", [o for o in OPS if o.kind is Kind.COMBINE and len(o.inputs) == 2],
-                         ids=lambda o: o.id)  # fmt: skip
+@pytest.mark.parametrize(
+    "op", [o for o in OPS if o.kind is Kind.COMBINE and len(o.inputs) == 2], ids=lambda o: o.id
+)
 def test_combinators_define_a_material_pick(op):
     assert op.pick_fn is not None
     assert f"bool {op.glsl_name}Pick(" in op.glsl
@@ -76,9 +87,14 @@ def test_combinators_define_a_material_pick(op):
 
 def test_aliases_resolve_to_the_current_op():
     # A renamed op keeps loading through its aliases; this one exists only in the test.
-    @registry.op(id="test_only_ball", label="Ball", category="Test", glsl_name="sdBall",
-                 glsl="float sdBall(vec3 p) { return length(p) - 1.0; }",
-                 aliases=("test_only_old_ball",))  # fmt: skip
+    @registry.op(
+        id="test_only_ball",
+        label="Ball",
+        category="Test",
+        glsl_name="sdBall",
+        glsl="float sdBall(vec3 p) { return length(p) - 1.0; }",
+        aliases=("test_only_old_ball",),
+    )
     def sd_ball(p):
         return np.linalg.norm(p, axis=-1) - 1.0
 

@@ -3,9 +3,8 @@ bpy.ops.render.render(), never a crash and never a silently black image."""
 
 import bpy
 import pytest
-from support import new_scene, render_passes
-
 from spheretracer.sdf_engine.ir import node
+from support import new_scene, render_passes
 
 
 def _render_error(scene) -> str:

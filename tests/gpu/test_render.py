@@ -3,22 +3,32 @@ reference tracer and with each other."""
 
 import numpy as np
 import pytest
-from support import new_scene, render_passes, save_failure
-
 from spheretracer.sdf_engine import ir, reference
 from spheretracer.sdf_engine.blender import extract
 from spheretracer.sdf_engine.blender.properties import settings_of
 from spheretracer.sdf_engine.ir import node
+from support import new_scene, render_passes, save_failure
 
 VIEW = {"camera_location": (0.6, -7.5, 1.5), "camera_rotation": (1.45, 0.0, 0.08)}
 SIMPLE = node(
     "union",
-    node("smooth_union", node("sphere", radius=0.8),
-         node("transform", node("box", half_size=(0.5, 0.3, 0.4)), location=(0.9, 0.0, 0.5),
-              rotation=(0.3, 0.5, 0.2)), k=0.3),
-    node("difference", node("plane", offset=-0.8), node("transform", node("torus"),
-                                                         location=(-1.2, 0.5, -0.8))),
-)  # fmt: skip
+    node(
+        "smooth_union",
+        node("sphere", radius=0.8),
+        node(
+            "transform",
+            node("box", half_size=(0.5, 0.3, 0.4)),
+            location=(0.9, 0.0, 0.5),
+            rotation=(0.3, 0.5, 0.2),
+        ),
+        k=0.3,
+    ),
+    node(
+        "difference",
+        node("plane", offset=-0.8),
+        node("transform", node("torus"), location=(-1.2, 0.5, -0.8)),
+    ),
+)
 
 
 def _compare_with_reference(scene, tmp_path, name, with_depth=True):
@@ -29,8 +39,9 @@ def _compare_with_reference(scene, tmp_path, name, with_depth=True):
     scene.render.film_transparent = not with_depth
     passes = render_passes(scene, tmp_path / f"{name}.exr")
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    expected = reference.trace(SIMPLE, extract.camera_of(depsgraph), extract.film_of(scene),
-                               settings_of(scene))  # fmt: skip
+    expected = reference.trace(
+        SIMPLE, extract.camera_of(depsgraph), extract.film_of(scene), settings_of(scene)
+    )
     if with_depth:
         depth = passes["Depth"][..., 0]
         hit = depth < 1e9
@@ -59,8 +70,9 @@ def test_hit_mask_and_depth_match_the_numpy_reference(tmp_path):
     assert combined[..., :3].std() > 0.02, "an image of one flat colour is not a render"
 
 
-@pytest.mark.parametrize("camera", ["ortho", "shift_and_portrait_fit", "pixel_aspect",
-                                    "percentage"])  # fmt: skip
+@pytest.mark.parametrize(
+    "camera", ["ortho", "shift_and_portrait_fit", "pixel_aspect", "percentage"]
+)
 def test_camera_settings_match_the_reference(tmp_path, camera):
     scene = new_scene(SIMPLE, size=(60, 40), **VIEW)
     cam = scene.camera.data
@@ -78,7 +90,9 @@ def test_camera_settings_match_the_reference(tmp_path, camera):
         scene.render.resolution_percentage = 50
     # why: Blender 5.0 cannot write a multilayer EXR with non-square pixels ("Conflicting
     # attributes ... pixelAspectRatio"), so that case compares the alpha mask only.
-    _compare_with_reference(scene, tmp_path, f"camera_{camera}", with_depth=camera != "pixel_aspect")
+    _compare_with_reference(
+        scene, tmp_path, f"camera_{camera}", with_depth=camera != "pixel_aspect"
+    )
 
 
 def test_tiles_do_not_change_the_image(tmp_path):

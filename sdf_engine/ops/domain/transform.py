@@ -15,8 +15,9 @@ MIN_SCALE = 1e-4  # why: a zero scale collapses the body and divides by zero
 
 def euler_xyz_matrix(rx: float, ry: float, rz: float) -> np.ndarray:
     """3x3 rotation for Blender's 'XYZ' Euler order: X first, then Y, then Z (R = Rz Ry Rx)."""
-    cx, sx, cy, sy, cz, sz = (math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry),
-                              math.cos(rz), math.sin(rz))  # fmt: skip
+    cx, sx = math.cos(rx), math.sin(rx)
+    cy, sy = math.cos(ry), math.sin(ry)
+    cz, sz = math.cos(rz), math.sin(rz)
     rot_x = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
     rot_y = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
     rot_z = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
@@ -50,8 +51,12 @@ def _pack(params):
         Param("scale", VEC3, (1.0, 1.0, 1.0), subtype='XYZ'),
     ],
     pack=_pack,
-    gpu_args=(GpuArg("r0", "vec4"), GpuArg("r1", "vec4"), GpuArg("r2", "vec4"),
-              GpuArg("s", "float")),  # fmt: skip
+    gpu_args=(
+        GpuArg("r0", "vec4"),
+        GpuArg("r1", "vec4"),
+        GpuArg("r2", "vec4"),
+        GpuArg("s", "float"),
+    ),
     lipschitz=1.0,  # the inverse map stretches by 1/min(s); the post factor min(s) undoes it
     glsl_name="opTransform",
     post_glsl_name="opTransformPost",

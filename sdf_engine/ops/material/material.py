@@ -15,8 +15,15 @@ from ...registry import COLOR, FLOAT, Kind, Param, op
         Param("base_color", COLOR, (0.8, 0.8, 0.8), min=0.0, subtype='COLOR'),
         Param("metallic", FLOAT, 0.0, min=0.0, max=1.0, subtype='FACTOR'),
         Param("roughness", FLOAT, 0.5, min=0.0, max=1.0, subtype='FACTOR'),
-        Param("reflectivity", FLOAT, 0.0, min=0.0, max=1.0, subtype='FACTOR',
-              description="Mirror reflection: the share of light that follows the reflected ray"),
+        Param(
+            "reflectivity",
+            FLOAT,
+            0.0,
+            min=0.0,
+            max=1.0,
+            subtype='FACTOR',
+            description="Mirror reflection: the share of light that follows the reflected ray",
+        ),
     ],
     glsl_name="opMaterial",
     glsl="""
@@ -25,5 +32,9 @@ SdfMaterial opMaterial(vec3 base_color, float metallic, float roughness, float r
 }""",
 )
 def op_material(base_color, metallic, roughness, reflectivity):
-    return {"base_color": tuple(base_color), "metallic": metallic, "roughness": roughness,
-            "reflectivity": reflectivity}  # fmt: skip
+    return {
+        "base_color": tuple(base_color),
+        "metallic": metallic,
+        "roughness": roughness,
+        "reflectivity": reflectivity,
+    }
