@@ -4,7 +4,7 @@ vec4s. The GLSL struct is generated from `FIELDS`, so the layout is written in o
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -60,7 +60,6 @@ class Frame:
     lights: tuple[Light, ...] = ()
     world_color: tuple[float, float, float] = (0.05, 0.05, 0.05)
     step_scale: float = 1.0
-    warnings: tuple[str, ...] = field(default=())
 
 
 def glsl_struct() -> str:

@@ -82,32 +82,38 @@ def lights_of(depsgraph, warnings: list[str]) -> tuple[Light, ...]:
     return tuple(lights)
 
 
+def world_output_source(world):
+    """(uses nodes, the node linked into the active World Output's Surface or None)."""
+    with catch_warnings():
+        simplefilter("ignore", DeprecationWarning)  # 5.0 deprecates use_nodes (always on)
+        uses_nodes = getattr(world, "use_nodes", True)
+    tree = world.node_tree if uses_nodes else None
+    if tree is None:
+        return False, None
+    for node in tree.nodes:
+        if node.type == 'OUTPUT_WORLD' and node.is_active_output:
+            surface = node.inputs["Surface"]
+            return True, (surface.links[0].from_node if surface.is_linked else None)
+    return True, None
+
+
 def world_color_of(scene, warnings: list[str]) -> tuple[float, float, float]:
     """The World's background radiance: its Background node's colour times strength where the
     world uses nodes and nothing is linked into them, else the world's viewport colour."""
     world = scene.world
     if world is None:
         return (0.0, 0.0, 0.0)
-    with catch_warnings():
-        simplefilter("ignore", DeprecationWarning)  # 5.0 deprecates use_nodes (always on)
-        uses_nodes = getattr(world, "use_nodes", True)
-    tree = world.node_tree if uses_nodes else None
-    if tree is not None:
-        for node in tree.nodes:
-            if node.type != 'OUTPUT_WORLD' or not node.is_active_output:
-                continue
-            surface = node.inputs["Surface"]
-            if not surface.is_linked:
-                return (0.0, 0.0, 0.0)
-            background = surface.links[0].from_node
-            if background.type == 'BACKGROUND':
-                color, strength = background.inputs["Color"], background.inputs["Strength"]
-                if not color.is_linked and not strength.is_linked:
-                    s = strength.default_value
-                    return tuple(c * s for c in color.default_value[:3])
-            warnings.append(
-                f"world \"{world.name}\": only a plain Background colour is "
-                "supported; using the world's viewport colour"
-            )
-            break
+    uses_nodes, source = world_output_source(world)
+    if not uses_nodes:
+        return tuple(world.color)
+    if source is None:
+        return (0.0, 0.0, 0.0)  # a world whose output has nothing linked emits nothing
+    if source.type == 'BACKGROUND':
+        color, strength = source.inputs["Color"], source.inputs["Strength"]
+        if not color.is_linked and not strength.is_linked:
+            return tuple(c * strength.default_value for c in color.default_value[:3])
+    warnings.append(
+        f"world \"{world.name}\": only a plain Background colour is supported; "
+        "using the world's viewport colour"
+    )
     return tuple(world.color)

@@ -14,6 +14,7 @@ class PassSpec:
     flag: str | None  # ViewLayer property that enables it; None: always on
     target: str  # which tracer output holds it
     components: tuple[int, ...]  # which components of that output
+    label: str = ""  # how the pass switch reads in the View Layer panel
 
     @property
     def channels(self) -> int:
@@ -22,10 +23,10 @@ class PassSpec:
 
 # fmt: off
 PASSES = (
-    PassSpec("Combined", "RGBA", 'COLOR', None, "color", (0, 1, 2, 3)),
-    PassSpec("Depth", "Z", 'VALUE', "use_pass_z", "aux", (0,)),
-    PassSpec("Normal", "XYZ", 'VECTOR', "use_pass_normal", "normal", (0, 1, 2)),
-    PassSpec("IndexMA", "X", 'VALUE', "use_pass_material_index", "aux", (2,)),
+    PassSpec("Combined", "RGBA", 'COLOR', None, "color", (0, 1, 2, 3), "Combined"),
+    PassSpec("Depth", "Z", 'VALUE', "use_pass_z", "aux", (0,), "Depth"),
+    PassSpec("Normal", "XYZ", 'VECTOR', "use_pass_normal", "normal", (0, 1, 2), "Normal"),
+    PassSpec("IndexMA", "X", 'VALUE', "use_pass_material_index", "aux", (2,), "Material Index"),
 )
 # fmt: on
 

@@ -4,6 +4,8 @@ Management, lights, camera, world) opened to this engine the way Cycles does it.
 import bpy
 
 from ...node_tree.tree import TREE_IDNAME
+from .extract import world_output_source
+from .passes import PASSES
 from .render_engine import ENGINE_ID
 
 
@@ -71,16 +73,80 @@ class SDF_PT_render_performance(SDFPanel, bpy.types.Panel):
         layout.prop(context.scene.sdf, "tile_size")
 
 
+class SDF_PT_view_layer_passes(SDFPanel, bpy.types.Panel):
+    bl_label = "Passes"
+    bl_context = "view_layer"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        for spec in PASSES:
+            if spec.flag is not None:
+                layout.prop(context.view_layer, spec.flag, text=spec.label)
+
+
+class SDF_PT_world(SDFPanel, bpy.types.Panel):
+    bl_label = "Background"
+    bl_context = "world"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and context.world is not None
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        world = context.world
+        _, source = world_output_source(world)
+        if source is not None and source.type == 'BACKGROUND':
+            layout.prop(source.inputs["Color"], "default_value", text="Color")
+            layout.prop(source.inputs["Strength"], "default_value", text="Strength")
+        else:
+            layout.prop(world, "color")
+
+
+class SDF_PT_light(SDFPanel, bpy.types.Panel):
+    bl_label = "Shape"
+    bl_context = "data"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and context.light is not None
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        light = context.light
+        if light.type == 'SUN':
+            layout.prop(light, "angle")
+        else:
+            layout.prop(light, "shadow_soft_size", text="Radius")
+        if light.type == 'SPOT':
+            layout.prop(light, "spot_size")
+            layout.prop(light, "spot_blend")
+
+
 CLASSES = (
     SDF_OT_scene_tree_new,
     SDF_PT_render_scene,
     SDF_PT_render_tracing,
     SDF_PT_render_light_paths,
     SDF_PT_render_performance,
+    SDF_PT_view_layer_passes,
+    SDF_PT_world,
+    SDF_PT_light,
 )
 
-# Stock panels that describe things this engine does not use.
-_EXCLUDED_PANELS = {"RENDER_PT_simplify", "RENDER_PT_motion_blur", "RENDER_PT_freestyle"}
+# Stock panels for features this engine does not have (Freestyle, light probes, stereo views).
+_EXCLUDED_PREFIXES = (
+    "VIEWLAYER_PT_freestyle",
+    "RENDER_PT_freestyle",
+    "DATA_PT_lightprobe",
+    "DATA_PT_context_lightprobe",
+    "RENDER_PT_stereoscopy",
+    "RENDER_PT_simplify",
+    "RENDER_PT_motion_blur",
+)
 
 
 def stock_panels():
@@ -88,7 +154,7 @@ def stock_panels():
     for panel in bpy.types.Panel.__subclasses__():
         engines = getattr(panel, "COMPAT_ENGINES", None)
         if engines is not None and 'BLENDER_RENDER' in engines:
-            if panel.__name__ not in _EXCLUDED_PANELS:
+            if not panel.__name__.startswith(_EXCLUDED_PREFIXES):
                 yield panel
 
 
