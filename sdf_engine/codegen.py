@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import ir
-from .registry import GpuArg, Kind, Op
+from .registry import FrameContext, GpuArg, Kind, Op
 
 SLOTS_ATTR = "P.v"  # the parameter block: a std140 uniform block of vec4s, named P
 
@@ -45,11 +45,11 @@ def slot_layout(root: ir.Node) -> Iterator[tuple[ir.Node, list[tuple[GpuArg, int
         yield n, args
 
 
-def pack_params(root: ir.Node) -> np.ndarray:
-    """(n_slots, 4) float32: the parameter block for this tree's values."""
+def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
+    """(n_slots, 4) float32: the parameter block for this tree's values in this frame."""
     rows: list[np.ndarray] = []
     for n, args in slot_layout(root):
-        packed = n.definition.packed(n.params)
+        packed = n.definition.packed(n.params, ctx)
         for arg, _ in args:
             row = np.zeros(4, dtype=np.float32)
             value = np.atleast_1d(np.asarray(packed[arg.name], dtype=np.float64))
@@ -104,9 +104,12 @@ class _Emitter:
             self.lines.append(f"float {d} = {self._call(op.glsl_name, p, node=n)};")
             return d, "-1"
         if op.kind is Kind.DOMAIN:
-            q = self.fresh("p")
-            self.lines.append(f"vec3 {q} = {self._call(op.glsl_name, p, node=n)};")
-            child, mat = self.emit(n.inputs[0], q)
+            if op.copies > 1:
+                child, mat = self._emit_copies(n, op, p)
+            else:
+                q = self.fresh("p")
+                self.lines.append(f"vec3 {q} = {self._call(op.glsl_name, p, node=n)};")
+                child, mat = self.emit(n.inputs[0], q)
             if op.post_glsl_name:
                 self.lines.append(f"float {d} = {self._call(op.post_glsl_name, child, node=n)};")
                 return d, mat
@@ -123,13 +126,36 @@ class _Emitter:
         # Kind.COMBINE
         children = [self.emit(c, p) for c in n.inputs]
         dists = [c[0] for c in children]
-        self.lines.append(f"float {d} = {self._call(op.glsl_name, *dists, node=n)};")
+        point = (p,) if op.point_arg else ()
+        self.lines.append(f"float {d} = {self._call(op.glsl_name, *dists, *point, node=n)};")
         if not self.with_material or len(children) == 1 or children[0][1] == children[1][1]:
             return d, children[0][1]
         m = self.fresh("m")
         pick = self._call(op.glsl_name + "Pick", *dists, node=n)
         self.lines.append(f"int {m} = {pick} ? {children[1][1]} : {children[0][1]};")
         return d, m
+
+
+    def _emit_copies(self, n: ir.Node, op: Op, p: str) -> tuple[str, str]:
+        """The union of `op.copies` evaluations of the child, in a loop over the copy index.
+        Values computed inside the loop body are scoped to it, so the memo is restored after."""
+        d, m, copy, q = self.fresh("d"), self.fresh("m"), self.fresh("copy"), self.fresh("p")
+        outer_lines, outer_memo = self.lines, dict(self.memo)
+        self.lines = [f"vec3 {q} = {self._call(op.glsl_name, p, copy, node=n)};"]
+        child, mat = self.emit(n.inputs[0], q)
+        body, self.lines, self.memo = self.lines, outer_lines, outer_memo
+        dynamic = self.with_material and not (mat.isdigit() or mat == "-1")
+        if dynamic:
+            body.append(f"if ({child} < {d}) {{ {d} = {child}; {m} = {mat}; }}")
+        else:
+            body.append(f"{d} = min({d}, {child});")
+        self.lines.append(f"float {d} = 1e30;")
+        if dynamic:
+            self.lines.append(f"int {m} = -1;")
+        self.lines.append(f"for (int {copy} = 0; {copy} < {op.copies}; {copy}++) {{")
+        self.lines.extend("    " + line for line in body)
+        self.lines.append("}")
+        return d, (m if dynamic else mat)
 
 
 def _function(root: ir.Node, with_material: bool) -> str:

@@ -31,6 +31,8 @@ class Node:
 
     def __post_init__(self) -> None:
         definition = registry.get(self.op)
+        if definition.kind is Kind.INPUT:
+            raise ValueError(f"{definition.label} is a value input, not a shape")
         if len(self.inputs) != len(definition.inputs):
             raise ValueError(
                 f"{definition.label} takes {len(definition.inputs)} shape inputs, "

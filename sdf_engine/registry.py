@@ -11,7 +11,7 @@ import importlib
 import math
 import pkgutil
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -24,6 +24,7 @@ class Kind(enum.Enum):
     COMBINE = "combine"  # float opX(float a[, float b], args...)
     DOMAIN = "domain"  # vec3 opX(vec3 p, args...) for the child, then optional distance post
     MATERIAL = "material"  # assigns a material to its subtree; the distance passes through
+    INPUT = "input"  # a value source (number, vector, object matrix, time) resolved on the CPU
 
 
 class ParamType(enum.Enum):
@@ -33,19 +34,22 @@ class ParamType(enum.Enum):
     BOOL = ("bool", "bool", 1)
     VEC3 = ("vec3", "vec3", 3)
     COLOR = ("color", "vec3", 3)  # linear RGB; alpha is not used by the tracer
+    MATRIX = ("matrix", "mat4", 16)  # row-major 4x4, e.g. an object's world matrix; CPU only
 
     def __init__(self, _name: str, glsl: str, width: int):
         self.glsl = glsl
         self.width = width
 
 
-FLOAT, INT, BOOL, VEC3, COLOR = (
+FLOAT, INT, BOOL, VEC3, COLOR, MATRIX = (
     ParamType.FLOAT,
     ParamType.INT,
     ParamType.BOOL,
     ParamType.VEC3,
     ParamType.COLOR,
+    ParamType.MATRIX,
 )
+IDENTITY = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -69,11 +73,13 @@ class Param:
         """A value of this param's type, clamped to its range (the tracer must stay bounded)."""
         if self.type is BOOL:
             return bool(value)
-        if self.type in (VEC3, COLOR):
-            values = tuple(value)
-            if len(values) < 3:
-                raise ValueError(f"{self.ui_label} needs 3 components, got {len(values)}")
-            return tuple(self._clamp(v) for v in values[:3])
+        if self.type.width > 1:
+            values = tuple(np.asarray(value, dtype=np.float64).ravel())
+            if len(values) < self.type.width:
+                raise ValueError(
+                    f"{self.ui_label} needs {self.type.width} components, got {len(values)}"
+                )
+            return tuple(self._clamp(v) for v in values[: self.type.width])
         if self.type is INT:
             return int(round(self._clamp(value)))
         return self._clamp(value)
@@ -97,6 +103,25 @@ Number = float | Callable[[Mapping[str, Any]], float]
 
 
 @dataclass(frozen=True)
+class FrameContext:
+    """What packing may read besides an op's own values: the viewer and the pixel footprint
+    (the LOD operator needs both). Changes every frame, never changes the shader source."""
+
+    view_origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    pixel_angle: float = 0.0  # radians covered by one pixel at the image centre; 0 = ortho
+    lod_scale: float = 1.0  # engine-wide LOD factor; 0 switches every LOD node off
+
+
+@dataclass(frozen=True)
+class SceneContext:
+    """What Input nodes read from the scene when a tree is converted."""
+
+    frame: float = 1.0  # current frame, subframe included
+    fps: float = 24.0
+    object_matrix: Callable[[Any], tuple[float, ...]] | None = None  # bpy object -> 16 floats
+
+
+@dataclass(frozen=True)
 class Op:
     id: str  # stable forever: stored in .blend files and IR JSON
     kind: Kind
@@ -109,15 +134,30 @@ class Op:
     inputs: tuple[str, ...] = ()  # names of the shape inputs (children)
     exact: bool = False  # distance is the Euclidean distance (not only a bound)
     lipschitz: Number = 1.0  # bound on |grad| of this op w.r.t. its input distance/point
-    # GPU packing: params -> the GLSL function's extra arguments. Default: the params as they are.
-    pack: Callable[[Mapping[str, Any]], Mapping[str, Any]] | None = None
+    # GPU packing: (params, FrameContext) -> the GLSL function's extra arguments. Default: the
+    # params as they are.
+    pack: Callable[[Mapping[str, Any], FrameContext], Mapping[str, Any]] | None = None
     gpu_args: tuple[GpuArg, ...] | None = None
     # DOMAIN only: a distance correction applied after the child (e.g. scale), GLSL + numpy.
     post_glsl_name: str | None = None
     post_fn: Callable[..., np.ndarray] | None = None
+    # DOMAIN only: how many copies of the child are evaluated and joined by union (repetition
+    # looks at the neighbouring cells too). With copies > 1 the point function takes the copy
+    # index: `vec3 opX(vec3 p, int copy, ...)`, numpy `fn(p, copy, ...)`.
+    copies: int = 1
+    # COMBINE only: the function also takes the point after the distances (LOD, displacement).
+    point_arg: bool = False
     # COMBINE only: which child's material the result takes: numpy twin of `<glsl_name>Pick`,
     # returns True where the second child wins. GLSL: `bool <glsl_name>Pick(float a, float b)`.
     pick_fn: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    # Where the declared Lipschitz factor holds: a radius around the origin (twist and bend grow
+    # steeper away from their axis), or None for everywhere.
+    bound_region: Callable[[Mapping[str, Any]], float] | None = None
+    # Parameter ranges under which the property tests check the bound, where the op needs them
+    # narrower than its UI range (repetition needs the child to fit in one cell).
+    test_ranges: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    # INPUT only: output sockets (name, type); `fn(params, SceneContext)` returns their values.
+    outputs: tuple[tuple[str, ParamType], ...] = ()
     icon: str = 'NONE'
     description: str = ""
     aliases: tuple[str, ...] = ()
@@ -128,10 +168,10 @@ class Op:
     def defaults(self) -> dict[str, Any]:
         return {p.name: p.default for p in self.params}
 
-    def packed(self, params: Mapping[str, Any]) -> dict[str, Any]:
-        return (
-            dict(self.pack(params)) if self.pack else {p.name: params[p.name] for p in self.params}
-        )
+    def packed(self, params: Mapping[str, Any], ctx: FrameContext | None = None) -> dict[str, Any]:
+        if self.pack:
+            return dict(self.pack(params, ctx or FrameContext()))
+        return {p.name: params[p.name] for p in self.params}
 
     def arguments(self) -> tuple[GpuArg, ...]:
         if self.gpu_args is not None:
@@ -154,6 +194,8 @@ def op(**kwargs: Any) -> Callable[[Callable[..., np.ndarray]], Callable[..., np.
 
     def wrap(fn: Callable[..., np.ndarray]) -> Callable[..., np.ndarray]:
         kwargs.setdefault("kind", Kind.PRIMITIVE)
+        kwargs.setdefault("glsl", "")
+        kwargs.setdefault("glsl_name", "")
         kwargs["params"] = tuple(kwargs.get("params", ()))
         kwargs["inputs"] = tuple(kwargs.get("inputs", ()))
         defn = Op(fn=fn, **kwargs)

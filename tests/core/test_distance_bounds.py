@@ -45,31 +45,40 @@ def test_exact_primitives_equal_the_distance_to_sampled_surface_points(op):
     assert np.all(nearest - d[outside] < 0.03)
 
 
-vec = st.tuples(*[st.floats(-2, 2, allow_nan=False)] * 3)
-
-
 def _random_params(op: registry.Op, draw):
     params = {}
     for p in op.params:
-        lo = max(p.min, -3.0) if p.min > -np.inf else -3.0
-        hi = min(p.max, 3.0) if p.max < np.inf else 3.0
+        lo = max(p.min, -3.0)
+        hi = min(p.max, 3.0)
+        lo, hi = op.test_ranges.get(p.name, (lo, hi))
         if p.type.width == 3:
             params[p.name] = draw(st.tuples(*[st.floats(lo, hi)] * 3))
         elif p.type is registry.INT:
-            params[p.name] = draw(st.integers(int(lo), int(hi)))
-        else:
+            params[p.name] = draw(st.integers(int(np.ceil(lo)), int(np.floor(hi))))
+        elif p.type is registry.BOOL:
+            params[p.name] = draw(st.booleans())
+        elif p.type.width == 1:
             params[p.name] = draw(st.floats(lo, hi))
     return params
 
 
-@pytest.mark.parametrize("op", registry.all_ops(), ids=lambda o: o.id)
+# Small children, so that repetition ops see them fit in one cell.
+CHILDREN = (node("sphere", radius=0.2), node("transform", node("box", half_size=(0.1, 0.2, 0.15)),
+                                               location=(0.05, 0.0, 0.0)))
+SHAPE_OPS = [o for o in registry.all_ops() if o.kind is not Kind.INPUT]
+
+
+@pytest.mark.parametrize("op", SHAPE_OPS, ids=lambda o: o.id)
 @settings(max_examples=40, deadline=None)
 @given(data=st.data())
 def test_every_op_is_lipschitz_with_its_declared_factor(op, data):
-    children = (node("sphere"), node("box", half_size=(0.3, 0.6, 0.2)))[: len(op.inputs)]
-    root = ir.Node(op.id, _random_params(op, data.draw), children)
-    x = np.array([data.draw(vec) for _ in range(16)])
-    y = x + np.array([data.draw(vec) for _ in range(16)]) * 0.1
+    root = ir.Node(op.id, _random_params(op, data.draw), CHILDREN[: len(op.inputs)])
+    radius = op.bound_region(root.params) if op.bound_region else 2.0
+    unit = st.floats(-1, 1, allow_nan=False)
+    x = np.array([data.draw(st.tuples(unit, unit, unit)) for _ in range(16)]) * radius / np.sqrt(3)
+    step = np.array([data.draw(st.tuples(unit, unit, unit)) for _ in range(16)]) * 0.1
+    y = x + step * min(radius, 1.0)
+    y *= np.minimum(1.0, radius / np.maximum(np.linalg.norm(y, axis=-1), 1e-12))[:, None]
     fx, fy = evaluate.distance(root, x), evaluate.distance(root, y)
     bound = ir.lipschitz(root) * np.linalg.norm(x - y, axis=-1)
     assert np.all(np.abs(fx - fy) <= bound + 1e-9)  # float64 round-off only

@@ -10,7 +10,7 @@ import pytest
 from spheretracer.sdf_engine import evaluate, ir, ops, registry
 from spheretracer.sdf_engine.registry import Kind
 
-OPS = registry.all_ops()
+OPS = [o for o in registry.all_ops() if o.kind is not Kind.INPUT]  # inputs have no GLSL
 IDENT = re.compile(r"^[a-z][a-z0-9_]*$")
 
 

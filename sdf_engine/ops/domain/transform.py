@@ -33,7 +33,7 @@ def inverse_rows(location, rotation, scale) -> tuple[np.ndarray, float]:
     return np.concatenate([inv, t[:, None]], axis=1), float(np.min(np.abs(s)))
 
 
-def _pack(params):
+def _pack(params, ctx):
     rows, s = inverse_rows(params["location"], params["rotation"], params["scale"])
     return {"r0": tuple(rows[0]), "r1": tuple(rows[1]), "r2": tuple(rows[2]), "s": s}
 

@@ -7,7 +7,7 @@ from ...registry import FLOAT, VEC3, GpuArg, Param, op
 from .._np import vec
 
 
-def _pack(params):
+def _pack(params, ctx):
     n = vec(params["normal"])
     norm = float(np.linalg.norm(n))
     n = n / norm if norm > 1e-12 else np.array([0.0, 0.0, 1.0])
