@@ -6,7 +6,7 @@ from __future__ import annotations
 import bpy
 
 from ..sdf_engine import ir
-from ..sdf_engine.registry import COLOR
+from ..sdf_engine.registry import COLOR, IDENTITY, MATRIX
 from .nodes import SDFNodeOutput, node_idname
 from .tree import TREE_IDNAME
 
@@ -29,6 +29,10 @@ def build_tree(name: str, root: ir.Node):
         op = n.definition
         for param in op.params:
             value = n.params[param.name]
+            if param.type is MATRIX:  # matrices come from Object Info nodes, not from sockets
+                if tuple(value) != IDENTITY:
+                    raise ValueError(f"{op.label}: link an Object Info node to set a matrix")
+                continue
             node.inputs[param.name].default_value = (*value, 1.0) if param.type is COLOR else value
         for name, child in zip(op.inputs, n.inputs, strict=False):
             tree.links.new(make(child, depth + 1).outputs["shape"], node.inputs[name])

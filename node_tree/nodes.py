@@ -1,9 +1,12 @@
-"""Node classes. One class per op, generated from its registry definition, plus the Output
-node. A node stores its op id in `sdf_op` (class level), never anything derived from names."""
+"""Node classes. One class per op, generated from its registry definition, plus the Output and
+Group nodes. A node stores its op id in `sdf_op` (class level), never anything derived from
+names. Shape ops take their values as sockets (linkable from Input nodes); Input nodes hold
+theirs as node properties and offer them as outputs."""
 
 import bpy
 
 from ..sdf_engine import registry
+from ..sdf_engine.registry import BOOL, COLOR, FLOAT, INT, MATRIX, OBJECT, VEC3, Kind
 from . import sockets
 from .tree import TREE_IDNAME
 
@@ -18,9 +21,31 @@ class SDFNodeBase:
         return tree.bl_idname == TREE_IDNAME
 
     def draw_buttons(self, context, layout):
+        op = registry.get(self.sdf_op) if self.sdf_op else None
+        if op is not None and op.kind is Kind.INPUT:
+            for param in op.params:
+                layout.prop(self, param.name)
+        elif op is not None and callable(op.lipschitz):
+            _draw_lipschitz(self, op, layout)
         message = ERRORS.get((self.id_data.name, self.name))
         if message:
             layout.label(text=message, icon='ERROR')
+
+
+def _draw_lipschitz(node, op, layout):
+    """Shows why a deformation renders slower: the tracer divides its steps by this factor."""
+    try:
+        values = {p.name: p.coerce(_socket_value(node.inputs[p.name])) for p in op.params}
+        factor = op.lipschitz_of(values)
+    except (ValueError, TypeError, KeyError):
+        return
+    if factor > 1.0 + 1e-6:
+        layout.label(text=f"Steps {factor:.2f}x shorter", icon='INFO')
+
+
+def _socket_value(socket):
+    value = getattr(socket, "default_value", None)
+    return tuple(value) if hasattr(value, "__len__") else value
 
 
 def _camel(op_id: str) -> str:
@@ -31,7 +56,7 @@ def node_idname(op_id: str) -> str:
     return f"SDFNode{_camel(op_id)}"
 
 
-def _init_from_op(self, context):
+def _init_shape_node(self, context):
     op = registry.get(self.sdf_op)
     for name in op.inputs:
         self.inputs.new(
@@ -41,25 +66,59 @@ def _init_from_op(self, context):
         socket = self.inputs.new(
             sockets.value_socket_idname(param), param.ui_label, identifier=param.name
         )
-        socket.default_value = sockets.default_for_socket(param)
+        if param.type is not MATRIX:
+            socket.default_value = sockets.default_for_socket(param)
         if param.description:
             socket.description = param.description
     self.outputs.new(sockets.SDFSocketShape.bl_idname, "Shape", identifier="shape")
 
 
+def _init_input_node(self, context):
+    op = registry.get(self.sdf_op)
+    for name, type_ in op.outputs:
+        self.outputs.new(
+            sockets.socket_idname(type_), name.replace("_", " ").title(), identifier=name
+        )
+
+
+def _property(param: registry.Param):
+    """A node property for an Input node's param (drawn on the node, not linkable)."""
+    common = {"name": param.ui_label, "description": param.description}
+    if param.type is OBJECT:
+        return bpy.props.PointerProperty(type=bpy.types.Object, **common)
+    limits = {}
+    if param.min > -1e30:
+        limits["min"] = param.min
+    if param.max < 1e30:
+        limits["max"] = param.max
+    if param.type is FLOAT:
+        return bpy.props.FloatProperty(
+            default=param.default, subtype=param.subtype, **limits, **common
+        )
+    if param.type is INT:
+        return bpy.props.IntProperty(default=param.default, **limits, **common)
+    if param.type is BOOL:
+        return bpy.props.BoolProperty(default=param.default, **common)
+    if param.type in (VEC3, COLOR):
+        return bpy.props.FloatVectorProperty(
+            default=param.default, size=3, subtype=param.subtype, **limits, **common
+        )
+    raise TypeError(f"{param.type} cannot be an Input node property")
+
+
 def _make_node_class(op: registry.Op) -> type:
-    return type(
-        node_idname(op.id),
-        (SDFNodeBase, bpy.types.Node),
-        {
-            "bl_idname": node_idname(op.id),
-            "bl_label": op.label,
-            "bl_icon": op.icon,
-            "bl_description": op.description or op.label,
-            "sdf_op": op.id,
-            "init": _init_from_op,
-        },
-    )
+    is_input = op.kind is Kind.INPUT
+    namespace = {
+        "bl_idname": node_idname(op.id),
+        "bl_label": op.label,
+        "bl_icon": op.icon,
+        "bl_description": op.description or op.label,
+        "sdf_op": op.id,
+        "init": _init_input_node if is_input else _init_shape_node,
+    }
+    if is_input:
+        namespace["__annotations__"] = {p.name: _property(p) for p in op.params}
+    return type(node_idname(op.id), (SDFNodeBase, bpy.types.Node), namespace)
 
 
 class SDFNodeOutput(SDFNodeBase, bpy.types.Node):
@@ -74,17 +133,69 @@ class SDFNodeOutput(SDFNodeBase, bpy.types.Node):
         self.inputs.new(sockets.SDFSocketShape.bl_idname, "Shape", identifier="shape")
 
 
+class SDFNodeGroup(SDFNodeBase, bpy.types.NodeCustomGroup):
+    """A node group: a Spheretracer tree used as one node, with the tree's interface as sockets"""
+
+    bl_idname = "SDFNodeGroup"
+    bl_label = "Group"
+    bl_icon = 'NODETREE'
+    sdf_op = None
+
+    def draw_buttons(self, context, layout):
+        layout.template_ID(self, "node_tree")
+        super().draw_buttons(context, layout)
+
+    def update(self):
+        self.sync_sockets()
+
+    def sync_sockets(self):
+        """Makes the node's sockets match its tree's interface (kept links survive)."""
+        items = [] if self.node_tree is None else list(_interface_sockets(self.node_tree))
+        for in_out, collection in (('INPUT', self.inputs), ('OUTPUT', self.outputs)):
+            wanted = [i for i in items if i.in_out == in_out]
+            ids = {i.identifier for i in wanted}
+            for socket in [s for s in collection if s.identifier not in ids]:
+                collection.remove(socket)
+            for item in wanted:
+                existing = next((s for s in collection if s.identifier == item.identifier), None)
+                if existing is not None and existing.bl_idname != item.socket_type:
+                    collection.remove(existing)
+                    existing = None
+                if existing is None:
+                    existing = collection.new(
+                        item.socket_type, item.name, identifier=item.identifier
+                    )
+                    if in_out == 'INPUT' and hasattr(item, "default_value"):
+                        existing.default_value = item.default_value
+                existing.name = item.name
+
+
+def _interface_sockets(tree):
+    for item in tree.interface.items_tree:
+        if item.item_type == 'SOCKET':
+            yield item
+
+
+def sync_groups_using(tree) -> None:
+    """After a group's interface changed: every group node that uses it follows."""
+    for other in bpy.data.node_groups:
+        if other.bl_idname == TREE_IDNAME:
+            for node in other.nodes:
+                if node.bl_idname == SDFNodeGroup.bl_idname and node.node_tree == tree:
+                    node.sync_sockets()
+
+
 OP_NODE_CLASSES: list[type] = []
 
 
 def register() -> None:
     OP_NODE_CLASSES[:] = [_make_node_class(op) for op in registry.all_ops()]
-    for cls in (SDFNodeOutput, *OP_NODE_CLASSES):
+    for cls in (SDFNodeOutput, SDFNodeGroup, *OP_NODE_CLASSES):
         bpy.utils.register_class(cls)
 
 
 def unregister() -> None:
-    for cls in reversed((SDFNodeOutput, *OP_NODE_CLASSES)):
+    for cls in reversed((SDFNodeOutput, SDFNodeGroup, *OP_NODE_CLASSES)):
         bpy.utils.unregister_class(cls)
     OP_NODE_CLASSES.clear()
     ERRORS.clear()

@@ -1,11 +1,13 @@
-"""Sockets: the Shape socket that carries a distance field, and the mapping from op params to
-Blender's built-in value sockets (which bring units and colour pickers with them)."""
+"""Sockets: Shape (a distance field) and Matrix (an object's transform), with the interface
+classes that let node groups expose them, and the mapping from op params to Blender's built-in
+value sockets (which bring units and colour pickers with them)."""
 
 import bpy
 
-from ..sdf_engine.registry import BOOL, COLOR, FLOAT, INT, VEC3, Param
+from ..sdf_engine.registry import BOOL, COLOR, FLOAT, INT, MATRIX, VEC3, Param, ParamType
 
 SHAPE_COLOR = (0.33, 0.78, 0.64, 1.0)
+MATRIX_COLOR = (0.78, 0.47, 0.67, 1.0)
 
 # fmt: off
 _VALUE_SOCKETS = {
@@ -17,12 +19,16 @@ _VALUE_SOCKETS = {
     (VEC3, 'XYZ'): "NodeSocketVectorXYZ",
 }
 _BY_TYPE = {FLOAT: "NodeSocketFloat", VEC3: "NodeSocketVector", COLOR: "NodeSocketColor",
-            INT: "NodeSocketInt", BOOL: "NodeSocketBool"}
+            INT: "NodeSocketInt", BOOL: "NodeSocketBool", MATRIX: "SDFSocketMatrix"}
 # fmt: on
 
 
+def socket_idname(type_: ParamType, subtype: str = 'NONE') -> str:
+    return _VALUE_SOCKETS.get((type_, subtype), _BY_TYPE[type_])
+
+
 def value_socket_idname(param: Param) -> str:
-    return _VALUE_SOCKETS.get((param.type, param.subtype), _BY_TYPE[param.type])
+    return socket_idname(param.type, param.subtype)
 
 
 def default_for_socket(param: Param):
@@ -31,26 +37,50 @@ def default_for_socket(param: Param):
     return param.default
 
 
-class SDFSocketShape(bpy.types.NodeSocket):
-    """A signed distance field"""
-
-    bl_idname = "SDFSocketShape"
-    bl_label = "Shape"
-
+def _socket_class(idname: str, label: str, color, doc: str) -> type:
     def draw(self, context, layout, node, text):
         layout.label(text=text)
 
-    def draw_color(self, context, node):
-        return SHAPE_COLOR
+    return type(
+        idname,
+        (bpy.types.NodeSocket,),
+        {
+            "__doc__": doc,
+            "bl_idname": idname,
+            "bl_label": label,
+            "draw": draw,
+            "draw_color": lambda self, context, node: color,
+            "draw_color_simple": classmethod(lambda cls: color),
+        },
+    )
 
-    @classmethod
-    def draw_color_simple(cls):
-        return SHAPE_COLOR
+
+def _interface_class(socket: type) -> type:
+    """What a node group's interface needs to offer a socket of this type."""
+    color = socket.draw_color_simple()
+    return type(
+        socket.bl_idname + "Interface",
+        (bpy.types.NodeTreeInterfaceSocket,),
+        {
+            "bl_socket_idname": socket.bl_idname,
+            "draw": lambda self, context, layout: None,
+            "draw_color": lambda self, context: color,
+        },
+    )
+
+
+SDFSocketShape = _socket_class("SDFSocketShape", "Shape", SHAPE_COLOR, "A signed distance field")
+SDFSocketMatrix = _socket_class("SDFSocketMatrix", "Matrix", MATRIX_COLOR, "An object's transform")
+CLASSES = (SDFSocketShape, SDFSocketMatrix) + tuple(
+    _interface_class(s) for s in (SDFSocketShape, SDFSocketMatrix)
+)
 
 
 def register() -> None:
-    bpy.utils.register_class(SDFSocketShape)
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
 
 
 def unregister() -> None:
-    bpy.utils.unregister_class(SDFSocketShape)
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

@@ -1,13 +1,29 @@
 """Node tree -> scene IR. Every problem becomes a `TreeError` naming the node that caused it,
-so the render report and the node itself can say what to fix."""
+so the render report and the node itself can say what to fix. Input nodes, node groups,
+reroutes and muted nodes are resolved here; the IR holds only shapes and plain values."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from ..sdf_engine import ir, registry
-from .nodes import ERRORS, SDFNodeOutput
+from ..sdf_engine.registry import BOOL, COLOR, FLOAT, INT, MATRIX, VEC3, Kind, SceneContext
+from .nodes import ERRORS, SDFNodeGroup, SDFNodeOutput
 from .tree import TREE_IDNAME
+
+SHAPE = "SDFSocketShape"
+GROUP_INPUT, GROUP_OUTPUT = "NodeGroupInput", "NodeGroupOutput"
+MAX_GROUP_DEPTH = 64  # why: a deeper nesting is a recursion the id check missed, not a scene
+
+# Blender socket idnames -> the value type they carry.
+_SOCKET_TYPES = {
+    "SDFSocketMatrix": MATRIX,
+    "NodeSocketColor": COLOR,
+    "NodeSocketBool": BOOL,
+    "NodeSocketInt": INT,
+}
 
 
 class TreeError(Exception):
@@ -25,21 +41,7 @@ class Conversion:
     warnings: list[str] = field(default_factory=list)
 
 
-def _linked_from(socket):
-    """The node feeding a socket, skipping reroutes and muted links; None if unlinked."""
-    while socket.is_linked:
-        link = socket.links[0]
-        if link.is_muted or not link.is_valid:
-            return None, None
-        node = link.from_node
-        if node.bl_idname == "NodeReroute":
-            socket = node.inputs[0]
-            continue
-        return node, link.from_socket
-    return None, None
-
-
-def convert(tree) -> Conversion:
+def convert(tree, scene: SceneContext | None = None) -> Conversion:
     """bpy SDFNodeTree -> Conversion(ir.Node root, warnings). Raises TreeError."""
     if tree is None:
         raise TreeError("no Spheretracer node tree is chosen (Render Properties > Scene Tree)")
@@ -54,67 +56,213 @@ def convert(tree) -> Conversion:
         raise TreeError(
             f"node tree \"{tree.name}\" has {len(outputs)} Scene Output nodes; keep one"
         )
-    conversion = Conversion(root=None)  # type: ignore[arg-type]
+    warnings: list[str] = []
     try:
-        conversion.root = _Converter(conversion.warnings).shape_input(outputs[0], "shape")
+        root = _Converter(warnings, scene or SceneContext()).shape_input(
+            _Frame(tree), outputs[0], "shape"
+        )
     except TreeError as error:
         if error.node_name is not None:
             ERRORS[(error.tree_name, error.node_name)] = error.message
         raise
-    return conversion
+    return Conversion(root, warnings)
+
+
+@dataclass(frozen=True)
+class _Frame:
+    """Where a node is evaluated: the top tree, or inside a group node (and its parents)."""
+
+    tree: object
+    group_node: object = None
+    parent: "_Frame | None" = None
+
+    @property
+    def depth(self) -> int:
+        return 0 if self.parent is None else self.parent.depth + 1
+
+    def trees(self):
+        frame = self
+        while frame is not None:
+            yield frame.tree
+            frame = frame.parent
+
+    @property
+    def key(self) -> tuple:
+        frame, path = self, []
+        while frame.parent is not None:
+            path.append(frame.group_node.name)
+            frame = frame.parent
+        return tuple(path)
+
+
+def _linked_from(socket):
+    """The node and socket feeding a socket, skipping reroutes; (None, None) if unlinked."""
+    while socket.is_linked:
+        link = socket.links[0]
+        if link.is_muted or not link.is_valid:
+            return None, None
+        node = link.from_node
+        if node.bl_idname == "NodeReroute":
+            socket = node.inputs[0]
+            continue
+        return node, link.from_socket
+    return None, None
+
+
+def _value_type(socket) -> registry.ParamType:
+    if socket.bl_idname in _SOCKET_TYPES:
+        return _SOCKET_TYPES[socket.bl_idname]
+    return VEC3 if socket.bl_idname.startswith("NodeSocketVector") else FLOAT
+
+
+def _convert_value(value, source: registry.ParamType, target: registry.ParamType, node, name):
+    """Blender's implicit conversions between value sockets: a number fills a vector, a vector
+    averages into a number; matrices only go into matrices."""
+    if (source is MATRIX) != (target is MATRIX):
+        raise TreeError(f"input \"{name}\" cannot take a {source.name.lower()} link", node)
+    if source.width == target.width or target in (INT, BOOL) and source.width == 1:
+        return value
+    if source.width == 1:
+        return (float(value),) * target.width
+    if target.width == 1:
+        return float(np.mean(np.asarray(value, dtype=np.float64)[:3]))
+    return tuple(value)[: target.width]
 
 
 class _Converter:
-    def __init__(self, warnings: list[str]):
+    def __init__(self, warnings: list[str], scene: SceneContext):
         self.warnings = warnings
-        self.done: dict[str, ir.Node] = {}  # node name -> IR node: shared subtrees stay shared
-        self.visiting: set[str] = set()
+        self.scene = scene
+        self.done: dict[tuple, ir.Node] = {}  # (frame, node name) -> IR: shared stays shared
+        self.visiting: set[tuple] = set()
+        self.input_values: dict[tuple, dict] = {}
 
-    def shape_input(self, node, identifier: str) -> ir.Node:
+    # Shapes ----------------------------------------------------------------------------------
+    def shape_input(self, frame: _Frame, node, identifier: str) -> ir.Node:
         socket = node.inputs[identifier]
         source, from_socket = _linked_from(socket)
         if source is None:
             raise TreeError(f"input \"{socket.name}\" is not connected", node)
-        if from_socket.bl_idname != "SDFSocketShape":
+        if from_socket.bl_idname != SHAPE:
             raise TreeError(f"input \"{socket.name}\" needs a Shape, not a value", node)
-        return self.node(source)
+        if source.bl_idname == GROUP_INPUT:
+            if frame.group_node is None:
+                raise TreeError("a Group Input outside a group has nothing to pass", source)
+            return self.shape_input(frame.parent, frame.group_node, from_socket.identifier)
+        if source.bl_idname == SDFNodeGroup.bl_idname:
+            inner, output = self._enter_group(frame, source)
+            return self.shape_input(inner, output, from_socket.identifier)
+        return self.node(frame, source)
 
-    def node(self, node) -> ir.Node:
-        if node.name in self.done:
-            return self.done[node.name]
-        if node.name in self.visiting:
+    def _enter_group(self, frame: _Frame, group):
+        tree = group.node_tree
+        if tree is None:
+            raise TreeError("has no node tree", group)
+        if tree.bl_idname != TREE_IDNAME:
+            raise TreeError(f"\"{tree.name}\" is not a Spheretracer node tree", group)
+        if tree in frame.trees() or frame.depth >= MAX_GROUP_DEPTH:
+            raise TreeError(f"uses \"{tree.name}\" inside itself (group recursion)", group)
+        outputs = [n for n in tree.nodes if n.bl_idname == GROUP_OUTPUT and n.is_active_output]
+        outputs = outputs or [n for n in tree.nodes if n.bl_idname == GROUP_OUTPUT]
+        if not outputs:
+            raise TreeError(f"group \"{tree.name}\" has no Group Output node", group)
+        return _Frame(tree, group, frame), outputs[0]
+
+    def node(self, frame: _Frame, node) -> ir.Node:
+        key = (frame.key, node.name)
+        if key in self.done:
+            return self.done[key]
+        if key in self.visiting:
             raise TreeError("is part of a loop of links", node)
         op_id = getattr(node, "sdf_op", None)
         if op_id is None or not registry.exists(op_id):
             raise TreeError(f"is not a Spheretracer shape node ({node.bl_idname})", node)
         op = registry.get(op_id)
+        if op.kind is Kind.INPUT:
+            raise TreeError("gives values, not a Shape", node)
         if node.mute:
             if not op.inputs:
                 raise TreeError("is muted and has no shape input to pass through", node)
-            return self.shape_input(node, op.inputs[0])
-        self.visiting.add(node.name)
-        inputs = tuple(self.shape_input(node, name) for name in op.inputs)
-        params = {p.name: self.value(node, p) for p in op.params}
-        self.visiting.discard(node.name)
+            return self.shape_input(frame, node, op.inputs[0])
+        self.visiting.add(key)
+        inputs = tuple(self.shape_input(frame, node, name) for name in op.inputs)
+        params = {p.name: self.param(frame, node, p) for p in op.params}
+        self.visiting.discard(key)
         try:
             result = ir.Node(op.id, params, inputs)
         except ValueError as error:
             raise TreeError(str(error), node) from None
-        self.done[node.name] = result
+        self.done[key] = result
         return result
 
-    def value(self, node, param: registry.Param):
+    # Values ----------------------------------------------------------------------------------
+    def param(self, frame: _Frame, node, param: registry.Param):
         socket = node.inputs[param.name]
-        if socket.is_linked:
-            raise TreeError(
-                f"input \"{socket.name}\" is linked; value links are not supported yet", node
-            )
-        raw = socket.default_value
-        raw = tuple(raw) if hasattr(raw, "__len__") else raw
+        raw, source_type = self.socket_value(frame, node, socket, param.type)
+        raw = _convert_value(raw, source_type, param.type, node, socket.name)
         try:
             value = param.coerce(raw)
         except (TypeError, ValueError) as error:
             raise TreeError(str(error), node) from None
-        if value != (raw[:3] if isinstance(raw, tuple) else raw) and param.type is not registry.INT:
+        if param.type in (FLOAT, VEC3, COLOR) and value != (
+            raw[:3] if isinstance(raw, tuple) else raw
+        ):
             self.warnings.append(f"node \"{node.name}\": {param.ui_label} was clamped to its range")
         return value
+
+    def socket_value(self, frame: _Frame, node, socket, wanted: registry.ParamType):
+        """-> (value, its type) of an input socket: its own value, or what is linked into it."""
+        source, from_socket = _linked_from(socket)
+        if source is None:
+            if wanted is MATRIX or not hasattr(socket, "default_value"):
+                return registry.IDENTITY, MATRIX
+            raw = socket.default_value
+            return (tuple(raw) if hasattr(raw, "__len__") else raw), _value_type(socket)
+        if from_socket.bl_idname == SHAPE:
+            raise TreeError(f"input \"{socket.name}\" needs a value, not a Shape", node)
+        if source.bl_idname == GROUP_INPUT:
+            if frame.group_node is None:
+                raise TreeError("a Group Input outside a group has nothing to pass", source)
+            outer = frame.group_node
+            outer_socket = next(
+                (s for s in outer.inputs if s.identifier == from_socket.identifier), None
+            )
+            if outer_socket is None:  # the node's sockets lag the interface: use its default
+                item = _interface_item(frame.tree, from_socket.identifier)
+                return (
+                    tuple(item.default_value)
+                    if hasattr(item.default_value, "__len__")
+                    else item.default_value
+                ), _value_type(from_socket)
+            return self.socket_value(frame.parent, outer, outer_socket, wanted)
+        if source.bl_idname == SDFNodeGroup.bl_idname:
+            inner, output = self._enter_group(frame, source)
+            return self.socket_value(inner, output, output.inputs[from_socket.identifier], wanted)
+        op_id = getattr(source, "sdf_op", None)
+        if op_id is None or registry.get(op_id).kind is not Kind.INPUT:
+            raise TreeError(
+                f"input \"{socket.name}\" is linked from \"{source.name}\", which "
+                "gives no value",
+                node,
+            )
+        values = self.input_node(frame, source)
+        types = dict(registry.get(op_id).outputs)
+        return values[from_socket.identifier], types[from_socket.identifier]
+
+    def input_node(self, frame: _Frame, node) -> dict:
+        key = (frame.key, node.name)
+        if key not in self.input_values:
+            op = registry.get(node.sdf_op)
+            params = {p.name: getattr(node, p.name) for p in op.params}
+            try:
+                self.input_values[key] = op.fn(params, self.scene)
+            except (TypeError, ValueError) as error:
+                raise TreeError(str(error), node) from None
+        return self.input_values[key]
+
+
+def _interface_item(tree, identifier: str):
+    for item in tree.interface.items_tree:
+        if item.item_type == 'SOCKET' and item.identifier == identifier:
+            return item
+    raise KeyError(identifier)

@@ -19,6 +19,11 @@ class SDFNodeTree(bpy.types.NodeTree):
         options={'HIDDEN'},
     )
 
+    def update(self):
+        from .nodes import sync_groups_using
+
+        sync_groups_using(self)
+
 
 def register() -> None:
     bpy.utils.register_class(SDFNodeTree)

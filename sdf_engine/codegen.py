@@ -135,7 +135,6 @@ class _Emitter:
         self.lines.append(f"int {m} = {pick} ? {children[1][1]} : {children[0][1]};")
         return d, m
 
-
     def _emit_copies(self, n: ir.Node, op: Op, p: str) -> tuple[str, str]:
         """The union of `op.copies` evaluations of the child, in a loop over the copy index.
         Values computed inside the loop body are scoped to it, so the memo is restored after."""

@@ -56,7 +56,7 @@ def _evaluate(root: ir.Node, points: np.ndarray, with_material: bool, ctx: Frame
             if len(kids) == 1:
                 out = (d, kids[0][1])
             else:
-                out = (d, np.where(op.pick_fn(*dists), kids[1][1], kids[0][1]))
+                out = (d, np.where(op.pick_fn(*dists, *args), kids[1][1], kids[0][1]))
         memo[key] = out
         return out
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import Camera, Film, camera_rows, view_plane
+from .registry import FrameContext
 
 MAX_LIGHTS = (
     32  # why: the light loop has a fixed bound; more lights are reported, not dropped silently
@@ -24,6 +25,7 @@ FIELDS = (                 # name, vec4 count
     ("march", 1),          # max_steps, max_distance, epsilon, step scale (1 / Lipschitz bound)
     ("shading", 1),        # bounces, shadows (0/1), film transparent (0/1), light count
     ("world", 1),          # background radiance rgb, ambient occlusion strength
+    ("probe", 2),          # field probe: (min xyz, on), (max xyz, slices); see probe.glsl
     ("light", MAX_LIGHTS * 4),
 )
 # fmt: on
@@ -50,6 +52,11 @@ class Settings:
     shadows: bool = True
     ao_strength: float = 1.0
     film_transparent: bool = False
+    lod_scale: float = 1.0  # engine-wide factor on every LOD node's p; 0 turns LOD off
+    # Debug output "field slices": the distance and material on a grid instead of a picture.
+    probe_slices: int = 0  # 0 = off; else the image holds this many Z slices stacked in Y
+    probe_min: tuple[float, float, float] = (-1.0, -1.0, -1.0)
+    probe_max: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -99,7 +106,33 @@ def pack(frame: Frame) -> np.ndarray:
         "march": (s.max_steps, s.max_distance, s.epsilon, frame.step_scale),
         "shading": (s.bounces, float(s.shadows), float(s.film_transparent), len(lights)),
         "world": (*frame.world_color, s.ao_strength),
+        "probe": ((*s.probe_min, float(s.probe_slices > 0)), (*s.probe_max, s.probe_slices)),
         "light": light_rows,
     }
     rows = [np.asarray(parts[name], dtype=np.float64).reshape(count, 4) for name, count in FIELDS]
     return np.concatenate(rows).astype(np.float32)
+
+
+def frame_context(camera: Camera, film: Film, settings: Settings) -> FrameContext:
+    """The viewer and pixel footprint that packing needs (the LOD operator's o and p)."""
+    xmin, xmax, _, _ = view_plane(camera, film)
+    pixel_angle = 0.0 if camera.type == 'ORTHO' else (xmax - xmin) / film.width
+    origin = tuple(float(v) for v in camera_rows(camera)[:, 3])
+    return FrameContext(view_origin=origin, pixel_angle=pixel_angle, lod_scale=settings.lod_scale)
+
+
+def probe_points(film: Film, settings: Settings) -> np.ndarray:
+    """(H, W, 3) the grid points the field probe evaluates per pixel (rows bottom-up): W along
+    X, and Y within each of `probe_slices` bands stacked upwards, one band per Z slice."""
+    slices = settings.probe_slices
+    ny = film.height // slices
+    lo, hi = np.asarray(settings.probe_min), np.asarray(settings.probe_max)
+    i = (np.arange(film.width) + 0.5) / film.width
+    j = np.arange(film.height)
+    band, row = np.minimum(j // ny, slices - 1), j % ny
+    x = lo[0] + i * (hi[0] - lo[0])
+    y = lo[1] + (row + 0.5) / ny * (hi[1] - lo[1])
+    z = lo[2] + (band + 0.5) / slices * (hi[2] - lo[2])
+    xx, yy = np.meshgrid(x, y)
+    zz = np.broadcast_to(z[:, None], xx.shape)
+    return np.stack([xx, yy, zz], axis=-1)

@@ -10,7 +10,7 @@ import numpy as np
 
 from . import evaluate, ir
 from .camera import Camera, Film, rays
-from .frame import Settings
+from .frame import Settings, frame_context
 
 
 @dataclass(frozen=True)
@@ -26,6 +26,7 @@ MISS_DEPTH = 1e10  # why: what Cycles writes into the Depth pass for the backgro
 
 def trace(root: ir.Node, camera: Camera, film: Film, settings: Settings | None = None) -> Trace:
     settings = settings or Settings()
+    ctx = frame_context(camera, film, settings)
     f32 = np.float32
     origins, dirs, t_start, depth_per_t = rays(camera, film)
     ro, rd = origins.reshape(-1, 3).astype(f32), dirs.reshape(-1, 3).astype(f32)
@@ -43,7 +44,7 @@ def trace(root: ir.Node, camera: Camera, film: Film, settings: Settings | None =
         if idx.size == 0:
             break
         p = ro[idx] + rd[idx] * t[idx, None]
-        d = evaluate.distance(root, p).astype(f32) * scale
+        d = evaluate.distance(root, p, ctx).astype(f32) * scale
         steps[idx] += 1
         now_hit = d < eps * t[idx]
         hit[idx[now_hit]] = True
@@ -56,7 +57,7 @@ def trace(root: ir.Node, camera: Camera, film: Film, settings: Settings | None =
     material = np.zeros(n, np.int32)
     if hit.any():
         p_hit = ro[hit] + rd[hit] * t[hit, None]
-        material[hit] = evaluate.material_id(root, p_hit)
+        material[hit] = evaluate.material_id(root, p_hit, ctx)
     shape = (film.height, film.width)
     return Trace(
         hit.reshape(shape),

@@ -35,19 +35,21 @@ class ParamType(enum.Enum):
     VEC3 = ("vec3", "vec3", 3)
     COLOR = ("color", "vec3", 3)  # linear RGB; alpha is not used by the tracer
     MATRIX = ("matrix", "mat4", 16)  # row-major 4x4, e.g. an object's world matrix; CPU only
+    OBJECT = ("object", "", 0)  # a Blender object chosen on an Input node; never in the IR
 
     def __init__(self, _name: str, glsl: str, width: int):
         self.glsl = glsl
         self.width = width
 
 
-FLOAT, INT, BOOL, VEC3, COLOR, MATRIX = (
+FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT = (
     ParamType.FLOAT,
     ParamType.INT,
     ParamType.BOOL,
     ParamType.VEC3,
     ParamType.COLOR,
     ParamType.MATRIX,
+    ParamType.OBJECT,
 )
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
@@ -73,6 +75,8 @@ class Param:
         """A value of this param's type, clamped to its range (the tracer must stay bounded)."""
         if self.type is BOOL:
             return bool(value)
+        if self.type is OBJECT:
+            return value
         if self.type.width > 1:
             values = tuple(np.asarray(value, dtype=np.float64).ravel())
             if len(values) < self.type.width:
@@ -134,6 +138,9 @@ class Op:
     inputs: tuple[str, ...] = ()  # names of the shape inputs (children)
     exact: bool = False  # distance is the Euclidean distance (not only a bound)
     lipschitz: Number = 1.0  # bound on |grad| of this op w.r.t. its input distance/point
+    # Escape-time fractal estimates jump where the escape count changes: the largest such jump
+    # (scene units, at the default size), so |f(x) - f(y)| <= L |x - y| + tolerance.
+    lipschitz_tolerance: float = 0.0
     # GPU packing: (params, FrameContext) -> the GLSL function's extra arguments. Default: the
     # params as they are.
     pack: Callable[[Mapping[str, Any], FrameContext], Mapping[str, Any]] | None = None
@@ -149,7 +156,7 @@ class Op:
     point_arg: bool = False
     # COMBINE only: which child's material the result takes: numpy twin of `<glsl_name>Pick`,
     # returns True where the second child wins. GLSL: `bool <glsl_name>Pick(float a, float b)`.
-    pick_fn: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    pick_fn: Callable[..., np.ndarray] | None = None  # (a, b, *args), the same args as GLSL
     # Where the declared Lipschitz factor holds: a radius around the origin (twist and bend grow
     # steeper away from their axis), or None for everywhere.
     bound_region: Callable[[Mapping[str, Any]], float] | None = None

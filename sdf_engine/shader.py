@@ -12,7 +12,7 @@ from . import frame
 from .codegen import Program
 
 GLSL_DIR = Path(__file__).parent / "glsl"
-STAGES = ("camera", "march", "light", "main")  # order matters: each uses the ones before
+STAGES = ("camera", "march", "light", "probe", "main")  # order matters: each uses the ones before
 
 
 @cache

@@ -98,3 +98,40 @@ def save_failure(name: str, images: dict[str, np.ndarray], ir_dict=None) -> Path
     if ir_dict is not None:
         (folder / "scene_ir.json").write_text(json.dumps(ir_dict, indent=1))
     return folder
+
+
+def probe_field(root, tmp_path: Path, *, width=48, band=24, slices=4, extent=1.5):
+    """Renders the 'field slices' debug output of `root` and evaluates the same grid in numpy.
+    -> (gpu distance (H, W), gpu material (H, W), numpy distance, numpy material)."""
+    import bpy
+    from spheretracer.sdf_engine import evaluate
+    from spheretracer.sdf_engine.blender import extract
+    from spheretracer.sdf_engine.blender.properties import settings_of
+    from spheretracer.sdf_engine.frame import frame_context, probe_points
+
+    scene = new_scene(root, size=(width, band * slices))
+    settings = scene.sdf
+    settings.debug_mode = 'FIELD'
+    settings.probe_slices = slices
+    settings.probe_min = (-extent,) * 3
+    settings.probe_max = (extent,) * 3
+    combined = render_passes(scene, tmp_path / "probe.exr")["Combined"]
+    film = extract.film_of(scene)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    ctx = frame_context(extract.camera_of(depsgraph), film, settings_of(scene))
+    points = probe_points(film, settings_of(scene)).reshape(-1, 3)
+    expected_d = evaluate.distance(root, points, ctx).reshape(film.height, film.width)
+    expected_m = evaluate.material_id(root, points, ctx).reshape(film.height, film.width)
+    return combined[..., 0], combined[..., 1], expected_d, expected_m
+
+
+def param_range(op, param) -> tuple[float, float]:
+    """The range property tests draw a parameter from: the op's test range where it has one,
+    else its declared range capped to sizes (3) or counts (12) that fit the test scenes."""
+    from spheretracer.sdf_engine import registry
+
+    if param.name in op.test_ranges:
+        return op.test_ranges[param.name]
+    cap = 12.0 if param.type is registry.INT else 3.0
+    lo = max(param.min, -cap)
+    return lo, min(param.max, lo + 2 * cap)

@@ -8,10 +8,23 @@ from warnings import catch_warnings, simplefilter
 
 from ..camera import Camera, Film
 from ..frame import MAX_LIGHTS, Light
+from ..registry import SceneContext
 
 
 class SceneError(Exception):
     pass
+
+
+def scene_context_of(depsgraph) -> SceneContext:
+    """Time and evaluated object matrices for Input nodes (animation and drivers applied)."""
+    scene = depsgraph.scene
+    fps = scene.render.fps / scene.render.fps_base
+
+    def object_matrix(obj) -> tuple[float, ...]:
+        evaluated = obj.evaluated_get(depsgraph)
+        return tuple(v for row in evaluated.matrix_world for v in row)
+
+    return SceneContext(scene.frame_current + scene.frame_subframe, fps, object_matrix)
 
 
 def film_of(scene) -> Film:

@@ -9,7 +9,7 @@ import numpy as np
 
 from ...node_tree.to_ir import TreeError, convert
 from .. import codegen, ir
-from ..frame import Frame, pack
+from ..frame import Frame, frame_context, pack
 from . import extract, gpu_runtime
 from .passes import list_passes
 from .properties import settings_of
@@ -32,7 +32,7 @@ class FinalRender:
         try:
             film = extract.film_of(scene)
             camera = extract.camera_of(depsgraph)
-            conversion = convert(scene.sdf.node_tree)
+            conversion = convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph))
             lights = extract.lights_of(depsgraph, warnings)
             world = extract.world_color_of(scene, warnings)
         except (TreeError, extract.SceneError) as error:
@@ -42,9 +42,8 @@ class FinalRender:
         for warning in warnings:
             self.engine.report({'WARNING'}, f"Spheretracer: {warning}")
         root = conversion.root
-        frame = Frame(
-            camera, film, settings_of(scene), lights, world, step_scale=1.0 / ir.lipschitz(root)
-        )
+        settings = settings_of(scene)
+        frame = Frame(camera, film, settings, lights, world, step_scale=1.0 / ir.lipschitz(root))
         program = codegen.generate(root)
         self.engine.update_stats("", "Compiling shader")
         try:
@@ -52,7 +51,8 @@ class FinalRender:
         except gpu_runtime.ShaderError as error:
             self.fail(f"internal error, please report it: {error}")
             return
-        self._trace(compiled, frame, codegen.pack_params(root), depsgraph.view_layer, scene)
+        params = codegen.pack_params(root, frame_context(camera, film, settings))
+        self._trace(compiled, frame, params, depsgraph.view_layer, scene)
 
     def _trace(self, compiled, frame: Frame, params: np.ndarray, view_layer, scene) -> None:
         film = frame.film

@@ -64,6 +64,35 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         max=10.0,
         soft_max=2.0,
     )
+    lod_scale: bpy.props.FloatProperty(
+        name="LOD Scale",
+        description="Scales how much detail every LOD node removes with distance; 0 turns "
+        "level of detail off",
+        default=_DEFAULTS.lod_scale,
+        min=0.0,
+        soft_max=4.0,
+    )
+    debug_mode: bpy.props.EnumProperty(
+        name="Debug Output",
+        description="Render a diagnostic image instead of the picture",
+        items=[
+            ('NONE', "Off", "Render the picture"),
+            (
+                'FIELD',
+                "Field Slices",
+                "The distance (red) and material index (green) on a grid "
+                "of points: X across, Y up within each band, one band per Z slice",
+            ),
+        ],
+        default='NONE',
+    )
+    probe_min: bpy.props.FloatVectorProperty(
+        name="Probe Min", default=(-1.0, -1.0, -1.0), subtype='TRANSLATION', size=3
+    )
+    probe_max: bpy.props.FloatVectorProperty(
+        name="Probe Max", default=(1.0, 1.0, 1.0), subtype='TRANSLATION', size=3
+    )
+    probe_slices: bpy.props.IntProperty(name="Slices", default=4, min=1, max=1024)
     tile_size: bpy.props.IntProperty(
         name="Tile Size",
         description="Final renders are traced in square tiles of this size, so a large frame "
@@ -85,6 +114,10 @@ def settings_of(scene) -> Settings:
         shadows=s.shadows,
         ao_strength=s.ao_strength,
         film_transparent=scene.render.film_transparent,
+        lod_scale=s.lod_scale,
+        probe_slices=s.probe_slices if s.debug_mode == 'FIELD' else 0,
+        probe_min=tuple(s.probe_min),
+        probe_max=tuple(s.probe_max),
     )
 
 

@@ -48,7 +48,7 @@ class SDF_PT_render_tracing(SDFPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         settings = context.scene.sdf
-        for name in ("max_steps", "max_distance", "epsilon"):
+        for name in ("max_steps", "max_distance", "epsilon", "lod_scale"):
             layout.prop(settings, name)
 
 
@@ -71,6 +71,21 @@ class SDF_PT_render_performance(SDFPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(context.scene.sdf, "tile_size")
+
+
+class SDF_PT_render_debug(SDFPanel, bpy.types.Panel):
+    bl_label = "Debug"
+    bl_parent_id = "SDF_PT_render_performance"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        settings = context.scene.sdf
+        layout.prop(settings, "debug_mode")
+        if settings.debug_mode == 'FIELD':
+            for name in ("probe_min", "probe_max", "probe_slices"):
+                layout.prop(settings, name)
 
 
 class SDF_PT_view_layer_passes(SDFPanel, bpy.types.Panel):
@@ -132,6 +147,7 @@ CLASSES = (
     SDF_PT_render_tracing,
     SDF_PT_render_light_paths,
     SDF_PT_render_performance,
+    SDF_PT_render_debug,
     SDF_PT_view_layer_passes,
     SDF_PT_world,
     SDF_PT_light,

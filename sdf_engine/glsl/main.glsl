@@ -2,6 +2,12 @@
 // alpha), the first hit's normal, and (depth, steps, material index, hit) for the passes.
 void main() {
     vec2 pixel = gl_FragCoord.xy + tile_offset;
+    if (F.probe[0].w > 0.5) {
+        out_color = sdf_probe(pixel);
+        out_normal = vec4(0.0);
+        out_aux = vec4(0.0);
+        return;
+    }
     vec3 ro, rd;
     float t_start, t_end, depth_per_t;
     sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);

@@ -4,6 +4,7 @@ import bpy
 from spheretracer.node_tree.nodes import node_idname
 from spheretracer.sdf_engine import registry
 from spheretracer.sdf_engine.blender.render_engine import ENGINE_ID
+from spheretracer.sdf_engine.registry import Kind
 
 
 def _engines():
@@ -60,6 +61,10 @@ def test_the_node_editor_offers_the_tree_type_and_a_node_per_op():
     tree = bpy.data.node_groups.new("T", "SDFNodeTree")
     for op in registry.all_ops():
         node = tree.nodes.new(node_idname(op.id))
+        if op.kind is Kind.INPUT:  # values on the node, offered as outputs
+            assert [s.identifier for s in node.outputs] == [name for name, _ in op.outputs]
+            assert all(hasattr(node, p.name) for p in op.params)
+            continue
         assert [s.identifier for s in node.inputs] == list(op.inputs) + [p.name for p in op.params]
         assert node.outputs[0].identifier == "shape"
     assert tree.nodes.new("SDFNodeOutput").inputs[0].bl_idname == "SDFSocketShape"

@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from spheretracer.sdf_engine import evaluate, ir, registry
 from spheretracer.sdf_engine.ir import node
 from spheretracer.sdf_engine.registry import Kind
+from support import param_range
 
 EXACT_PRIMITIVES = [o for o in registry.all_ops() if o.kind is Kind.PRIMITIVE and o.exact]
 
@@ -48,23 +49,23 @@ def test_exact_primitives_equal_the_distance_to_sampled_surface_points(op):
 def _random_params(op: registry.Op, draw):
     params = {}
     for p in op.params:
-        lo = max(p.min, -3.0)
-        hi = min(p.max, 3.0)
-        lo, hi = op.test_ranges.get(p.name, (lo, hi))
+        lo, hi = param_range(op, p)
         if p.type.width == 3:
             params[p.name] = draw(st.tuples(*[st.floats(lo, hi)] * 3))
         elif p.type is registry.INT:
             params[p.name] = draw(st.integers(int(np.ceil(lo)), int(np.floor(hi))))
         elif p.type is registry.BOOL:
             params[p.name] = draw(st.booleans())
-        elif p.type.width == 1:
+        elif p.type is registry.FLOAT:
             params[p.name] = draw(st.floats(lo, hi))
     return params
 
 
 # Small children, so that repetition ops see them fit in one cell.
-CHILDREN = (node("sphere", radius=0.2), node("transform", node("box", half_size=(0.1, 0.2, 0.15)),
-                                               location=(0.05, 0.0, 0.0)))
+CHILDREN = (
+    node("sphere", radius=0.2),
+    node("transform", node("box", half_size=(0.1, 0.2, 0.15)), location=(0.05, 0.0, 0.0)),
+)
 SHAPE_OPS = [o for o in registry.all_ops() if o.kind is not Kind.INPUT]
 
 
@@ -80,5 +81,5 @@ def test_every_op_is_lipschitz_with_its_declared_factor(op, data):
     y = x + step * min(radius, 1.0)
     y *= np.minimum(1.0, radius / np.maximum(np.linalg.norm(y, axis=-1), 1e-12))[:, None]
     fx, fy = evaluate.distance(root, x), evaluate.distance(root, y)
-    bound = ir.lipschitz(root) * np.linalg.norm(x - y, axis=-1)
+    bound = ir.lipschitz(root) * np.linalg.norm(x - y, axis=-1) + op.lipschitz_tolerance
     assert np.all(np.abs(fx - fy) <= bound + 1e-9)  # float64 round-off only

@@ -74,7 +74,8 @@ def test_numpy_twin_returns_finite_distances_and_a_nonempty_surface(op):
     d = evaluate.distance(_default_tree(op), points)
     assert d.shape == (4000,)
     assert np.all(np.isfinite(d))
-    assert (d < 0).any() and (d > 0).any(), "the defaults should give a surface in [-1.5, 1.5]^3"
+    # Escape-time fractals estimate no negative interior; reaching zero is a surface too.
+    assert d.min() < 1e-3 and (d > 0).any(), "the defaults should give a surface in [-1.5, 1.5]^3"
 
 
 @pytest.mark.parametrize(

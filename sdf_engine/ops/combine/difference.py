@@ -13,7 +13,7 @@ from ...registry import Kind, op
     category="Combine",
     icon='SELECT_SUBTRACT',
     inputs=("base", "cutter"),
-    pick_fn=lambda a, b: -b > a,
+    pick_fn=lambda a, b, *_: -b > a,
     glsl_name="opSubtract",
     glsl="""
 float opSubtract(float base, float cutter) {

@@ -13,7 +13,7 @@ from ...registry import Kind, op
     category="Combine",
     icon='SELECT_INTERSECT',
     inputs=("a", "b"),
-    pick_fn=lambda a, b: b > a,
+    pick_fn=lambda a, b, *_: b > a,
     glsl_name="opIntersection",
     glsl="""
 float opIntersection(float a, float b) {

@@ -15,7 +15,7 @@ from ...registry import FLOAT, Kind, Param, op
     icon='MOD_FLUIDSIM',
     inputs=("a", "b"),
     params=[Param("k", FLOAT, 0.25, min=0.0, subtype='DISTANCE', label="Blend Radius")],
-    pick_fn=lambda a, b: b < a,
+    pick_fn=lambda a, b, *_: b < a,
     glsl_name="opSmoothUnion",
     glsl="""
 float opSmoothUnion(float a, float b, float k) {

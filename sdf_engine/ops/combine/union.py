@@ -12,7 +12,7 @@ from ...registry import Kind, op
     category="Combine",
     icon='SELECT_EXTEND',
     inputs=("a", "b"),
-    pick_fn=lambda a, b: b < a,
+    pick_fn=lambda a, b, *_: b < a,
     glsl_name="opUnion",
     glsl="""
 float opUnion(float a, float b) {

@@ -1,0 +1,13 @@
+// Debug output "field slices": the distance and material index at a grid point per pixel,
+// instead of a picture. Mirrors frame.probe_points() in Python; tests compare it with numpy.
+vec4 sdf_probe(vec2 pixel) {
+    vec3 lo = F.probe[0].xyz;
+    vec3 hi = F.probe[1].xyz;
+    float slices = F.probe[1].w;
+    float ny = floor(F.film.y / slices);
+    float row = floor(pixel.y);
+    float band = min(floor(row / ny), slices - 1.0);
+    vec3 q = vec3(pixel.x / F.film.x, (mod(row, ny) + 0.5) / ny, (band + 0.5) / slices);
+    vec3 p = lo + q * (hi - lo);
+    return vec4(sdf_map(p), float(sdf_material_id(p)), 0.0, 1.0);
+}

@@ -1,0 +1,33 @@
+"""Chamfer union: the union with its crease cut by a 45-degree bevel, min(a, b, (a + b - r)/√2)
+(for two perpendicular planes the last term is the distance to the bevel plane). A bound. The
+bevel term's gradient is (∇a + ∇b)/√2, of norm up to √2 where the gradients align, so L = √2."""
+
+import math
+
+import numpy as np
+
+from ...registry import FLOAT, Kind, Param, op
+
+
+@op(
+    id="chamfer_union",
+    kind=Kind.COMBINE,
+    label="Chamfer Union",
+    category="Combine",
+    icon='MOD_BEVEL',
+    description="The union of two bodies with a flat 45-degree bevel along their crease",
+    inputs=("a", "b"),
+    params=[Param("radius", FLOAT, 0.1, min=0.0, subtype='DISTANCE')],
+    pick_fn=lambda a, b, *_: b < a,
+    lipschitz=math.sqrt(2.0),  # tight: two parallel half-spaces make the bevel term √2-steep
+    glsl_name="opChamferUnion",
+    glsl="""
+float opChamferUnion(float a, float b, float radius) {
+    return min(min(a, b), (a + b - radius) * 0.70710678118654752);
+}
+bool opChamferUnionPick(float a, float b, float radius) {
+    return b < a;
+}""",
+)
+def op_chamfer_union(a, b, radius):
+    return np.minimum(np.minimum(a, b), (a + b - radius) * 0.70710678118654752)

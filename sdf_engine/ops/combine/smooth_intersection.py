@@ -1,0 +1,33 @@
+"""Smooth intersection with blend radius `k`: the quadratic polynomial smooth maximum (Quilez,
+"smooth minimum", mirrored: smax(a, b) = -smin(-a, -b)). A bound: it lies above max(a, b) by at
+most k/4, and its gradient is a convex combination of the inputs' gradients, so 1-Lipschitz."""
+
+import numpy as np
+
+from ...registry import FLOAT, Kind, Param, op
+
+
+@op(
+    id="smooth_intersection",
+    kind=Kind.COMBINE,
+    label="Smooth Intersection",
+    category="Combine",
+    icon='SELECT_INTERSECT',
+    description="The common part of two bodies, with the crease rounded over the blend radius",
+    inputs=("a", "b"),
+    params=[Param("k", FLOAT, 0.25, min=0.0, subtype='DISTANCE', label="Blend Radius")],
+    pick_fn=lambda a, b, *_: b > a,
+    lipschitz=1.0,  # d/da = 1 - h/2, d/db = h/2 (h in [0, 1]): weights of a convex combination
+    glsl_name="opSmoothIntersection",
+    glsl="""
+float opSmoothIntersection(float a, float b, float k) {
+    float h = max(k - abs(a - b), 0.0) / max(k, 1e-8);
+    return max(a, b) + h * h * k * 0.25;
+}
+bool opSmoothIntersectionPick(float a, float b, float k) {
+    return b > a;
+}""",
+)
+def op_smooth_intersection(a, b, k):
+    h = np.maximum(k - np.abs(a - b), 0.0) / max(k, 1e-8)
+    return np.maximum(a, b) + h * h * k * 0.25

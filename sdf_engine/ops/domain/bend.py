@@ -1,0 +1,46 @@
+"""Bend in the XZ plane, about the Y axis: the slice at x turned by rate * x in the XZ plane, so
+a bar lying along X curls both ends towards +Z for a positive rate. A bound. The Jacobian is the
+rotation plus a rank-one term of norm |rate| r (r = |(x, z)| <= radius): L = 1 + |rate| radius."""
+
+import numpy as np
+
+from ...registry import FLOAT, GpuArg, Kind, Param, op
+
+
+@op(
+    id="bend",
+    kind=Kind.DOMAIN,
+    label="Bend",
+    category="Deform",
+    icon='MOD_SIMPLEDEFORM',
+    description="Bends the body along X towards +Z, turning each slice by the rate times its x",
+    inputs=("shape",),
+    params=[
+        Param("rate", FLOAT, 0.5, subtype='ANGLE', description="Angle turned per unit along X"),
+        Param(
+            "radius",
+            FLOAT,
+            1.0,
+            min=0.01,
+            subtype='DISTANCE',
+            description="How far from the Y axis the body reaches; the step bound holds within it",
+        ),
+    ],
+    gpu_args=(GpuArg("rate", "float"),),  # radius only sets the Lipschitz factor
+    # Tight: at x = 0 the Jacobian is diag(1 + rate z, 1, 1) in (x, y, z).
+    lipschitz=lambda params: 1.0 + abs(params["rate"]) * params["radius"],
+    bound_region=lambda params: params["radius"],
+    glsl_name="opBend",
+    glsl="""
+vec3 opBend(vec3 p, float rate) {
+    float angle = rate * p.x;
+    float c = cos(angle);
+    float s = sin(angle);
+    return vec3(c * p.x + s * p.z, p.y, c * p.z - s * p.x);
+}""",
+)
+def op_bend(p, rate):
+    angle = rate * p[:, 0]
+    c = np.cos(angle)
+    s = np.sin(angle)
+    return np.stack([c * p[:, 0] + s * p[:, 2], p[:, 1], c * p[:, 2] - s * p[:, 0]], axis=-1)

@@ -1,0 +1,36 @@
+"""Infinite repetition: copies of the child at every multiple of `spacing` (0 on an axis: no
+repetition along it). Each evaluation takes the union of the two nearest cells per axis (eight
+copies), so a child that fits within half a cell of its centre gives a continuous, 1-Lipschitz
+field (Quilez, "domain repetition", on why the nearest cell alone is not enough)."""
+
+import numpy as np
+
+from ...registry import VEC3, Kind, Param, op
+from .._np import vec
+
+
+@op(
+    id="repeat",
+    kind=Kind.DOMAIN,
+    label="Repeat",
+    category="Deform",
+    icon='MOD_ARRAY',
+    inputs=("shape",),
+    params=[Param("spacing", VEC3, (2.0, 2.0, 0.0), min=0.0, subtype='XYZ')],
+    copies=8,
+    test_ranges={"spacing": (0.8, 3.0)},
+    glsl_name="opRepeat",
+    glsl="""
+vec3 opRepeat(vec3 p, int copy, vec3 spacing) {
+    vec3 bits = vec3(float(copy & 1), float((copy >> 1) & 1), float((copy >> 2) & 1));
+    vec3 on = step(1e-6, spacing);
+    vec3 cell = (floor(p / max(spacing, 1e-6)) + bits) * on;
+    return p - spacing * cell;
+}""",
+)
+def op_repeat(p, copy, spacing):
+    s = vec(spacing)
+    bits = np.array([copy & 1, (copy >> 1) & 1, (copy >> 2) & 1], dtype=np.float64)
+    on = (s >= 1e-6).astype(np.float64)
+    cell = (np.floor(p / np.maximum(s, 1e-6)) + bits) * on
+    return p - s * cell

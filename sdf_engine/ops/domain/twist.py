@@ -1,0 +1,54 @@
+"""Twist about Z: the cross-section at height z turned by rate * z (right-handed about +Z); the
+child is read at the point turned back. A bound. The Jacobian is the rotation plus a rank-one
+column of norm w = |rate| r (r = distance to the axis <= radius); its norm is w/2 + √(1 + w²/4)."""
+
+import math
+
+import numpy as np
+
+from ...registry import FLOAT, GpuArg, Kind, Param, op
+
+
+def _lipschitz(params) -> float:
+    # J^T J = [[I2, R^T u], [u^T R, 1 + w^2]] with |u| = w: its largest eigenvalue is
+    # (w/2 + sqrt(1 + w^2/4))^2 (<= (1 + w)^2, the triangle inequality's bound).
+    w = abs(params["rate"]) * params["radius"]
+    return w / 2.0 + math.sqrt(1.0 + w * w / 4.0)
+
+
+@op(
+    id="twist",
+    kind=Kind.DOMAIN,
+    label="Twist",
+    category="Deform",
+    icon='MOD_SCREW',
+    description="Twists the body about the Z axis, turning each slice by the rate times its height",
+    inputs=("shape",),
+    params=[
+        Param("rate", FLOAT, 1.0, subtype='ANGLE', description="Angle turned per unit of height"),
+        Param(
+            "radius",
+            FLOAT,
+            1.0,
+            min=0.01,
+            subtype='DISTANCE',
+            description="How far from the Z axis the body reaches; the step bound holds within it",
+        ),
+    ],
+    gpu_args=(GpuArg("rate", "float"),),  # radius only sets the Lipschitz factor
+    lipschitz=_lipschitz,
+    bound_region=lambda params: params["radius"],
+    glsl_name="opTwist",
+    glsl="""
+vec3 opTwist(vec3 p, float rate) {
+    float angle = rate * p.z;
+    float c = cos(angle);
+    float s = sin(angle);
+    return vec3(c * p.x + s * p.y, c * p.y - s * p.x, p.z);
+}""",
+)
+def op_twist(p, rate):
+    angle = rate * p[:, 2]
+    c = np.cos(angle)
+    s = np.sin(angle)
+    return np.stack([c * p[:, 0] + s * p[:, 1], c * p[:, 1] - s * p[:, 0], p[:, 2]], axis=-1)

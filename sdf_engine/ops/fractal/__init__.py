@@ -1,0 +1,1 @@
+"""Fractals: iterated distance estimators."""

@@ -1,0 +1,1 @@
+"""Level of detail: the LOD operator of the seed paper."""

@@ -1,0 +1,61 @@
+"""Every op's GLSL against its numpy twin: the generated sdf_map is evaluated on the GPU at a
+grid of points (the 'field slices' debug output) and compared with the numpy evaluator."""
+
+import numpy as np
+import pytest
+from spheretracer.sdf_engine import ir, registry
+from spheretracer.sdf_engine.ir import node
+from spheretracer.sdf_engine.registry import Kind
+from support import param_range, probe_field, save_failure
+
+SHAPE_OPS = [o for o in registry.all_ops() if o.kind is not Kind.INPUT]
+EXTENT = 1.5  # the probe box is [-1.5, 1.5]^3
+# float32 on the GPU against float64 numpy: 1e-4 of the scene scale (the probe box).
+TOLERANCE = 1e-4 * 2 * EXTENT
+
+
+def _children(op):
+    red = node("material", node("sphere", radius=0.6), base_color=(1, 0, 0))
+    blue = node(
+        "material",
+        node("transform", node("box", half_size=(0.3, 0.5, 0.4)), location=(0.4, 0.1, 0.0)),
+        base_color=(0, 0, 1),
+    )
+    return (red, blue)[: len(op.inputs)]
+
+
+def _varied_params(op, seed):
+    """Values spread over each parameter's range (or test range), reproducibly."""
+    rng = np.random.default_rng(seed)
+    params = {}
+    for p in op.params:
+        lo, hi = param_range(op, p)
+        if p.type is registry.BOOL:
+            params[p.name] = bool(rng.integers(0, 2))
+        elif p.type is registry.INT:
+            params[p.name] = int(rng.integers(int(np.ceil(lo)), int(np.floor(hi)) + 1))
+        elif p.type.width == 3:
+            params[p.name] = tuple(rng.uniform(lo, hi, 3))
+        elif p.type is registry.FLOAT:
+            params[p.name] = float(rng.uniform(lo, hi))
+    return params
+
+
+@pytest.mark.parametrize("variant", ["defaults", "varied"])
+@pytest.mark.parametrize("op", SHAPE_OPS, ids=lambda o: o.id)
+def test_glsl_matches_numpy_on_a_grid(op, variant, tmp_path):
+    params = {} if variant == "defaults" else _varied_params(op, seed=len(op.id))
+    root = ir.Node(op.id, params, _children(op))
+    gpu_d, gpu_m, ref_d, ref_m = probe_field(root, tmp_path, extent=EXTENT)
+    error = np.abs(gpu_d - ref_d)
+    # Near-ties between two children may pick either material; compare away from them.
+    material_agrees = (gpu_m == ref_m).mean()
+    if error.max() > TOLERANCE or material_agrees < 0.99:
+        save_failure(
+            f"glsl_{op.id}_{variant}",
+            {"gpu": gpu_d, "numpy": ref_d, "error": error},
+            ir.to_dict(root),
+        )
+    assert np.isfinite(gpu_d).all()
+    assert error.max() <= TOLERANCE, f"max |GLSL - numpy| = {error.max():.2e}"
+    assert material_agrees >= 0.99
