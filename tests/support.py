@@ -135,3 +135,30 @@ def param_range(op, param) -> tuple[float, float]:
     cap = 12.0 if param.type is registry.INT else 3.0
     lo = max(param.min, -cap)
     return lo, min(param.max, lo + 2 * cap)
+
+
+def make_group(name="Blob"):
+    """A group: smooth union of its Shape input with a sphere whose radius is an input."""
+    import bpy
+    from spheretracer.node_tree.nodes import node_idname
+
+    group = bpy.data.node_groups.new(name, "SDFNodeTree")
+    group.interface.new_socket("Shape", in_out='INPUT', socket_type='SDFSocketShape')
+    radius = group.interface.new_socket("Radius", in_out='INPUT', socket_type='NodeSocketFloat')
+    radius.default_value = 0.4
+    group.interface.new_socket("Shape", in_out='OUTPUT', socket_type='SDFSocketShape')
+    inputs, outputs = group.nodes.new("NodeGroupInput"), group.nodes.new("NodeGroupOutput")
+    blend = group.nodes.new(node_idname("smooth_union"))
+    sphere = group.nodes.new(node_idname("sphere"))
+    group.links.new(inputs.outputs[0], blend.inputs["a"])
+    group.links.new(inputs.outputs[1], sphere.inputs["radius"])
+    group.links.new(sphere.outputs["shape"], blend.inputs["b"])
+    group.links.new(blend.outputs["shape"], outputs.inputs[0])
+    return group
+
+
+def add_group_node(tree, group):
+    group_node = tree.nodes.new("SDFNodeGroup")
+    group_node.node_tree = group
+    group_node.sync_sockets()
+    return group_node
