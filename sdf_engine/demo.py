@@ -1,4 +1,6 @@
-"""The built-in demo scene as plain data: the scene IR plus camera, lights and world. The
+"""The built-in demo scene as plain data: the scene IR plus camera, lights and world. It is the
+seed paper's scene: a Menger sponge with 10 iterations under the LOD operator, a twisted and a
+bent body, smooth blends and an infinite repetition fading into the distance, on a floor. The
 Blender side (blender/demo.py) turns it into node-editor nodes and objects."""
 
 from __future__ import annotations
@@ -15,60 +17,99 @@ def _material(shape: Node, color, **props) -> Node:
 
 
 def scene_tree() -> Node:
-    """A floor with a carved cube, a smooth blob, a mirror ball, a golden torus and a column."""
-    floor = _material(node("plane"), (0.55, 0.55, 0.58), roughness=0.8)
-    carved = _material(
-        node("difference", node("box", half_size=(0.6, 0.6, 0.6)), node("sphere", radius=0.78)),
-        (0.85, 0.32, 0.12),
-        roughness=0.45,
+    floor = _material(node("plane"), (0.5, 0.5, 0.52), roughness=0.7)
+    sponge = _material(
+        node(
+            "lod",
+            _at(
+                node("menger", half_size=1.2, iterations=10),
+                0.0,
+                0.6,
+                1.2,
+                rotation=(0.0, 0.0, 0.55),
+            ),
+        ),
+        (0.9, 0.72, 0.5),
+        roughness=0.6,
+    )
+    twisted = _material(
+        _at(
+            node(
+                "twist",
+                node("round_box", half_size=(0.32, 0.32, 1.0), radius=0.05),
+                rate=1.4,
+                radius=0.46,
+            ),
+            -2.9,
+            0.4,
+            1.0,
+        ),
+        (0.1, 0.55, 0.55),
+        roughness=0.35,
+    )
+    bent = _material(
+        _at(
+            node("bend", node("box", half_size=(1.0, 0.14, 0.14)), rate=0.9, radius=1.05),
+            2.9,
+            0.2,
+            0.45,
+        ),
+        (0.75, 0.15, 0.12),
+        metallic=1.0,
+        roughness=0.3,
+        reflectivity=0.3,
     )
     blob = _material(
         node(
             "smooth_union",
-            _at(node("sphere", radius=0.55), 0.0, 0.0, 0.3),
-            _at(
-                node("box", half_size=(0.35, 0.35, 0.35)), 0.55, 0.1, 0.75, rotation=(0.4, 0.3, 0.6)
+            node(
+                "smooth_union",
+                _at(node("sphere", radius=0.45), -1.1, -2.0, 0.45),
+                _at(node("sphere", radius=0.32), -0.55, -2.2, 0.75),
+                k=0.3,
             ),
-            k=0.35,
+            _at(node("sphere", radius=0.28), -1.5, -2.4, 0.95),
+            k=0.3,
         ),
-        (0.15, 0.45, 0.85),
-        roughness=0.3,
+        (0.2, 0.35, 0.9),
+        roughness=0.25,
     )
     mirror = _material(
-        node("sphere", radius=0.7),
+        _at(node("sphere", radius=0.55), 1.35, -2.1, 0.55),
         (0.95, 0.95, 0.95),
         metallic=1.0,
         roughness=0.05,
         reflectivity=0.85,
     )
-    torus = _material(
-        node("torus", major_radius=0.55, minor_radius=0.17),
-        (1.0, 0.71, 0.29),
-        metallic=1.0,
-        roughness=0.25,
-        reflectivity=0.4,
+    columns = _material(
+        node(
+            "lod",
+            node(
+                "intersection",
+                node(
+                    "repeat",
+                    _at(node("cylinder", radius=0.22, half_height=1.6), 0.0, 0.0, 1.6),
+                    spacing=(3.0, 3.0, 0.0),
+                ),
+                node("plane", normal=(0.0, -1.0, 0.0), offset=-5.5),
+            ),
+        ),
+        (0.8, 0.8, 0.78),
+        roughness=0.5,
     )
-    column = _material(node("cylinder", radius=0.28, half_height=0.9), (0.9, 0.9, 0.88))
-    bodies = [
-        _at(carved, -1.6, 0.4, 0.6, rotation=(0.0, 0.0, 0.5)),
-        _at(blob, 0.4, -0.9, 0.3),
-        _at(mirror, 1.9, 0.9, 0.7),
-        _at(torus, -0.2, 1.7, 0.55, rotation=(1.1, 0.0, 0.3)),
-        _at(column, 3.2, -0.6, 0.9),
-    ]
-    scene = floor
-    for body in bodies:
+    scene = node("smooth_union", floor, blob, k=0.35)
+    for body in (sponge, twisted, bent, mirror, columns):
         scene = node("union", scene, body)
     return scene
 
 
 # fmt: off
-CAMERA = {"location": (6.3, -5.6, 3.4), "rotation": (1.2, 0.0, 0.83), "lens": 36.0}
+CAMERA = {"location": (0.0, -8.6, 2.9), "rotation": (1.33, 0.0, 0.0), "lens": 30.0}
 LIGHTS = (
-    {"name": "Sun", "type": 'SUN', "energy": 3.5, "color": (1.0, 0.96, 0.9), "angle": 0.09,
-     "rotation": (0.75, 0.1, -0.7)},
-    {"name": "Fill", "type": 'POINT', "energy": 900.0, "color": (0.55, 0.7, 1.0),
-     "shadow_soft_size": 0.6, "location": (-3.5, -4.0, 4.0)},
+    {"name": "Sun", "type": 'SUN', "energy": 3.5, "color": (1.0, 0.95, 0.88), "angle": 0.06,
+     "rotation": (0.85, 0.15, -0.65)},
+    {"name": "Fill", "type": 'POINT', "energy": 1200.0, "color": (0.55, 0.7, 1.0),
+     "shadow_soft_size": 0.8, "location": (-4.0, -6.0, 5.0)},
 )
 WORLD_COLOR = (0.16, 0.19, 0.25)
 RESOLUTION = (1280, 720)
