@@ -29,6 +29,9 @@ def build_tree(name: str, root: ir.Node):
         op = n.definition
         for param in op.params:
             value = n.params[param.name]
+            if param.items:
+                setattr(node, param.name, param.items[value][0])
+                continue
             if param.type is MATRIX:  # matrices come from Object Info nodes, not from sockets
                 if tuple(value) != IDENTITY:
                     raise ValueError(f"{op.label}: link an Object Info node to set a matrix")

@@ -13,6 +13,8 @@ from .tree import TREE_IDNAME
 # Error text per (tree name, node name), shown on the node; runtime only, never saved, and
 # written from the render thread without touching ID data (which only the main thread may edit).
 ERRORS: dict[tuple[str, str], str] = {}
+# The whole field's Lipschitz bound per tree name, from its last conversion (same rules).
+BOUNDS: dict[str, float] = {}
 
 
 class SDFNodeBase:
@@ -22,10 +24,10 @@ class SDFNodeBase:
 
     def draw_buttons(self, context, layout):
         op = registry.get(self.sdf_op) if self.sdf_op else None
-        if op is not None and op.kind is Kind.INPUT:
-            for param in op.params:
-                layout.prop(self, param.name)
-        elif op is not None and callable(op.lipschitz):
+        for param in op.params if op is not None else ():
+            if op.kind is Kind.INPUT or param.items:
+                layout.prop(self, param.name, text="" if param.items else param.ui_label)
+        if op is not None and op.kind is not Kind.INPUT and op.lipschitz != 1.0:
             _draw_lipschitz(self, op, layout)
         message = ERRORS.get((self.id_data.name, self.name))
         if message:
@@ -35,7 +37,7 @@ class SDFNodeBase:
 def _draw_lipschitz(node, op, layout):
     """Shows why a deformation renders slower: the tracer divides its steps by this factor."""
     try:
-        values = {p.name: p.coerce(_socket_value(node.inputs[p.name])) for p in op.params}
+        values = {p.name: p.coerce(_node_value(node, p)) for p in op.params}
         factor = op.lipschitz_of(values)
     except (ValueError, TypeError, KeyError):
         return
@@ -43,8 +45,11 @@ def _draw_lipschitz(node, op, layout):
         layout.label(text=f"Steps {factor:.2f}x shorter", icon='INFO')
 
 
-def _socket_value(socket):
-    value = getattr(socket, "default_value", None)
+def _node_value(node, param):
+    """A param's unlinked value: from its socket, or from the node for menus."""
+    if param.items:
+        return [i[0] for i in param.items].index(getattr(node, param.name))
+    value = getattr(node.inputs[param.name], "default_value", None)
     return tuple(value) if hasattr(value, "__len__") else value
 
 
@@ -63,6 +68,8 @@ def _init_shape_node(self, context):
             sockets.SDFSocketShape.bl_idname, name.replace("_", " ").title(), identifier=name
         )
     for param in op.params:
+        if param.items:  # a menu on the node (see _property), not a socket
+            continue
         socket = self.inputs.new(
             sockets.value_socket_idname(param), param.ui_label, identifier=param.name
         )
@@ -84,6 +91,9 @@ def _init_input_node(self, context):
 def _property(param: registry.Param):
     """A node property for an Input node's param (drawn on the node, not linkable)."""
     common = {"name": param.ui_label, "description": param.description}
+    if param.items:
+        items = [(ident, label, desc, i) for i, (ident, label, desc) in enumerate(param.items)]
+        return bpy.props.EnumProperty(items=items, default=param.items[param.default][0], **common)
     if param.type is OBJECT:
         return bpy.props.PointerProperty(type=bpy.types.Object, **common)
     limits = {}
@@ -116,8 +126,9 @@ def _make_node_class(op: registry.Op) -> type:
         "sdf_op": op.id,
         "init": _init_input_node if is_input else _init_shape_node,
     }
-    if is_input:
-        namespace["__annotations__"] = {p.name: _property(p) for p in op.params}
+    on_node = [p for p in op.params if is_input or p.items]  # drawn on the node, not sockets
+    if on_node:
+        namespace["__annotations__"] = {p.name: _property(p) for p in on_node}
     return type(node_idname(op.id), (SDFNodeBase, bpy.types.Node), namespace)
 
 
@@ -131,6 +142,12 @@ class SDFNodeOutput(SDFNodeBase, bpy.types.Node):
 
     def init(self, context):
         self.inputs.new(sockets.SDFSocketShape.bl_idname, "Shape", identifier="shape")
+
+    def draw_buttons(self, context, layout):
+        bound = BOUNDS.get(self.id_data.name, 1.0)
+        if bound > 1.0 + 1e-6:  # deformations and fractals multiply up to this
+            layout.label(text=f"Steps {bound:.2f}x shorter", icon='INFO')
+        super().draw_buttons(context, layout)
 
 
 class SDFNodeGroup(SDFNodeBase, bpy.types.NodeCustomGroup):
@@ -199,3 +216,4 @@ def unregister() -> None:
         bpy.utils.unregister_class(cls)
     OP_NODE_CLASSES.clear()
     ERRORS.clear()
+    BOUNDS.clear()

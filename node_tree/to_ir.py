@@ -10,7 +10,7 @@ import numpy as np
 
 from ..sdf_engine import ir, registry
 from ..sdf_engine.registry import BOOL, COLOR, FLOAT, INT, MATRIX, VEC3, Kind, SceneContext
-from .nodes import ERRORS, SDFNodeGroup, SDFNodeOutput
+from .nodes import BOUNDS, ERRORS, SDFNodeGroup, SDFNodeOutput
 from .tree import TREE_IDNAME
 
 SHAPE = "SDFSocketShape"
@@ -65,6 +65,7 @@ def convert(tree, scene: SceneContext | None = None) -> Conversion:
         if error.node_name is not None:
             ERRORS[(error.tree_name, error.node_name)] = error.message
         raise
+    BOUNDS[tree.name] = ir.lipschitz(root)
     return Conversion(root, warnings)
 
 
@@ -197,6 +198,8 @@ class _Converter:
 
     # Values ----------------------------------------------------------------------------------
     def param(self, frame: _Frame, node, param: registry.Param):
+        if param.items:  # a menu on the node
+            return [item[0] for item in param.items].index(getattr(node, param.name))
         socket = node.inputs[param.name]
         raw, source_type = self.socket_value(frame, node, socket, param.type)
         raw = _convert_value(raw, source_type, param.type, node, socket.name)

@@ -2,8 +2,8 @@
 values, because every value is read from the parameter block `P.v[slot]`.
 
 The generated part is two functions over the same tree (the seed's "two algebras"):
-`float sdf_map(vec3 p)` for the distance and `int sdf_material_id(vec3 p)` for the material at
-a surface point, plus `SdfMaterial sdf_material(int id)` reading the material table.
+`float sdf_map(vec3 p)` for the distance and `SdfSurface sdf_surface(vec3 p)` for the material
+at a surface point, blended where smooth operations meet.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from . import ir
 from .registry import FrameContext, GpuArg, Kind, Op
 
 SLOTS_ATTR = "P.v"  # the parameter block: a std140 uniform block of vec4s, named P
+DEFAULT_SURFACE = ("static", 0, "p")  # bodies under no Material node
 
 
 @dataclass(frozen=True)
@@ -25,7 +26,7 @@ class Program:
 
     key: str  # topology hash: the shader cache key
     functions: str  # the op library functions this tree uses, each once, in a stable order
-    scene: str  # sdf_map, sdf_material_id, sdf_material
+    scene: str  # sdf_map and sdf_surface
     n_slots: int  # vec4 slots in the parameter block
 
     @property
@@ -70,110 +71,113 @@ def _read(arg: GpuArg, slot: int) -> str:
 
 
 class _Emitter:
-    """Straight-line SSA code for one function. A value is keyed by (node, point variable): a
-    shared subtree under the same point is computed once."""
+    """Straight-line SSA code for one function. A value is keyed by (node, point variable,
+    material context): a shared subtree under the same point and material is computed once.
+
+    With materials, each value also carries its surface: either ("static", k, q), the k-th
+    Material node (0: the default) evaluated at point variable q, known at compile time, or
+    ("dynamic", var), an SdfSurface variable where children with different surfaces meet."""
 
     def __init__(self, root: ir.Node, with_material: bool):
         self.lines: list[str] = []
         self.counter = 0
         self.with_material = with_material
-        self.args = {
-            id(n): ", ".join(_read(a, s) for a, s in args) for n, args in slot_layout(root)
-        }
+        self.layout = {id(n): args for n, args in slot_layout(root)}
         self.material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(root))}
-        self.memo: dict[tuple[int, str], tuple[str, str]] = {}
+        self.material_nodes = {i + 1: m for i, m in enumerate(ir.materials(root))}
+        self.memo: dict[tuple, tuple[str, tuple]] = {}
 
     def fresh(self, prefix: str) -> str:
         self.counter += 1
         return f"{prefix}{self.counter}"
 
-    def emit(self, n: ir.Node, p: str) -> tuple[str, str]:
-        """-> (distance variable, material expression) of node n evaluated at point p."""
-        key = (id(n), p)
+    def emit(self, n: ir.Node, p: str, material: tuple = DEFAULT_SURFACE) -> tuple[str, tuple]:
+        """-> (distance variable, surface) of node n evaluated at point p."""
+        key = (id(n), p, material if self.with_material else None)
         if key not in self.memo:
-            self.memo[key] = self._emit(n, n.definition, p)
+            self.memo[key] = self._emit(n, n.definition, p, material)
         return self.memo[key]
 
+    def args(self, node: ir.Node) -> str:
+        return ", ".join(_read(a, s) for a, s in self.layout[id(node)])
+
     def _call(self, name: str, *first: str, node: ir.Node) -> str:
-        extra = self.args[id(node)]
+        extra = self.args(node)
         return f"{name}({', '.join(first + ((extra,) if extra else ()))})"
 
-    def _emit(self, n: ir.Node, op: Op, p: str) -> tuple[str, str]:
+    def surface(self, surface: tuple) -> str:
+        """An SdfSurface expression for a static or dynamic surface."""
+        if surface[0] == "dynamic":
+            return surface[1]
+        _, k, q = surface
+        if k == 0:
+            return "SdfSurface(sdf_default_material(), 0)"
+        node = self.material_nodes[k]
+        return f"SdfSurface({self._call(node.definition.glsl_name, 'p', q, node=node)}, {k})"
+
+    def _emit(self, n: ir.Node, op: Op, p: str, material: tuple) -> tuple[str, tuple]:
         d = self.fresh("d")
         if op.kind is Kind.PRIMITIVE:
             self.lines.append(f"float {d} = {self._call(op.glsl_name, p, node=n)};")
-            return d, "-1"
+            return d, material
         if op.kind is Kind.DOMAIN:
             if op.copies > 1:
-                child, mat = self._emit_copies(n, op, p)
+                child, surface = self._emit_copies(n, op, p, material)
             else:
                 q = self.fresh("p")
                 self.lines.append(f"vec3 {q} = {self._call(op.glsl_name, p, node=n)};")
-                child, mat = self.emit(n.inputs[0], q)
+                child, surface = self.emit(n.inputs[0], q, material)
             if op.post_glsl_name:
                 self.lines.append(f"float {d} = {self._call(op.post_glsl_name, child, node=n)};")
-                return d, mat
-            return child, mat
+                return d, surface
+            return child, surface
         if op.kind is Kind.MATERIAL:
-            child, mat = self.emit(n.inputs[0], p)
-            if not self.with_material or mat.isdigit():  # an inner material already decided
-                return child, mat
-            if mat == "-1":  # nothing below has a material: decided at compile time
-                return child, str(self.material_index[id(n)])
-            m = self.fresh("m")
-            self.lines.append(f"int {m} = {mat} < 0 ? {self.material_index[id(n)]} : {mat};")
-            return child, m
+            return self.emit(n.inputs[0], p, ("static", self.material_index[id(n)], p))
         # Kind.COMBINE
-        children = [self.emit(c, p) for c in n.inputs]
+        children = [self.emit(c, p, material) for c in n.inputs]
         dists = [c[0] for c in children]
         point = (p,) if op.point_arg else ()
         self.lines.append(f"float {d} = {self._call(op.glsl_name, *dists, *point, node=n)};")
         if not self.with_material or len(children) == 1 or children[0][1] == children[1][1]:
             return d, children[0][1]
-        m = self.fresh("m")
-        pick = self._call(op.glsl_name + "Pick", *dists, node=n)
-        self.lines.append(f"int {m} = {pick} ? {children[1][1]} : {children[0][1]};")
-        return d, m
+        s = self.fresh("s")
+        weight = self._call(op.glsl_name + "Weight", *dists, node=n)
+        a, b = self.surface(children[0][1]), self.surface(children[1][1])
+        self.lines.append(f"SdfSurface {s} = sdf_mix_surface({a}, {b}, {weight});")
+        return d, ("dynamic", s)
 
-    def _emit_copies(self, n: ir.Node, op: Op, p: str) -> tuple[str, str]:
+    def _emit_copies(self, n: ir.Node, op: Op, p: str, material: tuple) -> tuple[str, tuple]:
         """The union of `op.copies` evaluations of the child, in a loop over the copy index.
-        Values computed inside the loop body are scoped to it, so the memo is restored after."""
-        d, m, copy, q = self.fresh("d"), self.fresh("m"), self.fresh("copy"), self.fresh("p")
+        Values computed inside the loop body are scoped to it, so the memo is restored after,
+        and a surface that depends on the loop is copied out where the copy is nearer."""
+        d, s, copy, q = self.fresh("d"), self.fresh("s"), self.fresh("copy"), self.fresh("p")
         outer_lines, outer_memo = self.lines, dict(self.memo)
         self.lines = [f"vec3 {q} = {self._call(op.glsl_name, p, copy, node=n)};"]
-        child, mat = self.emit(n.inputs[0], q)
-        body, self.lines, self.memo = self.lines, outer_lines, outer_memo
-        dynamic = self.with_material and not (mat.isdigit() or mat == "-1")
-        if dynamic:
-            body.append(f"if ({child} < {d}) {{ {d} = {child}; {m} = {mat}; }}")
+        child, surface = self.emit(n.inputs[0], q, material)
+        inner = surface != material and self.with_material
+        if inner:
+            self.lines.append(
+                f"if ({child} < {d}) {{ {d} = {child}; {s} = {self.surface(surface)}; }}"
+            )
         else:
-            body.append(f"{d} = min({d}, {child});")
+            self.lines.append(f"{d} = min({d}, {child});")
+        body, self.lines, self.memo = self.lines, outer_lines, outer_memo
         self.lines.append(f"float {d} = 1e30;")
-        if dynamic:
-            self.lines.append(f"int {m} = -1;")
+        if inner:
+            self.lines.append(f"SdfSurface {s} = {self.surface(material)};")
         self.lines.append(f"for (int {copy} = 0; {copy} < {op.copies}; {copy}++) {{")
         self.lines.extend("    " + line for line in body)
         self.lines.append("}")
-        return d, (m if dynamic else mat)
+        return d, (("dynamic", s) if inner else material)
 
 
 def _function(root: ir.Node, with_material: bool) -> str:
     e = _Emitter(root, with_material)
-    d, m = e.emit(root, "p")
+    d, surface = e.emit(root, "p")
     body = "\n".join("    " + line for line in e.lines)
     if with_material:
-        return f"int sdf_material_id(vec3 p) {{\n{body}\n    return max({m}, 0);\n}}\n"
+        return f"SdfSurface sdf_surface(vec3 p) {{\n{body}\n    return {e.surface(surface)};\n}}\n"
     return f"float sdf_map(vec3 p) {{\n{body}\n    return {d};\n}}\n"
-
-
-def _material_table(root: ir.Node) -> str:
-    cases = []
-    layout = {id(n): args for n, args in slot_layout(root)}
-    for i, m in enumerate(ir.materials(root)):
-        args = ", ".join(_read(a, s) for a, s in layout[id(m)])
-        cases.append(f"    if (id == {i + 1}) return {m.definition.glsl_name}({args});")
-    default = "    return SdfMaterial(vec3(0.8), 0.0, 0.5, 0.0);"
-    return "SdfMaterial sdf_material(int id) {\n" + "\n".join(cases + [default]) + "\n}\n"
 
 
 def generate(root: ir.Node) -> Program:
@@ -181,6 +185,6 @@ def generate(root: ir.Node) -> Program:
     for n in ir.walk(root):
         used.setdefault(n.op, n.definition)
     functions = "\n".join(used[k].glsl.strip() + "\n" for k in sorted(used))
-    scene = _function(root, False) + "\n" + _function(root, True) + "\n" + _material_table(root)
+    scene = _function(root, False) + "\n" + _function(root, True)
     n_slots = sum(len(args) for _, args in slot_layout(root))
     return Program(ir.topology_key(root), functions, scene, n_slots)

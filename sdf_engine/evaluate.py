@@ -1,5 +1,6 @@
-"""The numpy reference evaluator: the IR's distance and material at points, op by op through
-the numpy twins, with the same packing as the GPU. The oracle for tests. Pure numpy."""
+"""The numpy reference evaluator: the IR's distance and surface at points, op by op through
+the numpy twins, with the same packing and the same material algebra as the generated GLSL.
+The oracle for tests. Pure numpy."""
 
 from __future__ import annotations
 
@@ -8,60 +9,96 @@ import numpy as np
 from . import ir
 from .registry import FrameContext, Kind
 
+# The twin of sdf_default_material() in glsl/prelude.glsl.
+DEFAULT_MATERIAL = {
+    "base_color": (0.8, 0.8, 0.8),
+    "metallic": 0.0,
+    "roughness": 0.5,
+    "specular": 0.5,
+    "reflectivity": 0.0,
+    "emission": (0.0, 0.0, 0.0),
+}
+Surface = dict  # field name -> (N,) or (N, 3) array, plus "id" -> (N,) int
+
 
 def _args(n: ir.Node, ctx: FrameContext | None) -> list:
     packed = n.definition.packed(n.params, ctx)
     return [packed[a.name] for a in n.definition.arguments()]
 
 
-def _evaluate(root: ir.Node, points: np.ndarray, with_material: bool, ctx: FrameContext | None):
-    """-> (distances (N,), material ids (N,) int or None)."""
-    p0 = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(root))}
-    memo: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
-    points_alive: list[np.ndarray] = [
-        p0
-    ]  # why: keeps transformed points alive, so id() keys stay unique
+def _default_surface(count: int) -> Surface:
+    surface = {
+        k: np.broadcast_to(np.asarray(v, dtype=np.float64), (count,) + np.shape(v)).copy()
+        for k, v in DEFAULT_MATERIAL.items()
+    }
+    surface["id"] = np.zeros(count, dtype=np.int64)
+    return surface
 
-    def ev(n: ir.Node, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        key = (id(n), id(p))
+
+def _mix(a: Surface, b: Surface, w: np.ndarray) -> Surface:
+    out = {}
+    for key in a:
+        if key == "id":
+            out[key] = np.where(w > 0.5, b[key], a[key])
+        else:
+            wk = w.reshape((-1,) + (1,) * (a[key].ndim - 1))
+            out[key] = a[key] * (1.0 - wk) + b[key] * wk
+    return out
+
+
+def _evaluate(root: ir.Node, points: np.ndarray, with_material: bool, ctx: FrameContext | None):
+    """-> (distances (N,), Surface or None)."""
+    p0 = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    count = len(p0)
+    material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(root))}
+    memo: dict[tuple, tuple[np.ndarray, Surface | None]] = {}
+    alive: list[np.ndarray] = [p0]  # why: keeps transformed points alive, so id() keys stay unique
+    default = _default_surface(count) if with_material else None
+
+    def ev(n: ir.Node, p: np.ndarray, surface: Surface | None):
+        key = (id(n), id(p), id(surface))
         if key in memo:
             return memo[key]
         op = n.definition
         args = _args(n, ctx)
-        none = np.full(len(p), -1, dtype=np.int64)
         if op.kind is Kind.PRIMITIVE:
-            out = (op.fn(p, *args), none)
+            out = (op.fn(p, *args), surface)
         elif op.kind is Kind.DOMAIN:
             if op.copies > 1:
-                d, m = np.full(len(p), np.inf), none
+                d, s = np.full(count, np.inf), surface
                 for copy in range(op.copies):
                     q = op.fn(p, copy, *args)
-                    points_alive.append(q)
-                    dc, mc = ev(n.inputs[0], q)
+                    alive.append(q)
+                    dc, sc = ev(n.inputs[0], q, surface)
                     nearer = dc < d
-                    d, m = np.where(nearer, dc, d), np.where(nearer, mc, m)
+                    d = np.where(nearer, dc, d)
+                    if with_material:
+                        s = _mix(s, sc, nearer.astype(np.float64))
             else:
                 q = op.fn(p, *args)
-                points_alive.append(q)
-                d, m = ev(n.inputs[0], q)
-            out = (op.post_fn(d, *args) if op.post_fn else d, m)
+                alive.append(q)
+                d, s = ev(n.inputs[0], q, surface)
+            out = (op.post_fn(d, *args) if op.post_fn else d, s)
         elif op.kind is Kind.MATERIAL:
-            d, m = ev(n.inputs[0], p)
-            out = (d, np.where(m < 0, material_index[id(n)], m))
+            own = None
+            if with_material:
+                own = {k: np.asarray(v, dtype=np.float64) for k, v in op.fn(p0, p, *args).items()}
+                own["id"] = np.full(count, material_index[id(n)], dtype=np.int64)
+                alive.append(own)  # type: ignore[arg-type]
+            out = ev(n.inputs[0], p, own)
         else:
-            kids = [ev(c, p) for c in n.inputs]
+            kids = [ev(c, p, surface) for c in n.inputs]
             dists = [k[0] for k in kids]
             d = op.fn(*dists, *((p,) if op.point_arg else ()), *args)
-            if len(kids) == 1:
-                out = (d, kids[0][1])
-            else:
-                out = (d, np.where(op.pick_fn(*dists, *args), kids[1][1], kids[0][1]))
+            s = kids[0][1]
+            if with_material and len(kids) == 2:
+                s = _mix(kids[0][1], kids[1][1], np.asarray(op.weight_fn(*dists, *args)))
+            out = (d, s)
         memo[key] = out
         return out
 
-    d, m = ev(root, p0)
-    return np.asarray(d, dtype=np.float64), (np.maximum(m, 0) if with_material else None)
+    d, s = ev(root, p0, default)
+    return np.asarray(d, dtype=np.float64), s
 
 
 def distance(root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None) -> np.ndarray:
@@ -69,6 +106,11 @@ def distance(root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None)
     return _evaluate(root, points, False, ctx)[0]
 
 
+def surface(root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None) -> Surface:
+    """(N, 3) points -> the blended material fields and the dominant material index."""
+    return _evaluate(root, points, True, ctx)[1]
+
+
 def material_id(root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None) -> np.ndarray:
     """(N, 3) points -> (N,) int material index: 0 the default, i + 1 the i-th Material node."""
-    return _evaluate(root, points, True, ctx)[1]
+    return surface(root, points, ctx)["id"]

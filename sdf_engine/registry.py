@@ -66,6 +66,9 @@ class Param:
     subtype: str = 'NONE'  # Blender property/socket subtype: 'DISTANCE', 'ANGLE', 'FACTOR', ...
     label: str = ""
     description: str = ""
+    # INT only: named choices (identifier, label, description); the value is the index. Nodes
+    # show them as a menu on the node instead of a socket.
+    items: tuple[tuple[str, str, str], ...] = ()
 
     @property
     def ui_label(self) -> str:
@@ -154,9 +157,10 @@ class Op:
     copies: int = 1
     # COMBINE only: the function also takes the point after the distances (LOD, displacement).
     point_arg: bool = False
-    # COMBINE only: which child's material the result takes: numpy twin of `<glsl_name>Pick`,
-    # returns True where the second child wins. GLSL: `bool <glsl_name>Pick(float a, float b)`.
-    pick_fn: Callable[..., np.ndarray] | None = None  # (a, b, *args), the same args as GLSL
+    # COMBINE with two inputs: the second child's share of the material, in [0, 1]: 0 or 1 for
+    # hard operations, the blend weight for smooth ones. GLSL `float <glsl_name>Weight(a, b,
+    # args...)`; this is its numpy twin, (a, b, *args) -> (N,).
+    weight_fn: Callable[..., np.ndarray] | None = None
     # Where the declared Lipschitz factor holds: a radius around the origin (twist and bend grow
     # steeper away from their axis), or None for everywhere.
     bound_region: Callable[[Mapping[str, Any]], float] | None = None

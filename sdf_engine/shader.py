@@ -38,5 +38,7 @@ void main() {
 def assemble(program: Program) -> ShaderSource:
     slots = max(program.n_slots, 1)  # why: GLSL has no zero-length arrays
     typedefs = frame.glsl_struct() + f"struct SdfParams {{\n    vec4 v[{slots}];\n}};\n"
-    parts = [_stage("prelude"), program.functions, program.scene] + [_stage(s) for s in STAGES]
+    parts = [_stage("prelude"), _stage("noise"), program.functions, program.scene] + [
+        _stage(s) for s in STAGES
+    ]
     return ShaderSource(typedefs, "\n".join(parts), VERTEX, slots)

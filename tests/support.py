@@ -102,7 +102,8 @@ def save_failure(name: str, images: dict[str, np.ndarray], ir_dict=None) -> Path
 
 def probe_field(root, tmp_path: Path, *, width=48, band=24, slices=4, extent=1.5):
     """Renders the 'field slices' debug output of `root` and evaluates the same grid in numpy.
-    -> (gpu distance (H, W), gpu material (H, W), numpy distance, numpy material)."""
+    -> {"gpu"|"numpy": {"distance", "material", "red"}} of (H, W) arrays: the distance, the
+    material index and the blended base colour's red channel."""
     import bpy
     from spheretracer.sdf_engine import evaluate
     from spheretracer.sdf_engine.blender import extract
@@ -120,9 +121,20 @@ def probe_field(root, tmp_path: Path, *, width=48, band=24, slices=4, extent=1.5
     depsgraph = bpy.context.evaluated_depsgraph_get()
     ctx = frame_context(extract.camera_of(depsgraph), film, settings_of(scene))
     points = probe_points(film, settings_of(scene)).reshape(-1, 3)
-    expected_d = evaluate.distance(root, points, ctx).reshape(film.height, film.width)
-    expected_m = evaluate.material_id(root, points, ctx).reshape(film.height, film.width)
-    return combined[..., 0], combined[..., 1], expected_d, expected_m
+    shape = (film.height, film.width)
+    surface = evaluate.surface(root, points, ctx)
+    return {
+        "gpu": {
+            "distance": combined[..., 0],
+            "material": combined[..., 1],
+            "red": combined[..., 2],
+        },
+        "numpy": {
+            "distance": evaluate.distance(root, points, ctx).reshape(shape),
+            "material": surface["id"].reshape(shape),
+            "red": surface["base_color"][:, 0].reshape(shape),
+        },
+    }
 
 
 def param_range(op, param) -> tuple[float, float]:

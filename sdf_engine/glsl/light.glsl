@@ -56,7 +56,7 @@ vec3 sdf_specular(vec3 n, vec3 v, vec3 l, float roughness, vec3 f0) {
 // (direction, cos outer cone), (cone blend width) as packed by frame.pack().
 vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps) {
     vec3 albedo = m.base_color * (1.0 - m.metallic);
-    vec3 f0 = mix(vec3(0.04), m.base_color, m.metallic);
+    vec3 f0 = mix(vec3(0.08 * m.specular), m.base_color, m.metallic);
     vec3 ro = p + n * (4.0 * eps);
     vec3 result = vec3(0.0);
     int count = int(F.shading.w);
@@ -94,5 +94,5 @@ vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps) {
         result += brdf * irradiance * nl * visible;
     }
     float ao = F.world.w > 0.0 ? sdf_ambient_occlusion(p, n) : 1.0;
-    return result + albedo * F.world.rgb * ao;
+    return result + albedo * F.world.rgb * ao + m.emission;
 }

@@ -34,8 +34,9 @@ void main() {
         vec3 p = ro + rd * h.t;
         float eps = max(F.march.z * h.t, 1e-6);
         vec3 n = sdf_normal(p, eps);
-        int id = sdf_material_id(p);
-        SdfMaterial m = sdf_material(id);
+        SdfSurface surface = sdf_surface(p);
+        SdfMaterial m = surface.material;
+        int id = surface.id;
         if (bounce == 0) {
             aux = vec4(h.t * depth_per_t, aux.y, float(id), 1.0);
             first_normal = n;

@@ -1,4 +1,4 @@
-// Debug output "field slices": the distance and material index at a grid point per pixel,
+// Debug output "field slices": distance, material index and base colour (red) at a grid point,
 // instead of a picture. Mirrors frame.probe_points() in Python; tests compare it with numpy.
 vec4 sdf_probe(vec2 pixel) {
     vec3 lo = F.probe[0].xyz;
@@ -9,5 +9,6 @@ vec4 sdf_probe(vec2 pixel) {
     float band = min(floor(row / ny), slices - 1.0);
     vec3 q = vec3(pixel.x / F.film.x, (mod(row, ny) + 0.5) / ny, (band + 0.5) / slices);
     vec3 p = lo + q * (hi - lo);
-    return vec4(sdf_map(p), float(sdf_material_id(p)), 0.0, 1.0);
+    SdfSurface surface = sdf_surface(p);
+    return vec4(sdf_map(p), float(surface.id), surface.material.base_color.r, 1.0);
 }

@@ -6,7 +6,7 @@ import pytest
 from spheretracer.node_tree.build import build_tree
 from spheretracer.node_tree.nodes import node_idname
 from spheretracer.node_tree.to_ir import TreeError, convert
-from spheretracer.sdf_engine import codegen, ir
+from spheretracer.sdf_engine import codegen, ir, registry
 from spheretracer.sdf_engine.blender.extract import scene_context_of
 from spheretracer.sdf_engine.ir import node
 from support import add_group_node, make_group
@@ -128,3 +128,13 @@ def test_groups_that_contain_each_other_are_reported_not_recursed_forever():
         group.links.new(_node(group, "sphere").outputs["shape"], inner.inputs[0])
     with pytest.raises(TreeError, match="group recursion"):
         convert(tree)
+
+
+def test_the_output_node_knows_how_much_deformations_shorten_the_steps():
+    from spheretracer.node_tree.nodes import BOUNDS
+
+    tree = build_tree("T", node("twist", node("box"), rate=2.0, radius=0.5))
+    convert(tree)
+    twist = registry.get("twist")
+    assert BOUNDS["T"] == pytest.approx(twist.lipschitz_of(convert(tree).root.params))
+    assert BOUNDS["T"] > 1.5

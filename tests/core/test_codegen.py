@@ -92,7 +92,7 @@ def test_each_used_op_function_is_emitted_once():
 def test_a_shared_subtree_is_evaluated_once_per_point():
     shared = node("box")
     tree = node("union", shared, node("smooth_union", shared, node("sphere")))
-    body = codegen.generate(tree).scene.split("int sdf_material_id")[0]
+    body = codegen.generate(tree).scene.split("SdfSurface sdf_surface")[0]
     assert body.count("sdBox(") == 1
 
 

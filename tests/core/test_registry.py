@@ -81,9 +81,12 @@ def test_numpy_twin_returns_finite_distances_and_a_nonempty_surface(op):
 @pytest.mark.parametrize(
     "op", [o for o in OPS if o.kind is Kind.COMBINE and len(o.inputs) == 2], ids=lambda o: o.id
 )
-def test_combinators_define_a_material_pick(op):
-    assert op.pick_fn is not None
-    assert f"bool {op.glsl_name}Pick(" in op.glsl
+def test_combinators_define_a_material_weight(op):
+    assert op.weight_fn is not None
+    assert f"float {op.glsl_name}Weight(" in op.glsl
+    a, b = np.array([0.1, 0.5, -0.2]), np.array([0.3, 0.1, -0.2])
+    w = np.asarray(op.weight_fn(a, b, *[p.default for p in op.params]))
+    assert w.shape == (3,) and np.all((w >= 0) & (w <= 1))
 
 
 def test_aliases_resolve_to_the_current_op():

@@ -46,16 +46,16 @@ def _varied_params(op, seed):
 def test_glsl_matches_numpy_on_a_grid(op, variant, tmp_path):
     params = {} if variant == "defaults" else _varied_params(op, seed=len(op.id))
     root = ir.Node(op.id, params, _children(op))
-    gpu_d, gpu_m, ref_d, ref_m = probe_field(root, tmp_path, extent=EXTENT)
-    error = np.abs(gpu_d - ref_d)
-    # Near-ties between two children may pick either material; compare away from them.
-    material_agrees = (gpu_m == ref_m).mean()
-    if error.max() > TOLERANCE or material_agrees < 0.99:
-        save_failure(
-            f"glsl_{op.id}_{variant}",
-            {"gpu": gpu_d, "numpy": ref_d, "error": error},
-            ir.to_dict(root),
-        )
-    assert np.isfinite(gpu_d).all()
+    field = probe_field(root, tmp_path, extent=EXTENT)
+    gpu, ref = field["gpu"], field["numpy"]
+    error = np.abs(gpu["distance"] - ref["distance"])
+    # Where two children tie, float32 and float64 may pick different materials: a few pixels.
+    material_agrees = (gpu["material"] == ref["material"]).mean()
+    color_agrees = (np.abs(gpu["red"] - ref["red"]) < 1e-3).mean()
+    if error.max() > TOLERANCE or material_agrees < 0.99 or color_agrees < 0.99:
+        evidence = {"gpu": gpu["distance"], "numpy": ref["distance"], "error": error}
+        save_failure(f"glsl_{op.id}_{variant}", evidence, ir.to_dict(root))
+    assert np.isfinite(gpu["distance"]).all()
     assert error.max() <= TOLERANCE, f"max |GLSL - numpy| = {error.max():.2e}"
     assert material_agrees >= 0.99
+    assert color_agrees >= 0.99  # the blended base colour, red channel

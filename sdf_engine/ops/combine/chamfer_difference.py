@@ -18,15 +18,15 @@ from ...registry import FLOAT, Kind, Param, op
     description="Carves the cutter out of the base with a flat 45-degree bevel on the cut edge",
     inputs=("base", "cutter"),
     params=[Param("radius", FLOAT, 0.1, min=0.0, subtype='DISTANCE')],
-    pick_fn=lambda base, cutter, *_: -cutter > base,
+    weight_fn=lambda base, cutter, *_: (-cutter > base).astype(float),
     lipschitz=math.sqrt(2.0),  # tight where ∇base and -∇cutter align
     glsl_name="opChamferSubtract",
     glsl="""
 float opChamferSubtract(float base, float cutter, float radius) {
     return max(max(base, -cutter), (base - cutter + radius) * 0.70710678118654752);
 }
-bool opChamferSubtractPick(float base, float cutter, float radius) {
-    return -cutter > base;
+float opChamferSubtractWeight(float base, float cutter, float radius) {
+    return -cutter > base ? 1.0 : 0.0;
 }""",
 )
 def op_chamfer_subtract(base, cutter, radius):

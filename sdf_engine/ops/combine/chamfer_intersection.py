@@ -18,15 +18,15 @@ from ...registry import FLOAT, Kind, Param, op
     description="The common part of two bodies with a flat 45-degree bevel along their edge",
     inputs=("a", "b"),
     params=[Param("radius", FLOAT, 0.1, min=0.0, subtype='DISTANCE')],
-    pick_fn=lambda a, b, *_: b > a,
+    weight_fn=lambda a, b, *_: (b > a).astype(float),
     lipschitz=math.sqrt(2.0),  # tight: two parallel half-spaces make the bevel term √2-steep
     glsl_name="opChamferIntersection",
     glsl="""
 float opChamferIntersection(float a, float b, float radius) {
     return max(max(a, b), (a + b + radius) * 0.70710678118654752);
 }
-bool opChamferIntersectionPick(float a, float b, float radius) {
-    return b > a;
+float opChamferIntersectionWeight(float a, float b, float radius) {
+    return b > a ? 1.0 : 0.0;
 }""",
 )
 def op_chamfer_intersection(a, b, radius):

@@ -13,14 +13,14 @@ from ...registry import Kind, op
     category="Combine",
     icon='SELECT_SUBTRACT',
     inputs=("base", "cutter"),
-    pick_fn=lambda a, b, *_: -b > a,
+    weight_fn=lambda base, cutter, *_: (-cutter > base).astype(float),
     glsl_name="opSubtract",
     glsl="""
 float opSubtract(float base, float cutter) {
     return max(base, -cutter);
 }
-bool opSubtractPick(float base, float cutter) {
-    return -cutter > base;
+float opSubtractWeight(float base, float cutter) {
+    return -cutter > base ? 1.0 : 0.0;
 }""",
 )
 def op_subtract(base, cutter):

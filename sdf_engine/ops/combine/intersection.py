@@ -13,14 +13,14 @@ from ...registry import Kind, op
     category="Combine",
     icon='SELECT_INTERSECT',
     inputs=("a", "b"),
-    pick_fn=lambda a, b, *_: b > a,
+    weight_fn=lambda a, b, *_: (b > a).astype(float),
     glsl_name="opIntersection",
     glsl="""
 float opIntersection(float a, float b) {
     return max(a, b);
 }
-bool opIntersectionPick(float a, float b) {
-    return b > a;
+float opIntersectionWeight(float a, float b) {
+    return b > a ? 1.0 : 0.0;
 }""",
 )
 def op_intersection(a, b):

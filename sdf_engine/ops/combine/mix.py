@@ -17,15 +17,15 @@ from ...registry import FLOAT, Kind, Param, op
     inputs=("a", "b"),
     params=[Param("factor", FLOAT, 0.5, min=0.0, max=1.0, subtype='FACTOR')],
     # The numpy evaluator passes only the distances today; factor defaults to the param default.
-    pick_fn=lambda a, b, factor=0.5: np.broadcast_to(np.asarray(factor) > 0.5, np.shape(a)),
+    weight_fn=lambda a, b, factor: np.full(np.shape(a), min(max(factor, 0.0), 1.0)),
     lipschitz=1.0,  # weights 1 - t and t, both in [0, 1], summing to 1
     glsl_name="opMix",
     glsl="""
 float opMix(float a, float b, float factor) {
     return a * (1.0 - factor) + b * factor;
 }
-bool opMixPick(float a, float b, float factor) {
-    return factor > 0.5;
+float opMixWeight(float a, float b, float factor) {
+    return clamp(factor, 0.0, 1.0);
 }""",
 )
 def op_mix(a, b, factor):

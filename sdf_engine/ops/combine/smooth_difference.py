@@ -16,7 +16,9 @@ from ...registry import FLOAT, Kind, Param, op
     description="Carves the cutter out of the base, rounding the cut edge over the blend radius",
     inputs=("base", "cutter"),
     params=[Param("k", FLOAT, 0.25, min=0.0, subtype='DISTANCE', label="Blend Radius")],
-    pick_fn=lambda base, cutter, *_: -cutter > base,
+    weight_fn=lambda base, cutter, k: np.clip(
+        0.5 + 0.5 * (-cutter - base) / max(k, 1e-8), 0.0, 1.0
+    ),
     lipschitz=1.0,  # smax(base, -cutter): weights 1 - h/2 and h/2 on the two gradients
     glsl_name="opSmoothSubtract",
     glsl="""
@@ -24,8 +26,8 @@ float opSmoothSubtract(float base, float cutter, float k) {
     float h = max(k - abs(base + cutter), 0.0) / max(k, 1e-8);
     return max(base, -cutter) + h * h * k * 0.25;
 }
-bool opSmoothSubtractPick(float base, float cutter, float k) {
-    return -cutter > base;
+float opSmoothSubtractWeight(float base, float cutter, float k) {
+    return clamp(0.5 + 0.5 * (-cutter - base) / max(k, 1e-8), 0.0, 1.0);
 }""",
 )
 def op_smooth_subtract(base, cutter, k):

@@ -16,7 +16,7 @@ from ...registry import FLOAT, Kind, Param, op
     description="The common part of two bodies, with the crease rounded over the blend radius",
     inputs=("a", "b"),
     params=[Param("k", FLOAT, 0.25, min=0.0, subtype='DISTANCE', label="Blend Radius")],
-    pick_fn=lambda a, b, *_: b > a,
+    weight_fn=lambda a, b, k: np.clip(0.5 + 0.5 * (b - a) / max(k, 1e-8), 0.0, 1.0),
     lipschitz=1.0,  # d/da = 1 - h/2, d/db = h/2 (h in [0, 1]): weights of a convex combination
     glsl_name="opSmoothIntersection",
     glsl="""
@@ -24,8 +24,8 @@ float opSmoothIntersection(float a, float b, float k) {
     float h = max(k - abs(a - b), 0.0) / max(k, 1e-8);
     return max(a, b) + h * h * k * 0.25;
 }
-bool opSmoothIntersectionPick(float a, float b, float k) {
-    return b > a;
+float opSmoothIntersectionWeight(float a, float b, float k) {
+    return clamp(0.5 + 0.5 * (b - a) / max(k, 1e-8), 0.0, 1.0);
 }""",
 )
 def op_smooth_intersection(a, b, k):

@@ -15,15 +15,15 @@ from ...registry import FLOAT, Kind, Param, op
     icon='MOD_FLUIDSIM',
     inputs=("a", "b"),
     params=[Param("k", FLOAT, 0.25, min=0.0, subtype='DISTANCE', label="Blend Radius")],
-    pick_fn=lambda a, b, *_: b < a,
+    weight_fn=lambda a, b, k: np.clip(0.5 + 0.5 * (a - b) / max(k, 1e-8), 0.0, 1.0),
     glsl_name="opSmoothUnion",
     glsl="""
 float opSmoothUnion(float a, float b, float k) {
     float h = max(k - abs(a - b), 0.0) / max(k, 1e-8);
     return min(a, b) - h * h * k * 0.25;
 }
-bool opSmoothUnionPick(float a, float b, float k) {
-    return b < a;
+float opSmoothUnionWeight(float a, float b, float k) {
+    return clamp(0.5 + 0.5 * (a - b) / max(k, 1e-8), 0.0, 1.0);
 }""",
 )
 def op_smooth_union(a, b, k):

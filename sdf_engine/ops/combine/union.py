@@ -12,14 +12,14 @@ from ...registry import Kind, op
     category="Combine",
     icon='SELECT_EXTEND',
     inputs=("a", "b"),
-    pick_fn=lambda a, b, *_: b < a,
+    weight_fn=lambda a, b, *_: (b < a).astype(float),
     glsl_name="opUnion",
     glsl="""
 float opUnion(float a, float b) {
     return min(a, b);
 }
-bool opUnionPick(float a, float b) {
-    return b < a;
+float opUnionWeight(float a, float b) {
+    return b < a ? 1.0 : 0.0;
 }""",
 )
 def op_union(a, b):
