@@ -14,7 +14,7 @@ from .registry import FrameContext
 MAX_LIGHTS = (
     32  # why: the light loop has a fixed bound; more lights are reported, not dropped silently
 )
-LIGHT_TYPES = {'POINT': 0, 'SUN': 1, 'SPOT': 2}
+LIGHT_TYPES = {'POINT': 0, 'SUN': 1, 'SPOT': 2, 'AREA': 3}
 
 # fmt: off
 FIELDS = (                 # name, vec4 count
@@ -24,7 +24,9 @@ FIELDS = (                 # name, vec4 count
     ("film", 1),           # width, height, unused, unused (pixels)
     ("march", 1),          # max_steps, max_distance, epsilon, step scale (1 / Lipschitz bound)
     ("shading", 1),        # bounces, shadows (0/1), film transparent (0/1), light count
-    ("world", 1),          # background radiance rgb, ambient occlusion strength
+    ("sampling", 1),       # samples per pixel, soft shadows (0/1), AO distance, unused
+    ("world", 1),          # background (horizon) radiance rgb, ambient occlusion strength
+    ("sky", 1),            # zenith radiance rgb, sky gradient (0/1)
     ("probe", 2),          # field probe: (min xyz, on), (max xyz, slices); see probe.glsl
     ("light", MAX_LIGHTS * 4),
 )
@@ -38,7 +40,7 @@ class Light:
     power: float = 1000.0  # W for point and spot lights, W/m^2 (strength) for the sun
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
     direction: tuple[float, float, float] = (0.0, 0.0, -1.0)  # where the light points
-    size: float = 0.0  # radius (point, spot) or angular diameter in radians (sun)
+    size: float = 0.0  # radius (point, spot, half the area's size) or angular diameter (sun)
     spot_size: float = math.pi  # full cone angle
     spot_blend: float = 0.15
 
@@ -51,6 +53,9 @@ class Settings:
     bounces: int = 1
     shadows: bool = True
     ao_strength: float = 1.0
+    ao_distance: float = 0.75
+    samples: int = 1  # per pixel; the passes' first-hit data always come from the centre
+    soft_shadows: bool = True  # off: every light casts a hard shadow, whatever its size
     film_transparent: bool = False
     lod_scale: float = 1.0  # engine-wide factor on every LOD node's p; 0 turns LOD off
     # Debug output "field slices": the distance and material on a grid instead of a picture.
@@ -66,6 +71,7 @@ class Frame:
     settings: Settings = Settings()
     lights: tuple[Light, ...] = ()
     world_color: tuple[float, float, float] = (0.05, 0.05, 0.05)
+    zenith_color: tuple[float, float, float] | None = None  # a sky gradient from the horizon
     step_scale: float = 1.0
 
 
@@ -81,8 +87,11 @@ def n_vec4() -> int:
 def radiance_scale(light: Light) -> float:
     """Blender's light units: the sun's strength is irradiance in W/m^2; a point or spot light of
     P watts has intensity P / (4 pi) W/sr (checked against Cycles: a 100 W point light 2 m above
-    a white diffuse plane gives 100 / (4 pi^2 2^2) = 0.633, Cycles 0.628)."""
-    return light.power if light.type == 'SUN' else light.power / (4.0 * math.pi)
+    a white diffuse plane gives 100 / (4 pi^2 2^2) = 0.633, Cycles 0.628); a one-sided area
+    light of P watts emits P / pi W/sr along its normal, falling off with the cosine."""
+    if light.type == 'SUN':
+        return light.power
+    return light.power / (math.pi if light.type == 'AREA' else 4.0 * math.pi)
 
 
 def pack(frame: Frame) -> np.ndarray:
@@ -105,7 +114,9 @@ def pack(frame: Frame) -> np.ndarray:
         "film": (film.width, film.height, 0.0, 0.0),
         "march": (s.max_steps, s.max_distance, s.epsilon, frame.step_scale),
         "shading": (s.bounces, float(s.shadows), float(s.film_transparent), len(lights)),
+        "sampling": (s.samples, float(s.soft_shadows), s.ao_distance, 0.0),
         "world": (*frame.world_color, s.ao_strength),
+        "sky": (*(frame.zenith_color or frame.world_color), float(frame.zenith_color is not None)),
         "probe": ((*s.probe_min, float(s.probe_slices > 0)), (*s.probe_max, s.probe_slices)),
         "light": light_rows,
     }

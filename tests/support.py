@@ -30,6 +30,7 @@ def new_scene(
     scene.render.engine = ENGINE_ID
     scene.render.resolution_x, scene.render.resolution_y = size
     scene.render.resolution_percentage = 100
+    scene.sdf.samples = 1  # why: most tests compare pixel centres; anti-aliasing tests set more
     camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
     camera.location = camera_location
     camera.rotation_euler = camera_rotation

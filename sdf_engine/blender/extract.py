@@ -74,10 +74,11 @@ def lights_of(depsgraph, warnings: list[str]) -> tuple[Light, ...]:
         data = obj.data
         m = instance.matrix_world
         kind = data.type
-        if kind == 'AREA':
-            warnings.append(f"light \"{obj.name}\": area lights are lit as point lights for now")
-            kind = 'POINT'
-        size = data.angle if kind == 'SUN' else getattr(data, "shadow_soft_size", 0.0)
+        if kind == 'AREA':  # lit from its centre, one-sided; its extent sets the penumbra
+            square = data.shape in ('SQUARE', 'DISK')
+            size = 0.5 * max(data.size, data.size if square else data.size_y)
+        else:
+            size = data.angle if kind == 'SUN' else getattr(data, "shadow_soft_size", 0.0)
         lights.append(
             Light(
                 type=kind,
@@ -108,6 +109,14 @@ def world_output_source(world):
             surface = node.inputs["Surface"]
             return True, (surface.links[0].from_node if surface.is_linked else None)
     return True, None
+
+
+def zenith_color_of(scene):
+    """The sky gradient's zenith colour, or None for a plain background."""
+    world = scene.world
+    if world is None or not world.sdf.sky_gradient:
+        return None
+    return tuple(world.sdf.zenith_color)
 
 
 def world_color_of(scene, warnings: list[str]) -> tuple[float, float, float]:

@@ -43,7 +43,15 @@ class FinalRender:
             self.engine.report({'WARNING'}, f"Spheretracer: {warning}")
         root = conversion.root
         settings = settings_of(scene)
-        frame = Frame(camera, film, settings, lights, world, step_scale=1.0 / ir.lipschitz(root))
+        frame = Frame(
+            camera,
+            film,
+            settings,
+            lights,
+            world,
+            extract.zenith_color_of(scene),
+            step_scale=1.0 / ir.lipschitz(root),
+        )
         program = codegen.generate(root)
         self.engine.update_stats("", "Compiling shader")
         try:

@@ -12,7 +12,9 @@ import numpy as np
 from .. import shader
 from ..codegen import Program
 
-TARGETS = ("color", "normal", "aux")  # fragment outputs, in slot order; see glsl/main.glsl
+# Fragment outputs, in slot order (see glsl/main.glsl): colour; normal and AO; depth, steps,
+# material index and hit; position and shadow; emission.
+TARGETS = ("color", "normal", "aux", "position", "emission")
 
 
 class ShaderError(Exception):

@@ -27,12 +27,25 @@ PASSES = (
     PassSpec("Depth", "Z", 'VALUE', "use_pass_z", "aux", (0,), "Depth"),
     PassSpec("Normal", "XYZ", 'VECTOR', "use_pass_normal", "normal", (0, 1, 2), "Normal"),
     PassSpec("IndexMA", "X", 'VALUE', "use_pass_material_index", "aux", (2,), "Material Index"),
+    PassSpec("Position", "XYZ", 'VECTOR', "use_pass_position", "position", (0, 1, 2), "Position"),
+    PassSpec("AO", "RGB", 'COLOR', "use_pass_ambient_occlusion", "normal", (3, 3, 3), "AO"),
+    PassSpec("Emit", "RGB", 'COLOR', "use_pass_emit", "emission", (0, 1, 2), "Emission"),
+    PassSpec("Shadow", "X", 'VALUE', "sdf.use_pass_shadow", "position", (3,), "Shadow"),
+    PassSpec("Steps", "X", 'VALUE', "sdf.use_pass_steps", "aux", (1,), "Steps (debug)"),
 )
 # fmt: on
+
+
+def owner_and_name(view_layer, flag: str):
+    """The struct and property of a pass switch: 'sdf.x' lives in the engine's view layer
+    settings, the rest are Blender's own ViewLayer properties."""
+    if flag.startswith("sdf."):
+        return view_layer.sdf, flag[4:]
+    return view_layer, flag
 
 
 def list_passes(view_layer):
     """The passes this view layer asks for."""
     for spec in PASSES:
-        if spec.flag is None or getattr(view_layer, spec.flag, False):
+        if spec.flag is None or getattr(*owner_and_name(view_layer, spec.flag)):
             yield spec

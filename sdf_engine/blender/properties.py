@@ -56,6 +56,29 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
     shadows: bpy.props.BoolProperty(
         name="Shadows", description="Trace shadow rays towards every light", default=True
     )
+    samples: bpy.props.IntProperty(
+        name="Samples",
+        description="Rays per pixel, stratified over the pixel, for anti-aliased edges and "
+        "detail (depth, normal and index passes always come from the pixel centre)",
+        default=4,
+        min=1,
+        max=1024,
+        soft_max=64,
+    )
+    soft_shadows: bpy.props.BoolProperty(
+        name="Soft Shadows",
+        description="Lights cast penumbrae as wide as their size (Radius, Angle); off: hard "
+        "shadows from every light",
+        default=True,
+    )
+    ao_distance: bpy.props.FloatProperty(
+        name="AO Distance",
+        description="How far nearby geometry occludes the world's ambient light",
+        default=_DEFAULTS.ao_distance,
+        min=1e-3,
+        soft_max=10.0,
+        subtype='DISTANCE',
+    )
     ao_strength: bpy.props.FloatProperty(
         name="Ambient Occlusion",
         description="How much nearby geometry darkens the world's ambient light",
@@ -113,6 +136,9 @@ def settings_of(scene) -> Settings:
         bounces=s.bounces,
         shadows=s.shadows,
         ao_strength=s.ao_strength,
+        ao_distance=s.ao_distance,
+        samples=s.samples,
+        soft_shadows=s.soft_shadows,
         film_transparent=scene.render.film_transparent,
         lod_scale=s.lod_scale,
         probe_slices=s.probe_slices if s.debug_mode == 'FIELD' else 0,
@@ -121,11 +147,52 @@ def settings_of(scene) -> Settings:
     )
 
 
+def _passes_changed(self, context):
+    # why: the compositor's Render Layers node lists a pass only after this
+    if context.view_layer is not None:
+        context.view_layer.update_render_passes()
+
+
+class SDFViewLayerSettings(bpy.types.PropertyGroup):
+    use_pass_shadow: bpy.props.BoolProperty(
+        name="Shadow",
+        description="How much of the lights' irradiance reaches each point",
+        update=_passes_changed,
+    )
+    use_pass_steps: bpy.props.BoolProperty(
+        name="Steps",
+        description="Sphere-tracing steps of the primary ray (a debug heatmap)",
+        update=_passes_changed,
+    )
+
+
+class SDFWorldSettings(bpy.types.PropertyGroup):
+    sky_gradient: bpy.props.BoolProperty(
+        name="Sky Gradient",
+        description="Blend from the background colour at the horizon to the zenith colour",
+    )
+    zenith_color: bpy.props.FloatVectorProperty(
+        name="Zenith", subtype='COLOR', size=3, min=0.0, soft_max=1.0, default=(0.1, 0.25, 0.6)
+    )
+
+
+CLASSES = (SDFSceneSettings, SDFViewLayerSettings, SDFWorldSettings)
+OWNERS = (
+    ("Scene", SDFSceneSettings),
+    ("ViewLayer", SDFViewLayerSettings),
+    ("World", SDFWorldSettings),
+)
+
+
 def register() -> None:
-    bpy.utils.register_class(SDFSceneSettings)
-    bpy.types.Scene.sdf = bpy.props.PointerProperty(type=SDFSceneSettings)
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+    for owner, cls in OWNERS:
+        getattr(bpy.types, owner).sdf = bpy.props.PointerProperty(type=cls)
 
 
 def unregister() -> None:
-    del bpy.types.Scene.sdf
-    bpy.utils.unregister_class(SDFSceneSettings)
+    for owner, _ in OWNERS:
+        delattr(getattr(bpy.types, owner), "sdf")
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

@@ -5,7 +5,7 @@ import bpy
 
 from ...node_tree.tree import TREE_IDNAME
 from .extract import world_output_source
-from .passes import PASSES
+from .passes import PASSES, owner_and_name
 from .render_engine import ENGINE_ID
 
 
@@ -59,7 +59,7 @@ class SDF_PT_render_light_paths(SDFPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         settings = context.scene.sdf
-        for name in ("bounces", "shadows", "ao_strength"):
+        for name in ("samples", "bounces", "shadows", "soft_shadows", "ao_strength", "ao_distance"):
             layout.prop(settings, name)
 
 
@@ -97,7 +97,8 @@ class SDF_PT_view_layer_passes(SDFPanel, bpy.types.Panel):
         layout.use_property_split = True
         for spec in PASSES:
             if spec.flag is not None:
-                layout.prop(context.view_layer, spec.flag, text=spec.label)
+                owner, name = owner_and_name(context.view_layer, spec.flag)
+                layout.prop(owner, name, text=spec.label)
 
 
 class SDF_PT_world(SDFPanel, bpy.types.Panel):
@@ -118,6 +119,9 @@ class SDF_PT_world(SDFPanel, bpy.types.Panel):
             layout.prop(source.inputs["Strength"], "default_value", text="Strength")
         else:
             layout.prop(world, "color")
+        layout.prop(world.sdf, "sky_gradient")
+        if world.sdf.sky_gradient:
+            layout.prop(world.sdf, "zenith_color")
 
 
 class SDF_PT_light(SDFPanel, bpy.types.Panel):

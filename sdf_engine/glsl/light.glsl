@@ -1,11 +1,15 @@
 // Direct lighting from Blender's lights with shadow rays, plus world ambient light.
 
 // Visibility towards a light along rd up to t_end. tan_half is the light's angular radius as
-// seen from the point: 0 gives a hard shadow; otherwise the nearest miss h at distance t
-// covers h / (t tan_half) of the light's disc (the penumbra estimate of Quilez, "soft shadows").
+// seen from the point (0, or soft shadows off: a hard shadow). Between two steps the ray passes
+// closest to the surface where the two distance spheres meet (Aaltonen's triangulation, in
+// Quilez, "soft shadows"): that miss distance d at distance t - y covers d / (tan_half (t - y))
+// of the light's disc.
 float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
     float scale = F.march.w;
+    bool soft = tan_half > 0.0 && F.sampling.y > 0.5;
     float visible = 1.0;
+    float previous = 1e20;
     float t = eps;
     int max_steps = int(F.march.x);
     for (int i = 0; i < max_steps && t < t_end; i++) {
@@ -13,9 +17,12 @@ float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
         if (h < eps) {
             return 0.0;
         }
-        if (tan_half > 0.0) {
-            visible = min(visible, h / (t * tan_half));
+        if (soft) {
+            float y = h * h / (2.0 * previous);
+            float d = sqrt(max(h * h - y * y, 0.0));
+            visible = min(visible, d / (tan_half * max(t - y, 1e-6)));
         }
+        previous = h;
         t += h;
     }
     visible = clamp(visible, 0.0, 1.0);
@@ -23,17 +30,24 @@ float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
 }
 
 // Ambient occlusion from the field: how far the distance along the normal falls short of the
-// distance travelled, over five taps (Evans 2006, "Fast approximations for global illumination
-// on dynamic scenes").
+// distance travelled, over five taps out to the AO distance (Evans 2006, "Fast approximations
+// for global illumination on dynamic scenes").
 float sdf_ambient_occlusion(vec3 p, vec3 n) {
     float occlusion = 0.0;
     float weight = 1.0;
+    float reach = F.sampling.z;
     for (int i = 1; i <= 5; i++) {
-        float h = 0.03 * float(i * i);
-        occlusion += weight * max(h - sdf_map(p + n * h) * F.march.w, 0.0);
+        float h = reach * float(i * i) / 25.0;
+        occlusion += weight * max(h - sdf_map(p + n * h) * F.march.w, 0.0) / max(reach, 1e-6);
         weight *= 0.6;
     }
-    return clamp(1.0 - 2.5 * occlusion * F.world.w, 0.0, 1.0);
+    return clamp(1.0 - 1.9 * occlusion * F.world.w, 0.0, 1.0);
+}
+
+// The world's radiance towards direction d: the background colour, or a gradient from the
+// horizon (the background colour) to the zenith colour.
+vec3 sdf_world(vec3 d) {
+    return F.sky.w > 0.5 ? mix(F.world.rgb, F.sky.rgb, clamp(d.z, 0.0, 1.0)) : F.world.rgb;
 }
 
 // Microfacet specular (GGX distribution, Smith-Schlick masking, Schlick Fresnel) times n.l.
@@ -48,17 +62,23 @@ vec3 sdf_specular(vec3 n, vec3 v, vec3 l, float roughness, vec3 f0) {
     float distribution = a2 / (SDF_PI * denom * denom);
     float k = a * 0.5;
     float masking = (nv / (nv * (1.0 - k) + k)) * (nl / (nl * (1.0 - k) + k));
-    vec3 fresnel = f0 + (1.0 - f0) * pow(1.0 - max(dot(v, h), 0.0), 5.0);
+    // Schlick's Fresnel; below 2% reflectance no real material exists, so the grazing rise
+    // fades out with f0 and Specular 0 means no specular at all (as in Blender).
+    float grazing = clamp(50.0 * max(f0.r, max(f0.g, f0.b)), 0.0, 1.0);
+    vec3 fresnel = f0 + (grazing - f0) * pow(1.0 - max(dot(v, h), 0.0), 5.0);
     return distribution * masking * fresnel / (4.0 * nv);
 }
 
 // Radiance leaving p towards v. Light rows: (position, type), (radiance scale rgb, size),
-// (direction, cos outer cone), (cone blend width) as packed by frame.pack().
-vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps) {
+// (direction, cos outer cone), (cone blend width) as packed by frame.pack(). Also returns the
+// irradiance-weighted visibility of the lights (the Shadow pass) and the ambient occlusion.
+vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps, out float shadow, out float ao) {
     vec3 albedo = m.base_color * (1.0 - m.metallic);
     vec3 f0 = mix(vec3(0.08 * m.specular), m.base_color, m.metallic);
     vec3 ro = p + n * (4.0 * eps);
     vec3 result = vec3(0.0);
+    float lit = 0.0;
+    float reaching = 0.0;
     int count = int(F.shading.w);
     for (int i = 0; i < count; i++) {
         vec4 a = F.light[4 * i];
@@ -74,7 +94,7 @@ vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps) {
             irradiance = b.rgb;
             dist = F.march.y;
             tan_half = tan(0.5 * b.w);
-        } else {  // point and spot: intensity over distance squared; size is the radius
+        } else {  // point, spot, area: intensity over distance squared; size is the radius
             vec3 to_light = a.xyz - p;
             dist = length(to_light);
             l = to_light / max(dist, 1e-6);
@@ -83,16 +103,23 @@ vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps) {
             if (type == 2) {
                 float cos_angle = dot(-l, c.xyz);
                 irradiance *= smoothstep(c.w, c.w + F.light[4 * i + 3].x, cos_angle);
+            } else if (type == 3) {  // one-sided area light: Lambertian emitter
+                irradiance *= max(dot(-l, c.xyz), 0.0);
             }
         }
         float nl = dot(n, l);
-        if (nl <= 0.0 || max(irradiance.r, max(irradiance.g, irradiance.b)) <= 0.0) {
+        float strength = max(irradiance.r, max(irradiance.g, irradiance.b));
+        if (nl <= 0.0 || strength <= 0.0) {
             continue;
         }
         float visible = F.shading.y > 0.5 ? sdf_shadow(ro, l, dist, tan_half, eps) : 1.0;
         vec3 brdf = albedo / SDF_PI + sdf_specular(n, v, l, m.roughness, f0) / nl;
         result += brdf * irradiance * nl * visible;
+        lit += strength * nl * visible;
+        reaching += strength * nl;
     }
-    float ao = F.world.w > 0.0 ? sdf_ambient_occlusion(p, n) : 1.0;
-    return result + albedo * F.world.rgb * ao + m.emission;
+    shadow = reaching > 0.0 ? lit / reaching : 1.0;
+    ao = F.world.w > 0.0 ? sdf_ambient_occlusion(p, n) : 1.0;
+    vec3 ambient = sdf_world(vec3(0.0, 0.0, 0.5 + 0.5 * n.z));
+    return result + albedo * ambient * ao + m.emission;
 }

@@ -1,33 +1,43 @@
-// One pixel: the primary ray, then mirror bounces. Writes the Combined colour (premultiplied
-// alpha), the first hit's normal, and (depth, steps, material index, hit) for the passes.
-void main() {
-    vec2 pixel = gl_FragCoord.xy + tile_offset;
-    if (F.probe[0].w > 0.5) {
-        out_color = sdf_probe(pixel);
-        out_normal = vec4(0.0);
-        out_aux = vec4(0.0);
-        return;
-    }
+// One pixel: Samples jittered primary rays (stratified over the pixel) with mirror bounces for
+// the colour; the first-hit data of the passes (depth, normal, position, material index, steps)
+// come from the ray through the pixel centre and are never averaged.
+
+struct SdfPath {
+    vec3 radiance;
+    float alpha;
+    float ao;
+    float shadow;
+    vec3 emission;
+};
+
+struct SdfFirstHit {
+    bool hit;
+    float depth;
+    int steps;
+    int id;
+    vec3 normal;
+    vec3 position;
+};
+
+// Radiance along a camera ray through a full-frame pixel position.
+SdfPath sdf_trace_path(vec2 pixel, out SdfFirstHit first) {
     vec3 ro, rd;
     float t_start, t_end, depth_per_t;
     sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);
-
-    vec3 radiance = vec3(0.0);
+    SdfPath path = SdfPath(vec3(0.0), 1.0, 1.0, 1.0, vec3(0.0));
+    first = SdfFirstHit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0));
     vec3 throughput = vec3(1.0);
-    float alpha = 1.0;
-    vec4 aux = vec4(SDF_MISS_DEPTH, 0.0, 0.0, 0.0);
-    vec3 first_normal = vec3(0.0);
     int bounces = int(F.shading.x);
     for (int bounce = 0; bounce <= bounces; bounce++) {
         SdfHit h = sdf_march(ro, rd, t_start, t_end);
         if (bounce == 0) {
-            aux.y = float(h.steps);
+            first.steps = h.steps;
         }
         if (!h.hit) {
             if (bounce == 0 && F.shading.z > 0.5) {
-                alpha = 0.0;  // Film > Transparent: the background stays empty
+                path.alpha = 0.0;  // Film > Transparent: the background stays empty
             } else {
-                radiance += throughput * F.world.rgb;
+                path.radiance += throughput * sdf_world(rd);
             }
             break;
         }
@@ -36,26 +46,94 @@ void main() {
         vec3 n = sdf_normal(p, eps);
         SdfSurface surface = sdf_surface(p);
         SdfMaterial m = surface.material;
-        int id = surface.id;
+        float shadow, ao;
+        vec3 direct = sdf_shade(p, n, -rd, m, eps, shadow, ao);
         if (bounce == 0) {
-            aux = vec4(h.t * depth_per_t, aux.y, float(id), 1.0);
-            first_normal = n;
+            first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p);
+            path.ao = ao;
+            path.shadow = shadow;
+            path.emission = m.emission;
         }
-        radiance += throughput * (1.0 - m.reflectivity) * sdf_shade(p, n, -rd, m, eps);
-        if (m.reflectivity <= 0.0) {
+        // Mirror share: Schlick's Fresnel rises towards grazing angles; roughness blurs a
+        // reflection we cannot blur, so it fades it instead.
+        float cosine = clamp(dot(n, -rd), 0.0, 1.0);
+        float r = m.reflectivity;
+        float mirror = r <= 0.0 ? 0.0
+                     : (r + (1.0 - r) * pow(1.0 - cosine, 5.0)) * (1.0 - m.roughness) * (1.0 - m.roughness);
+        path.radiance += throughput * (1.0 - mirror) * direct;
+        if (mirror <= 0.0) {
             break;
         }
-        throughput *= m.reflectivity * mix(vec3(1.0), m.base_color, m.metallic);
-        if (bounce == bounces) {
-            radiance += throughput * F.world.rgb;  // out of bounces: the world stands in
-            break;
-        }
+        throughput *= mirror * mix(vec3(1.0), m.base_color, m.metallic);
         rd = reflect(rd, n);
         ro = p + n * (4.0 * eps);
+        if (bounce == bounces) {
+            path.radiance += throughput * sdf_world(rd);  // out of bounces: the world stands in
+            break;
+        }
         t_start = 0.0;
         t_end = F.march.y;
     }
-    out_color = vec4(radiance * alpha, alpha);
-    out_normal = vec4(first_normal, 0.0);
-    out_aux = aux;
+    return path;
+}
+
+// The passes' data of the ray through the pixel centre, without shading it.
+SdfFirstHit sdf_first_hit(vec2 pixel) {
+    vec3 ro, rd;
+    float t_start, t_end, depth_per_t;
+    sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);
+    SdfHit h = sdf_march(ro, rd, t_start, t_end);
+    if (!h.hit) {
+        return SdfFirstHit(false, SDF_MISS_DEPTH, h.steps, 0, vec3(0.0), vec3(0.0));
+    }
+    vec3 p = ro + rd * h.t;
+    vec3 n = sdf_normal(p, max(F.march.z * h.t, 1e-6));
+    return SdfFirstHit(true, h.t * depth_per_t, h.steps, sdf_surface(p).id, n, p);
+}
+
+// Stratified jitter: sample s of n*n lies in its own cell of the pixel, at a hashed offset.
+vec2 sdf_jitter(vec2 pixel, int s, int samples) {
+    int n = int(ceil(sqrt(float(samples))));
+    vec2 cell = vec2(float(s % n), float(s / n));
+    uvec3 key = uvec3(uint(pixel.x), uint(pixel.y), uint(s));
+    vec2 offset = vec2(float(sdf_hash(key, 7u) >> 8u), float(sdf_hash(key, 11u) >> 8u)) / 16777216.0;
+    return (cell + offset) / float(n) - 0.5;
+}
+
+void main() {
+    vec2 pixel = gl_FragCoord.xy + tile_offset;
+    if (F.probe[0].w > 0.5) {
+        out_color = sdf_probe(pixel);
+        out_normal = vec4(0.0);
+        out_aux = vec4(0.0);
+        out_position = vec4(0.0);
+        out_emission = vec4(0.0);
+        return;
+    }
+    int samples = max(int(F.sampling.x), 1);
+    SdfFirstHit first;
+    SdfPath sum;
+    if (samples == 1) {
+        sum = sdf_trace_path(pixel, first);
+        sum.radiance *= sum.alpha;
+    } else {
+        first = sdf_first_hit(pixel);
+        sum = SdfPath(vec3(0.0), 0.0, 0.0, 0.0, vec3(0.0));
+        for (int s = 0; s < samples; s++) {
+            SdfFirstHit ignored;
+            SdfPath path = sdf_trace_path(pixel + sdf_jitter(pixel, s, samples), ignored);
+            sum.radiance += path.radiance * path.alpha;
+            sum.alpha += path.alpha;
+            sum.ao += path.ao;
+            sum.shadow += path.shadow;
+            sum.emission += path.emission;
+        }
+        float k = 1.0 / float(samples);
+        sum = SdfPath(sum.radiance * k, sum.alpha * k, sum.ao * k, sum.shadow * k, sum.emission * k);
+    }
+    out_color = vec4(sum.radiance, sum.alpha);  // premultiplied alpha, as Blender expects
+    out_normal = vec4(first.normal, sum.ao);
+    out_aux = vec4(first.depth, float(first.steps), float(first.id), first.hit ? 1.0 : 0.0);
+    out_position = vec4(first.position, sum.shadow);
+    out_emission = vec4(sum.emission, 0.0);
 }

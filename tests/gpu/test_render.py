@@ -125,4 +125,5 @@ def test_film_transparent_leaves_the_background_empty(tmp_path):
     background = passes["Depth"][..., 0] > 1e9
     assert background.any()
     assert np.all(passes["Combined"][background] == 0.0)
-    assert np.all(passes["Combined"][~background][..., 3] == 1.0)
+    alpha = passes["Combined"][~background][..., 3]
+    assert np.all(alpha > 0.0) and (alpha == 1.0).mean() > 0.8  # edges blend with samples

@@ -1,0 +1,103 @@
+"""Light in Blender's units, checked against Cycles rendering the same scene in the same bpy,
+and the penumbra that a light's size casts."""
+
+import bpy
+import pytest
+from spheretracer.sdf_engine.ir import node
+from support import new_scene, render_passes
+
+SIZE = (96, 54)
+CAMERA = {"camera_location": (0.0, -7.0, 4.0), "camera_rotation": (1.05, 0.0, 0.0)}
+
+
+def _diffuse_scene():
+    """A white-ish diffuse sphere on a plane, pure Lambert: roughness 1, no specular."""
+    surface = {"base_color": (0.8, 0.8, 0.8), "roughness": 1.0, "specular": 0.0}
+    return node(
+        "union",
+        node("material", node("plane"), **surface),
+        node(
+            "material",
+            node("transform", node("sphere", radius=1.0), location=(0.0, 0.0, 1.0)),
+            **surface,
+        ),
+    )
+
+
+def _set_light(scene, kind):
+    sun = scene.objects["Sun"]
+    if kind == 'SUN':
+        sun.data.energy, sun.data.angle = 3.0, 0.0
+        return
+    bpy.data.objects.remove(sun)
+    light = bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", kind))
+    light.location = (2.0, -1.5, 4.0)
+    light.data.energy = 800.0
+    if kind == 'AREA':
+        light.data.size = 0.2
+    else:
+        light.data.shadow_soft_size = 0.0
+    scene.collection.objects.link(light)
+
+
+def _cycles(scene, path):
+    """The same scene as meshes for Cycles: direct light only, no world light."""
+    scene.render.engine = 'CYCLES'
+    scene.cycles.device = 'CPU'
+    scene.cycles.samples = 64
+    scene.cycles.max_bounces = 0
+    scene.cycles.use_denoising = False
+    material = bpy.data.materials.new("Diffuse")
+    material.use_nodes = True
+    bsdf = material.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Base Color"].default_value = (0.8, 0.8, 0.8, 1.0)
+    bsdf.inputs["Roughness"].default_value = 1.0
+    bsdf.inputs["Specular IOR Level"].default_value = 0.0
+    bpy.ops.mesh.primitive_plane_add(size=200)
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=96, ring_count=48, radius=1.0, location=(0, 0, 1))
+    bpy.ops.object.shade_smooth()
+    for obj in scene.objects:
+        if obj.type == 'MESH':
+            obj.data.materials.append(material)
+    return render_passes(scene, path)
+
+
+@pytest.mark.parametrize("kind", ['SUN', 'POINT', 'AREA'])
+def test_lit_area_brightness_is_within_ten_percent_of_cycles(kind, tmp_path):
+    scene = new_scene(_diffuse_scene(), size=SIZE, **CAMERA)
+    scene.world.node_tree.nodes["Background"].inputs["Color"].default_value = (0, 0, 0, 1)
+    scene.sdf.ao_strength = 0.0
+    scene.view_layers[0].sdf.use_pass_shadow = True
+    _set_light(scene, kind)
+    ours = render_passes(scene, tmp_path / "ours.exr")
+    theirs = _cycles(scene, tmp_path / "cycles.exr")["Combined"][..., :3].mean(axis=-1)
+    lit = ours["Shadow"][..., 0] > 0.999  # fully lit pixels in our render
+    assert lit.mean() > 0.3
+    ours_mean = ours["Combined"][..., :3].mean(axis=-1)[lit].mean()
+    theirs_mean = theirs[lit].mean()
+    assert theirs_mean > 0.01
+    assert abs(ours_mean / theirs_mean - 1.0) < 0.10, (ours_mean, theirs_mean)
+
+
+def _penumbra_width(scene, angle, tmp_path):
+    scene.objects["Sun"].data.angle = angle
+    shadow = render_passes(scene, tmp_path / f"penumbra_{angle}.exr")["Shadow"][..., 0]
+    partial = (shadow > 0.05) & (shadow < 0.95)
+    return partial.sum()
+
+
+def test_a_larger_light_angle_widens_the_penumbra(tmp_path):
+    root = node(
+        "union",
+        node("plane"),
+        node("transform", node("box", half_size=(0.6, 0.6, 0.6)), location=(0.0, 0.0, 1.6)),
+    )
+    scene = new_scene(root, size=SIZE, camera_location=(0, -6, 6), camera_rotation=(0.8, 0, 0))
+    scene.objects["Sun"].rotation_euler = (0.4, 0.0, 0.3)
+    scene.view_layers[0].sdf.use_pass_shadow = True
+    narrow = _penumbra_width(scene, 0.02, tmp_path)
+    wide = _penumbra_width(scene, 0.25, tmp_path)
+    scene.sdf.soft_shadows = False
+    hard = _penumbra_width(scene, 0.25, tmp_path)
+    assert wide > 2 * narrow > 0
+    assert hard < narrow  # soft shadows off: only the pixels the edge crosses
