@@ -6,7 +6,17 @@ theirs as node properties and offer them as outputs."""
 import bpy
 
 from ..sdf_engine import registry
-from ..sdf_engine.registry import BOOL, COLOR, FLOAT, INT, MATRIX, OBJECT, VEC3, Kind
+from ..sdf_engine.registry import (
+    BLEND_MATERIAL,
+    BOOL,
+    COLOR,
+    FLOAT,
+    INT,
+    MATRIX,
+    OBJECT,
+    VEC3,
+    Kind,
+)
 from . import sockets
 from .tree import TREE_IDNAME
 
@@ -96,6 +106,8 @@ def _property(param: registry.Param):
         return bpy.props.EnumProperty(items=items, default=param.items[param.default][0], **common)
     if param.type is OBJECT:
         return bpy.props.PointerProperty(type=bpy.types.Object, **common)
+    if param.type is BLEND_MATERIAL:
+        return bpy.props.PointerProperty(type=bpy.types.Material, **common)
     limits = {}
     if param.min > -1e30:
         limits["min"] = param.min

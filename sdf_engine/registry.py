@@ -36,13 +36,14 @@ class ParamType(enum.Enum):
     COLOR = ("color", "vec3", 3)  # linear RGB; alpha is not used by the tracer
     MATRIX = ("matrix", "mat4", 16)  # row-major 4x4, e.g. an object's world matrix; CPU only
     OBJECT = ("object", "", 0)  # a Blender object chosen on an Input node; never in the IR
+    BLEND_MATERIAL = ("blend_material", "", 0)  # a Blender material, likewise
 
     def __init__(self, _name: str, glsl: str, width: int):
         self.glsl = glsl
         self.width = width
 
 
-FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT = (
+FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT, BLEND_MATERIAL = (
     ParamType.FLOAT,
     ParamType.INT,
     ParamType.BOOL,
@@ -50,6 +51,7 @@ FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT = (
     ParamType.COLOR,
     ParamType.MATRIX,
     ParamType.OBJECT,
+    ParamType.BLEND_MATERIAL,
 )
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
@@ -78,7 +80,7 @@ class Param:
         """A value of this param's type, clamped to its range (the tracer must stay bounded)."""
         if self.type is BOOL:
             return bool(value)
-        if self.type is OBJECT:
+        if self.type in (OBJECT, BLEND_MATERIAL):
             return value
         if self.type.width > 1:
             values = tuple(np.asarray(value, dtype=np.float64).ravel())

@@ -27,13 +27,17 @@ def main(argv: list[str]) -> int:
     addon.register()
     from spheretracer.sdf_engine.blender.demo import setup_demo_scene
     from spheretracer.sdf_engine.blender.image_formats import use_multilayer_exr, use_png
+    from spheretracer.sdf_engine.blender.passes import PASSES, owner_and_name
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     setup_demo_scene(scene)
     scene.render.resolution_percentage = args.percentage
     layer = scene.view_layers[0]
-    layer.use_pass_z = layer.use_pass_normal = layer.use_pass_material_index = True
+    for spec in PASSES:  # every pass the engine writes goes into demo.exr
+        if spec.flag is not None:
+            owner, name = owner_and_name(layer, spec.flag)
+            setattr(owner, name, True)
 
     started = time.perf_counter()
     bpy.ops.render.render()

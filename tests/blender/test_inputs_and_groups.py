@@ -138,3 +138,22 @@ def test_the_output_node_knows_how_much_deformations_shorten_the_steps():
     twist = registry.get("twist")
     assert BOUNDS["T"] == pytest.approx(twist.lipschitz_of(convert(tree).root.params))
     assert BOUNDS["T"] > 1.5
+
+
+def test_material_info_reads_a_principled_bsdf_into_a_material_node():
+    material = bpy.data.materials.new("Brass")
+    material.use_nodes = True
+    bsdf = material.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Base Color"].default_value = (0.9, 0.6, 0.2, 1.0)
+    bsdf.inputs["Metallic"].default_value = 1.0
+    bsdf.inputs["Roughness"].default_value = 0.3
+    tree = build_tree("T", node("material", node("sphere")))
+    info = tree.nodes.new(node_idname("material_info"))
+    info.material = material
+    target = _node(tree, "material")
+    for name in ("base_color", "metallic", "roughness"):
+        tree.links.new(info.outputs[name], target.inputs[name])
+    params = convert(tree).root.params
+    assert params["base_color"] == pytest.approx((0.9, 0.6, 0.2))
+    assert params["metallic"] == pytest.approx(1.0)
+    assert params["roughness"] == pytest.approx(0.3)

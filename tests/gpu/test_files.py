@@ -64,7 +64,9 @@ def test_make_demo_writes_png_exr_and_blend(tmp_path):
     for name in ("demo.png", "demo.exr", "demo.blend"):
         assert (tmp_path / name).stat().st_size > 1000
     passes = read_exr(tmp_path / "demo.exr")
-    assert {"Combined", "Depth", "Normal", "IndexMA"} <= set(passes)
+    from spheretracer.sdf_engine.blender.passes import PASSES
+
+    assert {spec.name for spec in PASSES} == set(passes)  # demo.exr carries every pass
     combined = passes["Combined"][..., :3]
     assert combined.mean() > 0.05 and combined.std() > 0.05  # lit, varied, not black
     assert len(np.unique(passes["IndexMA"])) >= 5  # the demo's bodies have their own materials

@@ -46,6 +46,8 @@ def test_every_input_node_renders_through_a_link(op, tmp_path):
         target = next(n for n in tree.nodes if n.bl_idname == node_idname("object_transform"))
         tree.links.new(source.outputs["matrix"], target.inputs["matrix"])
     else:
+        if op.id == "material_info":
+            source.material = bpy.data.materials.new("Any")
         target = next(n for n in tree.nodes if n.bl_idname == node_idname("sphere"))
         tree.links.new(source.outputs[0], target.inputs["radius"])
     _assert_rendered(render_passes(scene, tmp_path / "input.exr"))
