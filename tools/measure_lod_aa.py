@@ -26,9 +26,8 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--output", type=Path, default=ROOT / "bench" / "lod_aa.json")
     args = parser.parse_args(argv)
     load_addon().register()
-    from support import new_scene, render_passes
-
     from spheretracer.sdf_engine.ir import node
+    from support import new_scene, render_passes
 
     # factor 1: p is one pixel's angle times the LOD scale, so each row's scale is p in pixels
     sponge = node(
