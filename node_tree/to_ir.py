@@ -207,10 +207,9 @@ class _Converter:
             value = param.coerce(raw)
         except (TypeError, ValueError) as error:
             raise TreeError(str(error), node) from None
-        if param.type in (FLOAT, VEC3, COLOR) and value != (
-            raw[:3] if isinstance(raw, tuple) else raw
-        ):
-            self.warnings.append(f"node \"{node.name}\": {param.ui_label} was clamped to its range")
+        if _was_clamped(param, raw, value):
+            limits = f"{param.min:g} to {param.max:g}"
+            self.warnings.append(f"node \"{node.name}\": {param.ui_label} was clamped to {limits}")
         return value
 
     def socket_value(self, frame: _Frame, node, socket, wanted: registry.ParamType):
@@ -262,6 +261,16 @@ class _Converter:
             except (TypeError, ValueError) as error:
                 raise TreeError(str(error), node) from None
         return self.input_values[key]
+
+
+def _was_clamped(param: registry.Param, raw, value) -> bool:
+    """Whether coercion moved the value into range (an iteration count over its safety cap, a
+    negative size), as opposed to a plain float32/int conversion."""
+    if param.type not in (FLOAT, INT, VEC3, COLOR):
+        return False
+    given = np.atleast_1d(np.asarray(raw, dtype=np.float64))[: param.type.width]
+    kept = np.atleast_1d(np.asarray(value, dtype=np.float64))
+    return bool(np.any((given < param.min) | (given > param.max)) and not np.allclose(given, kept))
 
 
 def _interface_item(tree, identifier: str):
