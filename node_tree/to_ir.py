@@ -98,12 +98,16 @@ class _Frame:
 
 def _linked_from(socket):
     """The node and socket feeding a socket, skipping reroutes; (None, None) if unlinked."""
+    seen = set()
     while socket.is_linked:
         link = socket.links[0]
         if link.is_muted or not link.is_valid:
             return None, None
         node = link.from_node
         if node.bl_idname == "NodeReroute":
+            if node.name in seen:  # found by fuzzing: reroutes linked in a circle
+                raise TreeError("is part of a loop of links", node)
+            seen.add(node.name)
             socket = node.inputs[0]
             continue
         return node, link.from_socket

@@ -1,5 +1,6 @@
 """Camera and film on plain data: Blender's view plane (sensor fit, shift, pixel aspect) and
-the primary rays through pixel centres. The GLSL in `glsl/camera.glsl` mirrors `rays()`."""
+the primary rays through pixel centres. The GLSL in `glsl/camera.glsl` mirrors `rays()`. The
+viewport builds its camera from explicit view and projection matrices (`camera_from_matrices`)."""
 
 from __future__ import annotations
 
@@ -21,6 +22,9 @@ class Camera:
     ortho_scale: float = 6.0
     clip_start: float = 0.1
     clip_end: float = 1000.0
+    # (xmin, xmax, ymin, ymax) given outright (a viewport's projection): lens, sensor and shift
+    # are then ignored. On z = -1 for perspective, in scene units for orthographic.
+    plane: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -35,6 +39,8 @@ def view_plane(cam: Camera, film: Film) -> tuple[float, float, float, float]:
     """(xmin, xmax, ymin, ymax) of the image in camera space: on the plane z = -1 for a
     perspective camera, in scene units for an orthographic one. The fitted sensor dimension
     spans `sensor / lens` (or `ortho_scale`); the other follows the film's physical aspect."""
+    if cam.plane is not None:
+        return cam.plane
     w, h = film.width, film.height
     ycor = film.pixel_aspect_y / film.pixel_aspect_x
     if cam.sensor_fit == 'AUTO':
@@ -53,6 +59,55 @@ def view_plane(cam: Camera, film: Film) -> tuple[float, float, float, float]:
         (-0.5 * ycor * h + dy) * pixsize,
         (0.5 * ycor * h + dy) * pixsize,
     )
+
+
+def camera_from_matrices(view_matrix, projection_matrix) -> Camera:
+    """The camera of a 4x4 view matrix (world -> camera) and an OpenGL projection matrix, as
+    Blender's viewport has them (RegionView3D.view_matrix, window_matrix): the view plane is
+    where clip space x, y = -1 and 1 meet z = -1 (perspective) or any z (orthographic), the clip
+    range where clip space z = -1 and 1."""
+    v = np.asarray(view_matrix, dtype=np.float64)
+    p = np.asarray(projection_matrix, dtype=np.float64)
+    ortho = abs(p[3, 3]) > 0.5  # w stays 1 in an orthographic projection, -z in a perspective one
+    if ortho:  # x_ndc = p00 x + p03
+        xs = ((-1 - p[0, 3]) / p[0, 0], (1 - p[0, 3]) / p[0, 0])
+        ys = ((-1 - p[1, 3]) / p[1, 1], (1 - p[1, 3]) / p[1, 1])
+        near, far = (p[2, 3] + 1) / p[2, 2], (p[2, 3] - 1) / p[2, 2]
+    else:  # at z = -1: x_ndc = p00 x - p02
+        xs = ((p[0, 2] - 1) / p[0, 0], (p[0, 2] + 1) / p[0, 0])
+        ys = ((p[1, 2] - 1) / p[1, 1], (p[1, 2] + 1) / p[1, 1])
+        near = p[2, 3] / (p[2, 2] - 1)
+        far = p[2, 3] / (p[2, 2] + 1) if abs(p[2, 2] + 1) > 1e-12 else float("inf")
+    world = np.linalg.inv(v)
+    return Camera(
+        matrix_world=tuple(tuple(float(x) for x in row) for row in world),
+        type='ORTHO' if ortho else 'PERSP',
+        clip_start=float(near),
+        clip_end=float(far),
+        plane=tuple(float(x) for x in (*xs, *ys)),
+    )
+
+
+def crop_plane(
+    plane: tuple[float, float, float, float],
+    size: tuple[int, int],
+    rect: tuple[int, int, int, int],
+) -> tuple[float, float, float, float]:
+    """The view plane of the pixels rect = (x, y, width, height) of an image of `size` pixels
+    whose view plane is `plane` (a viewport's render border)."""
+    xmin, xmax, ymin, ymax = plane
+    x, y, w, h = rect
+    sx, sy = (xmax - xmin) / size[0], (ymax - ymin) / size[1]
+    return (xmin + x * sx, xmin + (x + w) * sx, ymin + y * sy, ymin + (y + h) * sy)
+
+
+def window_depth(depth: np.ndarray, projection_matrix) -> np.ndarray:
+    """Depth-buffer values (0 at the near plane, 1 at the far one) of planar view depths: what
+    the viewport writes for overlays. Mirrors the depth pass in blender/viewport.py."""
+    p = np.asarray(projection_matrix, dtype=np.float64)
+    z = -np.asarray(depth, dtype=np.float64)
+    ndc = (p[2, 2] * z + p[2, 3]) / (p[3, 2] * z + p[3, 3])
+    return np.clip(ndc * 0.5 + 0.5, 0.0, 1.0)
 
 
 def camera_rows(cam: Camera) -> np.ndarray:

@@ -24,7 +24,7 @@ FIELDS = (                 # name, vec4 count
     ("film", 1),           # width, height, unused, unused (pixels)
     ("march", 1),          # max_steps, max_distance, epsilon, step scale (1 / Lipschitz bound)
     ("shading", 1),        # bounces, shadows (0/1), film transparent (0/1), light count
-    ("sampling", 1),       # samples per pixel, soft shadows (0/1), AO distance, unused
+    ("sampling", 1),       # samples per pixel, soft shadows (0/1), AO distance, sample index
     ("world", 1),          # background (horizon) radiance rgb, ambient occlusion strength
     ("sky", 1),            # zenith radiance rgb, sky gradient (0/1)
     ("probe", 2),          # field probe: (min xyz, on), (max xyz, slices); see probe.glsl
@@ -73,6 +73,9 @@ class Frame:
     world_color: tuple[float, float, float] = (0.05, 0.05, 0.05)
     zenith_color: tuple[float, float, float] | None = None  # a sky gradient from the horizon
     step_scale: float = 1.0
+    # With 1 sample per pixel: which one, for a progressive viewport that adds one per frame.
+    # Sample 0 is the pixel centre (what a 1-sample final render traces).
+    sample_index: int = 0
 
 
 def glsl_struct() -> str:
@@ -114,7 +117,7 @@ def pack(frame: Frame) -> np.ndarray:
         "film": (film.width, film.height, 0.0, 0.0),
         "march": (s.max_steps, s.max_distance, s.epsilon, frame.step_scale),
         "shading": (s.bounces, float(s.shadows), float(s.film_transparent), len(lights)),
-        "sampling": (s.samples, float(s.soft_shadows), s.ao_distance, 0.0),
+        "sampling": (s.samples, float(s.soft_shadows), s.ao_distance, frame.sample_index),
         "world": (*frame.world_color, s.ao_strength),
         "sky": (*(frame.zenith_color or frame.world_color), float(frame.zenith_color is not None)),
         "probe": ((*s.probe_min, float(s.probe_slices > 0)), (*s.probe_max, s.probe_slices)),

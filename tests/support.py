@@ -175,3 +175,36 @@ def add_group_node(tree, group):
     group_node.node_tree = group
     group_node.sync_sockets()
     return group_node
+
+
+def run_in_gpu_context(jobs):
+    """Runs callables inside a real GPU context (RenderEngine.render of a test engine with
+    bl_use_gpu_context) and returns their results: what the gpu module needs in background
+    mode, for tests that compile or draw many programs in one go."""
+    import bpy
+
+    results: list = []
+
+    class SDFTestGpuContext(bpy.types.RenderEngine):
+        bl_idname = "SDF_TEST_GPU_CONTEXT"
+        bl_label = "GPU context for tests"
+        bl_use_gpu_context = True
+
+        def render(self, depsgraph):
+            for job in jobs:
+                results.append(job())
+
+    bpy.utils.register_class(SDFTestGpuContext)
+    scene = bpy.context.scene
+    previous = scene.render.engine
+    if scene.camera is None:  # Blender renders nothing without one
+        scene.camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+        scene.collection.objects.link(scene.camera)
+    try:
+        scene.render.engine = SDFTestGpuContext.bl_idname
+        scene.render.resolution_x, scene.render.resolution_y = 4, 4
+        bpy.ops.render.render()
+    finally:
+        scene.render.engine = previous
+        bpy.utils.unregister_class(SDFTestGpuContext)
+    return results

@@ -1,6 +1,7 @@
 """GPU side: compiles assembled shaders (cached by topology), uploads the two uniform blocks,
-draws tiles into float targets and reads them back as numpy arrays. Touches `gpu` only inside
-a GPU context (RenderEngine.render with bl_use_gpu_context, or view_draw)."""
+draws the tracer into float targets (tiles for final renders, strips and previews for the
+viewport) and reads them back as numpy arrays. Touches `gpu` only inside a GPU context
+(RenderEngine.render with bl_use_gpu_context, or view_draw)."""
 
 from __future__ import annotations
 
@@ -71,6 +72,9 @@ class ShaderCache:
         self._shaders: dict[str, CompiledShader] = {}
         self.compiles = 0
 
+    def cached(self, key: str) -> CompiledShader | None:
+        return self._shaders.get(key)
+
     def get(self, program: Program) -> CompiledShader:
         compiled = self._shaders.get(program.key)
         if compiled is None:
@@ -97,6 +101,38 @@ def _read(texture, width: int, height: int) -> np.ndarray:
     return np.array(buffer, dtype=np.float32).reshape(height, width, 4)
 
 
+class Targets:
+    """RGBA32F textures for some of the tracer's outputs (`names`, a subset of TARGETS) at one
+    size, and a framebuffer with each in its output's slot. Outputs after the last one named
+    are dropped; those before it go to a one-byte texture (why: a framebuffer packs its slots,
+    so a gap would move the next output)."""
+
+    def __init__(self, width: int, height: int, names: tuple[str, ...] = TARGETS):
+        import gpu
+
+        self.width, self.height = width, height
+        self.textures = {n: gpu.types.GPUTexture((width, height), format='RGBA32F') for n in names}
+        last = max(TARGETS.index(n) for n in names)
+        slots = [
+            self.textures[n] if n in names else gpu.types.GPUTexture((width, height), format='R8')
+            for n in TARGETS[: last + 1]
+        ]
+        self.framebuffer = gpu.types.GPUFrameBuffer(color_slots=slots)
+
+    def read(self, name: str) -> np.ndarray:
+        return _read(self.textures[name], self.width, self.height)
+
+
+def draw_tracer(compiled: CompiledShader, frame_ubo, param_ubo, offset=(0.0, 0.0)) -> None:
+    """One draw of the tracer over the bound framebuffer (or its scissor rectangle); `offset` is
+    the framebuffer's origin in the film, in pixels. Blend and depth state are the caller's."""
+    compiled.shader.bind()
+    compiled.shader.uniform_block("F", frame_ubo)
+    compiled.shader.uniform_block("P", param_ubo)
+    compiled.shader.uniform_float("tile_offset", (float(offset[0]), float(offset[1])))
+    compiled.batch.draw(compiled.shader)
+
+
 def draw_tiles(
     compiled: CompiledShader,
     frame_block: np.ndarray,
@@ -112,24 +148,15 @@ def draw_tiles(
 
     frame_ubo = _uniform_buffer(frame_block, len(frame_block))
     param_ubo = _uniform_buffer(params, compiled.n_param_slots)
-    targets: dict[tuple[int, int], tuple] = {}
+    targets: dict[tuple[int, int], Targets] = {}
     for tile in tiles(width, height, tile_size):
         size = (tile.width, tile.height)
         if size not in targets:
-            textures = [gpu.types.GPUTexture(size, format='RGBA32F') for _ in TARGETS]
-            targets[size] = (textures, gpu.types.GPUFrameBuffer(color_slots=textures))
-        textures, framebuffer = targets[size]
-        with framebuffer.bind():
+            targets[size] = Targets(*size)
+        target = targets[size]
+        with target.framebuffer.bind():
             gpu.state.blend_set('NONE')
             gpu.state.depth_test_set('NONE')
-            compiled.shader.bind()
-            compiled.shader.uniform_block("F", frame_ubo)
-            compiled.shader.uniform_block("P", param_ubo)
-            compiled.shader.uniform_float("tile_offset", (float(tile.x), float(tile.y)))
-            compiled.batch.draw(compiled.shader)
-        images = {
-            name: _read(tex, tile.width, tile.height)
-            for name, tex in zip(TARGETS, textures, strict=False)
-        }
-        if not on_tile(tile, images):
+            draw_tracer(compiled, frame_ubo, param_ubo, (tile.x, tile.y))
+        if not on_tile(tile, {name: target.read(name) for name in TARGETS}):
             return

@@ -65,6 +65,23 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         max=1024,
         soft_max=64,
     )
+    viewport_samples: bpy.props.IntProperty(
+        name="Viewport Samples",
+        description="Anti-aliasing samples the viewport adds, one pass at a time, once the view "
+        "stops changing",
+        default=4,
+        min=1,
+        max=4096,
+        soft_max=64,
+    )
+    viewport_fps: bpy.props.IntProperty(
+        name="Viewport Frame Rate",
+        description="While the view or the scene changes, the viewport lowers its resolution "
+        "and step count to draw this many frames per second",
+        default=30,
+        min=1,
+        max=240,
+    )
     soft_shadows: bpy.props.BoolProperty(
         name="Soft Shadows",
         description="Lights cast penumbrae as wide as their size (Radius, Angle); off: hard "

@@ -1,5 +1,6 @@
-"""The RenderEngine: a thin adapter that forwards to the final-render session (like Cycles'
-CyclesRender); heavy modules are imported when a render starts, not at register time."""
+"""The RenderEngine: a thin adapter that forwards to the final-render session and to the
+viewport session (like Cycles' CyclesRender); heavy modules are imported when a render or a
+viewport starts, not at register time."""
 
 import traceback
 
@@ -28,6 +29,39 @@ class SDFRenderEngine(bpy.types.RenderEngine):
         except Exception as error:  # why: an uncaught error would leave a silent black frame
             traceback.print_exc()
             self.session.fail(f"internal error, please report it: {type(error).__name__}: {error}")
+
+    def _viewport(self, depsgraph):
+        from .viewport import ViewportSession
+
+        if not isinstance(self.session, ViewportSession):
+            self.session = ViewportSession(self)
+            self.session.sync(depsgraph)
+        return self.session
+
+    def view_update(self, context, depsgraph):
+        try:
+            session = self._viewport(depsgraph)
+            error = session.error
+            session.sync(depsgraph)
+            if session.error != error:
+                from .viewport import redraw_node_editors
+
+                redraw_node_editors(context)
+        except Exception as error:  # why: an error here must not take the viewport down
+            traceback.print_exc()
+            self.update_stats("", f"Spheretracer: internal error: {error}")
+
+    def view_draw(self, context, depsgraph):
+        from .viewport import view_from_context
+
+        try:
+            scene = depsgraph.scene
+            view = view_from_context(context, scene, self.get_preview_pixel_size(scene))
+            if self._viewport(depsgraph).draw(view, scene):
+                self.tag_redraw()
+        except Exception as error:  # why: as in view_update; the text says what happened
+            traceback.print_exc()
+            self.update_stats("", f"Spheretracer: internal error: {error}")
 
     def update_render_passes(self, scene=None, renderlayer=None):
         from .passes import list_passes

@@ -59,7 +59,15 @@ class SDF_PT_render_light_paths(SDFPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         settings = context.scene.sdf
-        for name in ("samples", "bounces", "shadows", "soft_shadows", "ao_strength", "ao_distance"):
+        for name in (
+            "samples",
+            "viewport_samples",
+            "bounces",
+            "shadows",
+            "soft_shadows",
+            "ao_strength",
+            "ao_distance",
+        ):
             layout.prop(settings, name)
 
 
@@ -71,6 +79,7 @@ class SDF_PT_render_performance(SDFPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(context.scene.sdf, "tile_size")
+        layout.prop(context.scene.sdf, "viewport_fps")
 
 
 class SDF_PT_render_debug(SDFPanel, bpy.types.Panel):

@@ -1,6 +1,7 @@
 // One pixel: Samples jittered primary rays (stratified over the pixel) with mirror bounces for
 // the colour; the first-hit data of the passes (depth, normal, position, material index, steps)
-// come from the ray through the pixel centre and are never averaged.
+// come from the ray through the pixel centre and are never averaged. With one sample, the
+// frame's sample index picks it (the progressive viewport adds one per frame).
 
 struct SdfPath {
     vec3 radiance;
@@ -100,6 +101,23 @@ vec2 sdf_jitter(vec2 pixel, int s, int samples) {
     return (cell + offset) / float(n) - 0.5;
 }
 
+// Sample k of a progressive pixel: a Halton (2, 3) point, shifted so that sample 0 is the pixel
+// centre (a 1-sample viewport frame is then a 1-sample final render).
+float sdf_radical_inverse(int k, int base) {
+    float scale = 1.0 / float(base);
+    float digit = scale;
+    float result = 0.0;
+    for (; k > 0; k /= base) {
+        result += digit * float(k % base);
+        digit *= scale;
+    }
+    return result;
+}
+
+vec2 sdf_progressive_jitter(int k) {
+    return fract(vec2(sdf_radical_inverse(k, 2), sdf_radical_inverse(k, 3)) + 0.5) - 0.5;
+}
+
 void main() {
     vec2 pixel = gl_FragCoord.xy + tile_offset;
     if (F.probe[0].w > 0.5) {
@@ -112,25 +130,28 @@ void main() {
     }
     int samples = max(int(F.sampling.x), 1);
     SdfFirstHit first;
-    SdfPath sum;
-    if (samples == 1) {
-        sum = sdf_trace_path(pixel, first);
-        sum.radiance *= sum.alpha;
-    } else {
+    if (samples > 1) {
         first = sdf_first_hit(pixel);
-        sum = SdfPath(vec3(0.0), 0.0, 0.0, 0.0, vec3(0.0));
-        for (int s = 0; s < samples; s++) {
-            SdfFirstHit ignored;
-            SdfPath path = sdf_trace_path(pixel + sdf_jitter(pixel, s, samples), ignored);
-            sum.radiance += path.radiance * path.alpha;
-            sum.alpha += path.alpha;
-            sum.ao += path.ao;
-            sum.shadow += path.shadow;
-            sum.emission += path.emission;
-        }
-        float k = 1.0 / float(samples);
-        sum = SdfPath(sum.radiance * k, sum.alpha * k, sum.ao * k, sum.shadow * k, sum.emission * k);
     }
+    // why: one call site of sdf_trace_path; the compiler inlines each call, so two would double
+    // the code it optimises (the compile time of a topology edit).
+    SdfPath sum = SdfPath(vec3(0.0), 0.0, 0.0, 0.0, vec3(0.0));
+    for (int s = 0; s < samples; s++) {
+        vec2 offset = samples > 1 ? sdf_jitter(pixel, s, samples)
+                                  : sdf_progressive_jitter(int(F.sampling.w));
+        SdfFirstHit hit;
+        SdfPath path = sdf_trace_path(pixel + offset, hit);
+        if (samples == 1) {
+            first = hit;
+        }
+        sum.radiance += path.radiance * path.alpha;
+        sum.alpha += path.alpha;
+        sum.ao += path.ao;
+        sum.shadow += path.shadow;
+        sum.emission += path.emission;
+    }
+    float k = 1.0 / float(samples);
+    sum = SdfPath(sum.radiance * k, sum.alpha * k, sum.ao * k, sum.shadow * k, sum.emission * k);
     out_color = vec4(sum.radiance, sum.alpha);  // premultiplied alpha, as Blender expects
     out_normal = vec4(first.normal, sum.ao);
     out_aux = vec4(first.depth, float(first.steps), float(first.id), first.hit ? 1.0 : 0.0);

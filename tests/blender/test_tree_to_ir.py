@@ -98,3 +98,13 @@ def test_the_transform_inverts_blenders_own_object_matrix():
     world = Matrix.LocRotScale(Vector(location), Euler(rotation, 'XYZ'), Vector(scale))
     rows, _ = inverse_rows(location, rotation, scale)
     assert np.allclose(rows, np.array(world.inverted())[:3], atol=1e-6)
+
+
+def test_reroutes_linked_in_a_circle_are_an_error_not_a_hang():
+    # Found by tests/gpu/test_fuzz.py: the reroute walk looped forever.
+    tree = build_tree("T", node("sphere"))
+    reroute = tree.nodes.new("NodeReroute")
+    tree.links.new(reroute.outputs[0], reroute.inputs[0])
+    tree.links.new(reroute.outputs[0], tree.nodes["Scene Output"].inputs["shape"])
+    with pytest.raises(TreeError, match="loop of links"):
+        convert(tree)

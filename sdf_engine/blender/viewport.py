@@ -1,0 +1,597 @@
+"""The interactive viewport (Rendered shading), like Cycles' viewport session: `sync()` takes the
+scene from a depsgraph (view_update), `draw()` draws it from explicit view and projection
+matrices into the bound framebuffer (view_draw, or an offscreen target in tests and benchmarks).
+
+Changes of the view or of values draw a preview at reduced resolution and step count, sized
+from measured frame times to hold the target frame rate; when nothing changes, each draw
+refines within the same time budget: full resolution strip by strip, then one anti-aliasing
+sample per pass, summed in a float target. Values only repack the parameter block; a new
+topology compiles once (through the shader cache final renders share), while the last good
+shader keeps drawing, and errors become viewport text instead of a blank view."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ...node_tree.to_ir import TreeError, convert
+from .. import codegen, ir, shader
+from ..camera import Film, camera_from_matrices, crop_plane, view_plane
+from ..frame import Frame, Settings, frame_context, pack
+from . import extract, final, gpu_runtime
+from .properties import settings_of
+
+PREVIEW_STEP_FRACTION = 1.0 / 8.0  # previews march an eighth of the steps (shadow rays too) ...
+PREVIEW_MIN_STEPS = 32  # ... but never fewer than this
+MAX_PREVIEW_SCALE = 64.0  # coarsest preview: 1/64 of the resolution on each axis
+# Refining frames may take this many frame budgets: a still view needs no frame rate, and each
+# frame's fixed cost (resolve, display) then weighs less; the latency stays near 0.1 s at 30 fps.
+REFINE_BUDGETS = 3.0
+
+
+@dataclass(frozen=True)
+class View:
+    """What to draw: matrices as nested tuples (rows), the framebuffer size, and the part of it
+    to trace (a render border) at 1/pixel_size of its resolution."""
+
+    view_matrix: tuple  # 4x4, world -> camera
+    projection: tuple  # 4x4 OpenGL projection (RegionView3D.window_matrix)
+    width: int
+    height: int
+    border: tuple[int, int, int, int] | None = None  # (x, y, w, h) in framebuffer pixels
+    pixel_size: int = 1
+
+    @property
+    def rect(self) -> tuple[int, int, int, int]:
+        return self.border or (0, 0, self.width, self.height)
+
+    def target_size(self, scale: float = 1.0) -> tuple[int, int]:
+        _, _, w, h = self.rect
+        f = self.pixel_size * scale
+        return max(1, math.ceil(w / f)), max(1, math.ceil(h / f))
+
+
+def _rows(matrix) -> tuple:
+    return tuple(tuple(float(v) for v in row) for row in matrix)
+
+
+def border_rect(frame, border, size) -> tuple[int, int, int, int] | None:
+    """Region pixels (x, y, w, h) of `border` = (min x, min y, max x, max y), fractions of the
+    pixel rectangle `frame` = (x0, y0, x1, y1), clipped to a region of `size`; None if empty."""
+    x0, y0, x1, y1 = frame
+    lo_x = max(0, round(x0 + border[0] * (x1 - x0)))
+    lo_y = max(0, round(y0 + border[1] * (y1 - y0)))
+    hi_x = min(size[0], round(x0 + border[2] * (x1 - x0)))
+    hi_y = min(size[1], round(y0 + border[3] * (y1 - y0)))
+    if hi_x <= lo_x or hi_y <= lo_y:
+        return None
+    return (lo_x, lo_y, hi_x - lo_x, hi_y - lo_y)
+
+
+def _camera_frame(scene, rv3d, size) -> tuple[float, float, float, float]:
+    """The scene camera's frame in region pixels, as camera view draws it."""
+    cam = scene.camera
+    corners = [cam.matrix_world @ v for v in cam.data.view_frame(scene=scene)]
+    xs, ys = [], []
+    for corner in corners:
+        clip = rv3d.perspective_matrix @ corner.to_4d()
+        xs.append((clip.x / clip.w * 0.5 + 0.5) * size[0])
+        ys.append((clip.y / clip.w * 0.5 + 0.5) * size[1])
+    return min(xs), min(ys), max(xs), max(ys)
+
+
+def view_from_context(context, scene, pixel_size: int = 1) -> View:
+    """The View of a 3D viewport region: its matrices; a render border in camera view (the
+    scene's Render Region) or in other views (the viewport's own)."""
+    region, rv3d, space = context.region, context.region_data, context.space_data
+    size = (region.width, region.height)
+    border = None
+    if rv3d.view_perspective == 'CAMERA':
+        r = scene.render
+        if r.use_border and scene.camera is not None:
+            frame = _camera_frame(scene, rv3d, size)
+            border = border_rect(
+                frame, (r.border_min_x, r.border_min_y, r.border_max_x, r.border_max_y), size
+            )
+    elif space.use_render_border:
+        border = border_rect(
+            (0, 0, *size),
+            (
+                space.render_border_min_x,
+                space.render_border_min_y,
+                space.render_border_max_x,
+                space.render_border_max_y,
+            ),
+            size,
+        )
+    return View(
+        _rows(rv3d.view_matrix), _rows(rv3d.window_matrix), *size, border, max(1, pixel_size)
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class _Scene:
+    """What sync() read: the tree, lights, world and settings (values only, no bpy)."""
+
+    root: ir.Node
+    key: str
+    settings: Settings
+    lights: tuple
+    world: tuple
+    zenith: tuple | None
+    step_scale: float  # 1 / the field's Lipschitz bound
+    samples: int  # viewport samples to converge to
+    fps: float  # target frame rate
+    signature: tuple  # equal signatures draw the same image
+
+
+@dataclass
+class _Shader:
+    compiled: gpu_runtime.CompiledShader
+    key: str
+
+
+class _RateControl:
+    """Picks the preview's resolution divisor from measured times: the cost of a traced pixel
+    and what a frame spends besides tracing, each a running average, so that a preview frame
+    fits the frame budget. Scales step by 2^(1/4), rounded up (a frame is never over budget
+    by rounding)."""
+
+    def __init__(self):
+        self.cost: float | None = None  # seconds per traced preview pixel
+        self.overhead = 0.0  # seconds per frame outside the trace
+        self.scale = 8.0  # until the first measurement
+
+    def pick(self, full_pixels: int, budget: float) -> float:
+        if self.cost is not None:
+            available = max(budget - self.overhead, 0.3 * budget)
+            wanted = math.sqrt(full_pixels * self.cost / available)
+            step = math.ceil(4.0 * math.log2(max(wanted, 1.0)) - 1e-6) / 4.0
+            self.scale = min(2.0**step, MAX_PREVIEW_SCALE)
+        return self.scale
+
+    def measured(self, trace: float, pixels: int, frame: float) -> None:
+        cost = trace / max(pixels, 1)
+        self.cost = cost if self.cost is None else 0.5 * (self.cost + cost)
+        self.overhead = 0.5 * (self.overhead + max(frame - trace, 0.0))
+
+
+class _Accumulation:
+    """Full-resolution progressive samples: the colour sum (additive blending) and sample 0's
+    first hit, filled strip by strip from the bottom; `samples` full passes done and `rows` of
+    the next one."""
+
+    def __init__(self, size: tuple[int, int]):
+        import gpu
+
+        self.size = size
+        self.targets = gpu_runtime.Targets(*size, names=("color", "aux"))
+        self.sum_only = gpu.types.GPUFrameBuffer(color_slots=(self.targets.textures["color"],))
+        self.display = gpu.types.GPUTexture(size, format='RGBA16F')
+        self.display_depth = gpu.types.GPUTexture(size, format='R32F')
+        self.display_fb = gpu.types.GPUFrameBuffer(
+            color_slots=(self.display, self.display_depth)
+        )
+        self.cost: float | None = None  # seconds per full-quality pixel
+        self.reset()
+
+    def reset(self) -> None:
+        # why: no clear, sample 0 overwrites (clearing full-size targets each preview is slow)
+        self.samples = 0
+        self.rows = 0
+        self.dirty = False  # the display texture lags the sum
+        self.ubos = None  # (sample index, frame block, parameter block)
+
+    @property
+    def started_display(self) -> bool:
+        return self.samples > 0 or self.rows > 0
+
+
+_RESOLVE = """
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    int n = int(state.x) + (p.y < int(state.y) ? 1 : 0);
+    if (n == 0) {  // not traced at full resolution yet: the preview, scaled up
+        vec2 uv = gl_FragCoord.xy / vec2(textureSize(accum, 0));
+        ivec2 size = textureSize(preview_aux, 0);
+        out_color = texture(preview, uv);
+        out_depth = vec4(texelFetch(preview_aux, min(ivec2(uv * vec2(size)), size - 1), 0).x);
+    } else {
+        out_color = texelFetch(accum, p, 0) / float(n);
+        out_depth = vec4(texelFetch(full_aux, p, 0).x);
+    }
+}
+"""
+
+# Planar view depth -> depth buffer through the projection's z and w rows (camera.window_depth).
+_DEPTH = """
+void main() {
+    vec2 uv = (gl_FragCoord.xy - rect.xy) / rect.zw;
+    ivec2 size = textureSize(depth_tex, 0);
+    float z = -texelFetch(depth_tex, clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1), 0).x;
+    float ndc = (projection_z.x * z + projection_z.y) / (projection_z.z * z + projection_z.w);
+    gl_FragDepth = clamp(ndc * 0.5 + 0.5, 0.0, 1.0);
+    out_color = vec4(0.0);
+}
+"""
+
+_DISPLAY_SHADERS: dict[str, object] = {}  # why: fixed shaders, compiled once per process
+
+
+def _display_shader(name: str):
+    import gpu
+
+    if name not in _DISPLAY_SHADERS:
+        info = gpu.types.GPUShaderCreateInfo()
+        info.vertex_in(0, 'VEC2', "pos")
+        if name == "resolve":
+            info.push_constant('VEC4', "state")  # full passes done, rows of the next one
+            for slot, sampler in enumerate(("accum", "full_aux", "preview", "preview_aux")):
+                info.sampler(slot, 'FLOAT_2D', sampler)
+            info.fragment_out(0, 'VEC4', "out_color")
+            info.fragment_out(1, 'VEC4', "out_depth")
+        else:
+            info.push_constant('VEC4', "rect")  # the traced rectangle, framebuffer pixels
+            info.push_constant('VEC4', "projection_z")  # p22, p23, p32, p33
+            info.sampler(0, 'FLOAT_2D', "depth_tex")
+            info.depth_write('ANY')
+            info.fragment_out(0, 'VEC4', "out_color")
+        info.vertex_source(shader.VERTEX)
+        info.fragment_source(_RESOLVE if name == "resolve" else _DEPTH)
+        _DISPLAY_SHADERS[name] = gpu.shader.create_from_info(info)
+    return _DISPLAY_SHADERS[name]
+
+
+def _full_target(program):
+    """One triangle over the whole target (as the tracer draws)."""
+    from gpu_extras.batch import batch_for_shader
+
+    return batch_for_shader(program, 'TRIS', {"pos": [(-1, -1), (3, -1), (-1, 3)]})
+
+
+def _finish(framebuffer) -> None:
+    """Waits for the GPU: reading a pixel back ends the queued draws, so times are real."""
+    framebuffer.read_color(0, 0, 1, 1, 4, 0, 'FLOAT')
+
+
+class ViewportSession:
+    def __init__(self, engine=None, shaders: gpu_runtime.ShaderCache | None = None):
+        self.engine = engine  # the RenderEngine: display shader, stats text (None: no text)
+        self.shaders = final.SHADERS if shaders is None else shaders
+        self.scene: _Scene | None = None  # the last valid scene
+        self.shown: _Shader | None = None  # the shader that draws (the last good one)
+        self.pending: _Scene | None = None  # a new topology, compiled at the next draw
+        self.compile_now = False
+        self.failed_key: str | None = None
+        self.error: str | None = None
+        self.version = 0  # counts changes of the image
+        self.rate = _RateControl()
+        self.acc: _Accumulation | None = None
+        self.preview = None  # Targets of the last preview
+        self._previews: dict[tuple[int, int], gpu_runtime.Targets] = {}
+        self._drawn = None  # (view, version) of the accumulation
+        self._camera = None  # (view, its Camera)
+        self._bpy_scene = None  # for the display space shader
+        self._first_draw = False
+        # Read by the status text, the tests and the benchmark:
+        self.frame_s = 0.0
+        self.drawn_key: str | None = None  # topology of the last frame drawn
+        self.scale = 1.0  # resolution divisor of the last preview
+        self.status = ""
+
+    # Scene -----------------------------------------------------------------------------------
+    def sync(self, depsgraph) -> None:
+        """Reads the scene (view_update). A value change only replaces the parameter values; a
+        topology change is compiled by the next draw; an error keeps what draws now."""
+        scene = depsgraph.scene
+        warnings: list[str] = []
+        try:
+            conversion = convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph))
+            lights = extract.lights_of(depsgraph, warnings)
+            world = extract.world_color_of(scene, warnings)
+        except (TreeError, extract.SceneError) as error:
+            self.error = str(error)
+            return
+        root = conversion.root
+        key = ir.topology_key(root)
+        settings = replace(settings_of(scene), samples=1)
+        zenith = extract.zenith_color_of(scene)
+        data = _Scene(
+            root,
+            key,
+            settings,
+            lights,
+            world,
+            zenith,
+            1.0 / ir.lipschitz(root),
+            scene.sdf.viewport_samples,
+            scene.sdf.viewport_fps,
+            (key, ir.to_dict(root)["nodes"], settings, lights, world, zenith),
+        )
+        if self.shown is not None and key == self.shown.key:  # values only
+            self.pending = None
+            self.error = None
+            if self.scene is None or data.signature != self.scene.signature:
+                self.version += 1
+            self.scene = data
+        elif key == self.failed_key:
+            self.pending = None
+            self.error = "this node setup's shader failed to compile (details in the console)"
+        else:  # a new topology: compiled by the next draw, or the one after while one draws
+            self.pending = data
+            self.error = None
+            self.compile_now = self.shown is None or self.shaders.cached(key) is not None
+
+    def _update_shader(self) -> None:
+        """Compiles a pending topology, one frame late while another shader draws: that frame
+        shows the last good image and "Compiling" while the (blocking) compile follows."""
+        if self.pending is None:
+            return
+        if not self.compile_now:
+            self.compile_now = True
+            return
+        data, self.pending = self.pending, None
+        try:
+            compiled = self.shaders.get(codegen.generate(data.root))
+        except gpu_runtime.ShaderError as error:
+            self.failed_key = data.key
+            self.error = f"internal error, please report it: {error}"
+            return
+        self.shown = _Shader(compiled, data.key)
+        self.scene = data
+        self.error = None
+        self.version += 1
+        self._first_draw = True  # why: its time includes the driver's own compile
+
+    # Frames ----------------------------------------------------------------------------------
+    def _camera_of(self, view: View):
+        if self._camera is None or self._camera[0] != view:
+            cam = camera_from_matrices(view.view_matrix, view.projection)
+            size = (view.width, view.height)
+            plane = crop_plane(view_plane(cam, Film(*size)), size, view.rect)
+            self._camera = (view, replace(cam, plane=plane))
+        return self._camera[1]
+
+    def _blocks(self, view: View, size, settings: Settings, sample: int):
+        """The frame and parameter blocks, uploaded, for a target of `size` pixels."""
+        data = self.scene
+        cam, film = self._camera_of(view), Film(*size)
+        frame = Frame(
+            cam,
+            film,
+            settings,
+            data.lights,
+            data.world,
+            data.zenith,
+            step_scale=data.step_scale,
+            sample_index=sample,
+        )
+        block = pack(frame)
+        params = codegen.pack_params(data.root, frame_context(cam, film, settings))
+        return (
+            gpu_runtime._uniform_buffer(block, len(block)),
+            gpu_runtime._uniform_buffer(params, self.shown.compiled.n_param_slots),
+        )
+
+    def _draw_preview(self, view: View, budget: float) -> tuple[float, int]:
+        """Traces the whole view at the rate controller's scale; -> (seconds, pixels)."""
+        import gpu
+
+        full = view.target_size()
+        self.scale = self.rate.pick(full[0] * full[1], budget)
+        size = view.target_size(self.scale)
+        if size not in self._previews:
+            if len(self._previews) >= 4:
+                self._previews.pop(next(iter(self._previews)))
+            self._previews[size] = gpu_runtime.Targets(*size, names=("color", "aux"))
+        self.preview = self._previews[size]
+        s = self.scene.settings
+        settings = replace(
+            s,
+            max_steps=max(PREVIEW_MIN_STEPS, round(s.max_steps * PREVIEW_STEP_FRACTION)),
+            epsilon=s.epsilon * self.scale,  # why: the hit threshold keeps its size in pixels
+        )
+        started = time.perf_counter()
+        frame_ubo, param_ubo = self._blocks(view, size, settings, 0)
+        with self.preview.framebuffer.bind():
+            gpu.state.blend_set('NONE')
+            gpu_runtime.draw_tracer(self.shown.compiled, frame_ubo, param_ubo)
+            _finish(self.preview.framebuffer)
+        return time.perf_counter() - started, size[0] * size[1]
+
+    def _refine(self, view: View, deadline: float) -> None:
+        """Full-resolution strips of the next sample until the deadline (one at least)."""
+        import gpu
+
+        acc, data = self.acc, self.scene
+        width, height = acc.size
+        while acc.samples < data.samples:
+            if acc.ubos is None or acc.ubos[0] != acc.samples:
+                acc.ubos = (acc.samples, *self._blocks(view, acc.size, data.settings, acc.samples))
+            left = deadline - time.perf_counter()
+            cost = acc.cost or (self.rate.cost or 1e-6) * 4.0  # a guess until measured
+            rows = int(np.clip(left / (cost * width), 1, height - acc.rows))
+            framebuffer = acc.targets.framebuffer if acc.samples == 0 else acc.sum_only
+            started = time.perf_counter()
+            with framebuffer.bind():
+                # Sample 0 overwrites; later ones add to the sum.
+                gpu.state.blend_set('ADDITIVE_PREMULT' if acc.samples else 'NONE')
+                gpu.state.scissor_test_set(True)
+                gpu.state.scissor_set(0, acc.rows, width, rows)
+                gpu_runtime.draw_tracer(self.shown.compiled, acc.ubos[1], acc.ubos[2])
+                gpu.state.scissor_set(0, 0, width, height)
+                gpu.state.scissor_test_set(False)
+                gpu.state.blend_set('NONE')
+                _finish(framebuffer)
+            cost = (time.perf_counter() - started) / (width * rows)
+            acc.cost = cost if acc.cost is None else 0.5 * (acc.cost + cost)
+            acc.rows += rows
+            acc.dirty = True
+            if acc.rows >= height:
+                acc.samples, acc.rows = acc.samples + 1, 0
+            if time.perf_counter() >= deadline:
+                break
+
+    def _display(self, view: View) -> None:
+        """Depth for overlays, then the colour through Blender's display space shader."""
+        import gpu
+        from gpu_extras.batch import batch_for_shader
+        from mathutils import Matrix
+
+        acc = self.acc
+        if acc is not None and acc.started_display:
+            if acc.dirty:
+                resolve = _display_shader("resolve")
+                with acc.display_fb.bind():
+                    gpu.state.blend_set('NONE')
+                    resolve.bind()
+                    resolve.uniform_float("state", (acc.samples, acc.rows, 0.0, 0.0))
+                    resolve.uniform_sampler("accum", acc.targets.textures["color"])
+                    resolve.uniform_sampler("full_aux", acc.targets.textures["aux"])
+                    resolve.uniform_sampler("preview", self.preview.textures["color"])
+                    resolve.uniform_sampler("preview_aux", self.preview.textures["aux"])
+                    _full_target(resolve).draw(resolve)
+                acc.dirty = False
+            color, depth = acc.display, acc.display_depth
+        else:
+            color, depth = self.preview.textures["color"], self.preview.textures["aux"]
+
+        x, y, w, h = view.rect
+        x0, y0 = 2.0 * x / view.width - 1.0, 2.0 * y / view.height - 1.0
+        x1, y1 = 2.0 * (x + w) / view.width - 1.0, 2.0 * (y + h) / view.height - 1.0
+        corners = ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
+        p = view.projection
+        depth_shader = _display_shader("depth")
+        test, mask = gpu.state.depth_test_get(), gpu.state.depth_mask_get()
+        gpu.state.depth_test_set('ALWAYS')
+        gpu.state.depth_mask_set(True)
+        gpu.state.color_mask_set(False, False, False, False)
+        depth_shader.bind()
+        depth_shader.uniform_float("rect", (x, y, w, h))
+        depth_shader.uniform_float("projection_z", (p[2][2], p[2][3], p[3][2], p[3][3]))
+        depth_shader.uniform_sampler("depth_tex", depth)
+        batch_for_shader(depth_shader, 'TRI_FAN', {"pos": corners}).draw(depth_shader)
+        gpu.state.color_mask_set(True, True, True, True)
+        gpu.state.depth_mask_set(mask)
+        gpu.state.depth_test_set(test)
+
+        image = gpu.shader.from_builtin('IMAGE')
+        batch = batch_for_shader(
+            image, 'TRI_FAN', {"pos": corners, "texCoord": ((0, 0), (1, 0), (1, 1), (0, 1))}
+        )
+        blend = gpu.state.blend_get()
+        gpu.state.blend_set('ALPHA_PREMULT')
+        with gpu.matrix.push_pop(), gpu.matrix.push_pop_projection():
+            gpu.matrix.load_identity()
+            gpu.matrix.load_projection_matrix(Matrix.Identity(4))
+            managed = self.engine is not None and self._bpy_scene is not None
+            if managed:  # binds Blender's image shader for scene-linear colour
+                self.engine.bind_display_space_shader(self._bpy_scene)
+            else:
+                image.bind()
+            image.uniform_sampler("image", color)
+            batch.draw(image)
+            if managed:
+                self.engine.unbind_display_space_shader()
+        gpu.state.blend_set(blend)
+
+    def draw(self, view: View, scene=None) -> bool:
+        """Draws a frame into the bound framebuffer; -> True while there is more to show
+        (the caller tags a redraw). `scene` (bpy) selects the display colour management."""
+        import gpu
+
+        started = time.perf_counter()
+        self._bpy_scene = scene
+        self._update_shader()
+        if self.shown is None:
+            self._set_status("Compiling shader" if self.pending else "Nothing to draw")
+            return self.pending is not None
+        data = self.scene
+        budget = 1.0 / max(data.fps, 1.0)
+        state = (view, self.version)
+        previewed = state != self._drawn
+        if previewed:  # something changed: a fast preview, and the refinement starts over
+            self._drawn = state
+            trace, pixels = self._draw_preview(view, budget)
+            size = view.target_size()
+            if self.acc is None or self.acc.size != size:
+                self.acc = _Accumulation(size)
+            else:
+                self.acc.reset()
+        else:
+            self._refine(view, started + REFINE_BUDGETS * budget - self.rate.overhead)
+        self._display(view)
+        _finish(gpu.state.active_framebuffer_get())  # why: the frame time includes the display
+        self.frame_s = time.perf_counter() - started
+        if previewed and not self._first_draw:
+            self.rate.measured(trace, pixels, self.frame_s)
+        self._first_draw = False
+        self.drawn_key = self.shown.key
+        self._set_status()
+        return not self.converged or self.pending is not None
+
+    # State -----------------------------------------------------------------------------------
+    @property
+    def samples(self) -> int:
+        return self.acc.samples if self.acc is not None else 0
+
+    @property
+    def converged(self) -> bool:
+        return self.acc is not None and self.acc.samples >= self.scene.samples
+
+    def _set_status(self, text: str | None = None) -> None:
+        if text is None:
+            if self.acc is None or not self.acc.started_display:
+                text = f"Preview 1/{self.scale:.3g} resolution"
+            else:
+                text = f"Sample {self.samples}/{self.scene.samples}"
+            text += f" | {self.frame_s * 1000.0:.0f} ms"
+            if self.pending is not None:
+                text = "Compiling shader | " + text
+        if self.error:
+            text = f"Error: {self.error} | {text}"
+        self.status = text
+        if self.engine is not None:
+            self.engine.update_stats("", text)
+
+
+class Offscreen:
+    """A stand-in for the viewport's framebuffer, as Blender's: RGBA16F colour and a depth
+    buffer. For tests and the benchmark, which have no window."""
+
+    def __init__(self, width: int, height: int):
+        import gpu
+
+        self.size = (width, height)
+        self.color = gpu.types.GPUTexture((width, height), format='RGBA16F')
+        self.depth = gpu.types.GPUTexture((width, height), format='DEPTH_COMPONENT32F')
+        self.framebuffer = gpu.types.GPUFrameBuffer(depth_slot=self.depth, color_slots=self.color)
+
+    def read(self) -> dict[str, np.ndarray]:
+        w, h = self.size
+        depth = self.depth.read()
+        depth.dimensions = w * h
+        return {
+            "color": gpu_runtime._read(self.color, w, h),
+            "depth": np.array(depth, dtype=np.float32).reshape(h, w),
+        }
+
+
+def draw_offscreen(session: ViewportSession, view: View, target: Offscreen, scene=None) -> bool:
+    """One viewport frame into `target`, cleared first as Blender clears the viewport. Must run
+    inside a GPU context (RenderEngine.render of an engine with bl_use_gpu_context)."""
+    with target.framebuffer.bind():
+        target.framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
+        return session.draw(view, scene)
+
+
+def redraw_node_editors(context) -> None:
+    """Node editors show errors on nodes; they redraw when told."""
+    window_manager = getattr(context, "window_manager", None)
+    for window in window_manager.windows if window_manager is not None else ():
+        for area in window.screen.areas:
+            if area.type == 'NODE_EDITOR':
+                area.tag_redraw()
