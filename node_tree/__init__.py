@@ -1,9 +1,9 @@
 """The Spheretracer node editor: tree type, sockets, nodes generated from the op registry, the
 Add menu, and conversion of a tree to the scene IR with errors attached to nodes. Uses bpy."""
 
-from . import menu, nodes, sockets, tree
+from . import menu, nodes, sockets, tree, version_update
 
-_MODULES = (tree, sockets, nodes, menu)
+_MODULES = (tree, sockets, nodes, menu, version_update)
 
 
 def register() -> None:

@@ -9,6 +9,7 @@ from ..sdf_engine import ir
 from ..sdf_engine.registry import COLOR, IDENTITY, MATRIX
 from .nodes import SDFNodeOutput, node_idname
 from .tree import TREE_IDNAME
+from .version_update import DATA_VERSION
 
 COLUMN, ROW = 260.0, 220.0
 
@@ -16,6 +17,7 @@ COLUMN, ROW = 260.0, 220.0
 def build_tree(name: str, root: ir.Node):
     """A new SDFNodeTree named `name` whose Scene Output is fed by `root`."""
     tree = bpy.data.node_groups.new(name, TREE_IDNAME)
+    tree.sdf_data_version = DATA_VERSION
     output = tree.nodes.new(SDFNodeOutput.bl_idname)
     output.location = (0.0, 0.0)
     made: dict[int, bpy.types.Node] = {}

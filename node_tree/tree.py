@@ -15,7 +15,7 @@ class SDFNodeTree(bpy.types.NodeTree):
     sdf_data_version: bpy.props.IntProperty(
         name="Data Version",
         description="Version of the Spheretracer add-on data this tree was saved with",
-        default=1,
+        default=2,  # keep equal to version_update.DATA_VERSION; new trees store it explicitly
         options={'HIDDEN'},
     )
 

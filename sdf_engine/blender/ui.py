@@ -4,6 +4,7 @@ Management, lights, camera, world) opened to this engine the way Cycles does it.
 import bpy
 
 from ...node_tree.tree import TREE_IDNAME
+from ...node_tree.version_update import DATA_VERSION
 from .extract import world_output_source
 from .passes import PASSES, owner_and_name
 from .render_engine import ENGINE_ID
@@ -29,6 +30,7 @@ class SDF_OT_scene_tree_new(bpy.types.Operator):
 
     def execute(self, context):
         tree = bpy.data.node_groups.new("Spheretracer Scene", TREE_IDNAME)
+        tree.sdf_data_version = DATA_VERSION
         tree.nodes.new("SDFNodeOutput")
         context.scene.sdf.node_tree = tree
         return {'FINISHED'}

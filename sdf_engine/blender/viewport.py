@@ -135,28 +135,29 @@ class _Shader:
 
 
 class _RateControl:
-    """Picks the preview's resolution divisor from measured times: the cost of a traced pixel
-    and what a frame spends besides tracing, each a running average, so that a preview frame
-    fits the frame budget. Scales step by 2^(1/4), rounded up (a frame is never over budget
-    by rounding)."""
+    """Sets the preview's resolution divisor by feedback on measured times: the trace gets what
+    the frame budget leaves after the rest of the frame (a running average), and the divisor
+    moves by the square root of the trace's time over that share. Feedback, not a cost model,
+    because a small image costs more per pixel (fixed costs; fewer tiles than CPU threads)."""
+
+    HEADROOM = 0.9  # of the budget: the host draws overlays in the same frame
+    GAIN = 0.7  # of a full correction per frame: damps noise from one frame to the next
 
     def __init__(self):
-        self.cost: float | None = None  # seconds per traced preview pixel
-        self.overhead = 0.0  # seconds per frame outside the trace
-        self.scale = 8.0  # until the first measurement
+        self.scale = 8.0  # a guess until the first measurement
+        self.overhead: float | None = None  # seconds per frame outside the trace
 
-    def pick(self, full_pixels: int, budget: float) -> float:
-        if self.cost is not None:
-            available = max(budget - self.overhead, 0.3 * budget)
-            wanted = math.sqrt(full_pixels * self.cost / available)
-            step = math.ceil(4.0 * math.log2(max(wanted, 1.0)) - 1e-6) / 4.0
-            self.scale = min(2.0**step, MAX_PREVIEW_SCALE)
-        return self.scale
+    def measured(self, trace: float, frame: float, budget: float) -> None:
+        overhead = max(frame - trace, 0.0)
+        self.overhead = overhead if self.overhead is None else 0.5 * (self.overhead + overhead)
+        share = max(self.HEADROOM * budget - self.overhead, 0.2 * budget)
+        ratio = min(max(trace / share, 0.25), 4.0)
+        self.scale = min(max(self.scale * ratio ** (0.5 * self.GAIN), 1.0), MAX_PREVIEW_SCALE)
 
-    def measured(self, trace: float, pixels: int, frame: float) -> None:
-        cost = trace / max(pixels, 1)
-        self.cost = cost if self.cost is None else 0.5 * (self.cost + cost)
-        self.overhead = 0.5 * (self.overhead + max(frame - trace, 0.0))
+    @property
+    def quantized(self) -> float:
+        """The scale in steps of 2^(1/8), so target sizes repeat (their textures are kept)."""
+        return 2.0 ** (round(8.0 * math.log2(self.scale)) / 8.0)
 
 
 class _Accumulation:
@@ -172,9 +173,7 @@ class _Accumulation:
         self.sum_only = gpu.types.GPUFrameBuffer(color_slots=(self.targets.textures["color"],))
         self.display = gpu.types.GPUTexture(size, format='RGBA16F')
         self.display_depth = gpu.types.GPUTexture(size, format='R32F')
-        self.display_fb = gpu.types.GPUFrameBuffer(
-            color_slots=(self.display, self.display_depth)
-        )
+        self.display_fb = gpu.types.GPUFrameBuffer(color_slots=(self.display, self.display_depth))
         self.cost: float | None = None  # seconds per full-quality pixel
         self.reset()
 
@@ -182,8 +181,13 @@ class _Accumulation:
         # why: no clear, sample 0 overwrites (clearing full-size targets each preview is slow)
         self.samples = 0
         self.rows = 0
-        self.dirty = False  # the display texture lags the sum
+        self.dirty: tuple[int, int] | None = None  # rows where the display lags the sum
         self.ubos = None  # (sample index, frame block, parameter block)
+
+    def touch(self, lo: int, hi: int) -> None:
+        self.dirty = (
+            (lo, hi) if self.dirty is None else (min(lo, self.dirty[0]), max(hi, self.dirty[1]))
+        )
 
     @property
     def started_display(self) -> bool:
@@ -272,6 +276,7 @@ class ViewportSession:
         self.acc: _Accumulation | None = None
         self.preview = None  # Targets of the last preview
         self._previews: dict[tuple[int, int], gpu_runtime.Targets] = {}
+        self._batches: dict = {}
         self._drawn = None  # (view, version) of the accumulation
         self._camera = None  # (view, its Camera)
         self._bpy_scene = None  # for the display space shader
@@ -376,12 +381,11 @@ class ViewportSession:
             gpu_runtime._uniform_buffer(params, self.shown.compiled.n_param_slots),
         )
 
-    def _draw_preview(self, view: View, budget: float) -> tuple[float, int]:
-        """Traces the whole view at the rate controller's scale; -> (seconds, pixels)."""
+    def _draw_preview(self, view: View) -> float:
+        """Traces the whole view at the rate controller's scale; -> the trace's seconds."""
         import gpu
 
-        full = view.target_size()
-        self.scale = self.rate.pick(full[0] * full[1], budget)
+        self.scale = self.rate.quantized
         size = view.target_size(self.scale)
         if size not in self._previews:
             if len(self._previews) >= 4:
@@ -394,16 +398,17 @@ class ViewportSession:
             max_steps=max(PREVIEW_MIN_STEPS, round(s.max_steps * PREVIEW_STEP_FRACTION)),
             epsilon=s.epsilon * self.scale,  # why: the hit threshold keeps its size in pixels
         )
-        started = time.perf_counter()
         frame_ubo, param_ubo = self._blocks(view, size, settings, 0)
+        started = time.perf_counter()
         with self.preview.framebuffer.bind():
             gpu.state.blend_set('NONE')
             gpu_runtime.draw_tracer(self.shown.compiled, frame_ubo, param_ubo)
             _finish(self.preview.framebuffer)
-        return time.perf_counter() - started, size[0] * size[1]
+        return time.perf_counter() - started
 
     def _refine(self, view: View, deadline: float) -> None:
-        """Full-resolution strips of the next sample until the deadline (one at least)."""
+        """Full-resolution strips of the next sample until the deadline (one at least), sized
+        from the measured cost of a full-quality pixel."""
         import gpu
 
         acc, data = self.acc, self.scene
@@ -411,13 +416,15 @@ class ViewportSession:
         while acc.samples < data.samples:
             if acc.ubos is None or acc.ubos[0] != acc.samples:
                 acc.ubos = (acc.samples, *self._blocks(view, acc.size, data.settings, acc.samples))
+            if not acc.started_display:
+                acc.touch(0, height)  # the display shows the preview where rows are missing
             left = deadline - time.perf_counter()
-            cost = acc.cost or (self.rate.cost or 1e-6) * 4.0  # a guess until measured
-            rows = int(np.clip(left / (cost * width), 1, height - acc.rows))
+            rows = max(8, height // 64) if acc.cost is None else left / (acc.cost * width)
+            rows = int(min(max(rows, 1), height - acc.rows))
             framebuffer = acc.targets.framebuffer if acc.samples == 0 else acc.sum_only
             started = time.perf_counter()
             with framebuffer.bind():
-                # Sample 0 overwrites; later ones add to the sum.
+                # Sample 0 overwrites (colour and first hit); later ones add to the sum.
                 gpu.state.blend_set('ADDITIVE_PREMULT' if acc.samples else 'NONE')
                 gpu.state.scissor_test_set(True)
                 gpu.state.scissor_set(0, acc.rows, width, rows)
@@ -428,33 +435,59 @@ class ViewportSession:
                 _finish(framebuffer)
             cost = (time.perf_counter() - started) / (width * rows)
             acc.cost = cost if acc.cost is None else 0.5 * (acc.cost + cost)
+            acc.touch(acc.rows, acc.rows + rows)
             acc.rows += rows
-            acc.dirty = True
             if acc.rows >= height:
                 acc.samples, acc.rows = acc.samples + 1, 0
             if time.perf_counter() >= deadline:
                 break
 
+    def _batch(self, program, name: str, attributes: dict):
+        """Batches of the display quads, kept while the rectangle stays."""
+        from gpu_extras.batch import batch_for_shader
+
+        key = (name, tuple(attributes["pos"]))
+        if key not in self._batches:
+            if len(self._batches) > 8:
+                self._batches.clear()
+            self._batches[key] = batch_for_shader(program, 'TRI_FAN', attributes)
+        return self._batches[key]
+
+    def _resolve(self) -> None:
+        """Display colour and depth of the rows that changed: the sample mean where rows are
+        traced at full resolution, else the preview scaled up."""
+        import gpu
+
+        acc = self.acc
+        if acc.dirty is None:
+            return
+        lo, hi = acc.dirty
+        width, height = acc.size
+        resolve = _display_shader("resolve")
+        with acc.display_fb.bind():
+            gpu.state.blend_set('NONE')
+            gpu.state.scissor_test_set(True)
+            gpu.state.scissor_set(0, lo, width, hi - lo)
+            resolve.bind()
+            resolve.uniform_float("state", (acc.samples, acc.rows, 0.0, 0.0))
+            resolve.uniform_sampler("accum", acc.targets.textures["color"])
+            resolve.uniform_sampler("full_aux", acc.targets.textures["aux"])
+            resolve.uniform_sampler("preview", self.preview.textures["color"])
+            resolve.uniform_sampler("preview_aux", self.preview.textures["aux"])
+            full = ((-1, -1), (1, -1), (1, 1), (-1, 1))
+            self._batch(resolve, "resolve", {"pos": full}).draw(resolve)
+            gpu.state.scissor_set(0, 0, width, height)
+            gpu.state.scissor_test_set(False)
+        acc.dirty = None
+
     def _display(self, view: View) -> None:
         """Depth for overlays, then the colour through Blender's display space shader."""
         import gpu
-        from gpu_extras.batch import batch_for_shader
         from mathutils import Matrix
 
         acc = self.acc
         if acc is not None and acc.started_display:
-            if acc.dirty:
-                resolve = _display_shader("resolve")
-                with acc.display_fb.bind():
-                    gpu.state.blend_set('NONE')
-                    resolve.bind()
-                    resolve.uniform_float("state", (acc.samples, acc.rows, 0.0, 0.0))
-                    resolve.uniform_sampler("accum", acc.targets.textures["color"])
-                    resolve.uniform_sampler("full_aux", acc.targets.textures["aux"])
-                    resolve.uniform_sampler("preview", self.preview.textures["color"])
-                    resolve.uniform_sampler("preview_aux", self.preview.textures["aux"])
-                    _full_target(resolve).draw(resolve)
-                acc.dirty = False
+            self._resolve()
             color, depth = acc.display, acc.display_depth
         else:
             color, depth = self.preview.textures["color"], self.preview.textures["aux"]
@@ -473,15 +506,14 @@ class ViewportSession:
         depth_shader.uniform_float("rect", (x, y, w, h))
         depth_shader.uniform_float("projection_z", (p[2][2], p[2][3], p[3][2], p[3][3]))
         depth_shader.uniform_sampler("depth_tex", depth)
-        batch_for_shader(depth_shader, 'TRI_FAN', {"pos": corners}).draw(depth_shader)
+        self._batch(depth_shader, "depth", {"pos": corners}).draw(depth_shader)
         gpu.state.color_mask_set(True, True, True, True)
         gpu.state.depth_mask_set(mask)
         gpu.state.depth_test_set(test)
 
         image = gpu.shader.from_builtin('IMAGE')
-        batch = batch_for_shader(
-            image, 'TRI_FAN', {"pos": corners, "texCoord": ((0, 0), (1, 0), (1, 1), (0, 1))}
-        )
+        uv = ((0, 0), (1, 0), (1, 1), (0, 1))
+        batch = self._batch(image, "image", {"pos": corners, "texCoord": uv})
         blend = gpu.state.blend_get()
         gpu.state.blend_set('ALPHA_PREMULT')
         with gpu.matrix.push_pop(), gpu.matrix.push_pop_projection():
@@ -509,25 +541,25 @@ class ViewportSession:
         if self.shown is None:
             self._set_status("Compiling shader" if self.pending else "Nothing to draw")
             return self.pending is not None
-        data = self.scene
-        budget = 1.0 / max(data.fps, 1.0)
+        budget = 1.0 / max(self.scene.fps, 1.0)
         state = (view, self.version)
         previewed = state != self._drawn
         if previewed:  # something changed: a fast preview, and the refinement starts over
             self._drawn = state
-            trace, pixels = self._draw_preview(view, budget)
+            trace = self._draw_preview(view)
             size = view.target_size()
             if self.acc is None or self.acc.size != size:
                 self.acc = _Accumulation(size)
             else:
                 self.acc.reset()
         else:
-            self._refine(view, started + REFINE_BUDGETS * budget - self.rate.overhead)
+            overhead = self.rate.overhead or 0.0
+            self._refine(view, started + REFINE_BUDGETS * budget - overhead)
         self._display(view)
         _finish(gpu.state.active_framebuffer_get())  # why: the frame time includes the display
         self.frame_s = time.perf_counter() - started
         if previewed and not self._first_draw:
-            self.rate.measured(trace, pixels, self.frame_s)
+            self.rate.measured(trace, self.frame_s, budget)
         self._first_draw = False
         self.drawn_key = self.shown.key
         self._set_status()

@@ -121,3 +121,13 @@ def test_the_packed_extension_installs_and_renders_a_saved_file(tmp_path):
 
     pixels = oiio.ImageBuf(str(frame)).get_pixels(oiio.FLOAT)
     assert pixels[..., :3].std() > 0.05
+
+
+def test_a_file_saved_by_an_earlier_version_renders(tmp_path):
+    import shutil
+
+    copy = tmp_path / "scene_v1.blend"
+    shutil.copy(ROOT / "tests" / "blender" / "fixtures" / "scene_v1.blend", copy)
+    bpy.ops.wm.open_mainfile(filepath=str(copy))
+    combined = render_passes(bpy.context.scene, tmp_path / "v1.exr")["Combined"]
+    assert combined[..., :3].std() > 0.02
