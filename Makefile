@@ -3,21 +3,35 @@ PYTHON ?= python3.11
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-$(shell cksum requirements.txt | cut -d' ' -f1)
+# The same suite on the oldest supported Blender (4.5 LTS), in its own environment.
+LTS_VENV  := .venv-lts
+LTS_STAMP := $(LTS_VENV)/.installed-$(shell cksum requirements-lts.txt | cut -d' ' -f1)
 
-.PHONY: venv demo test lint format package clean
+.PHONY: venv demo test test-lts bench lint format package clean
 
 $(STAMP): requirements.txt
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
 	rm -f $(VENV)/.installed-* && touch $@
 
+$(LTS_STAMP): requirements-lts.txt
+	$(PYTHON) -m venv $(LTS_VENV)
+	$(LTS_VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements-lts.txt
+	rm -f $(LTS_VENV)/.installed-* && touch $@
+
 venv: $(STAMP)
 
 demo: $(STAMP)  ## render the built-in demo scene to out/demo.{png,exr,blend}
 	$(PY) tools/render_demo.py --output out
 
-test: $(STAMP)  ## the whole suite
+test: $(STAMP)  ## the whole suite, on bpy 5.0
 	$(PY) -m pytest tests
+
+test-lts: $(LTS_STAMP)  ## the whole suite, on bpy 4.5 LTS
+	$(LTS_VENV)/bin/python -m pytest tests -p no:cacheprovider
+
+bench: $(STAMP)  ## the viewport session benchmark: bench/results.json
+	$(PY) bench/run.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
@@ -31,4 +45,4 @@ package: $(STAMP)  ## the installable extension zip in dist/
 	$(PY) tools/package.py --output dist
 
 clean:
-	rm -rf $(VENV) out dist test_failures
+	rm -rf $(VENV) $(LTS_VENV) out dist test_failures

@@ -7,6 +7,7 @@ the mean brightness bias (mean / reference mean - 1). Usage: measure_lod_aa.py [
 from __future__ import annotations
 
 import argparse
+import os
 import json
 import sys
 import tempfile
@@ -85,4 +86,8 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    status = main(sys.argv[1:])
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # why: bpy 4.5 can hang in its exit-time cleanup after GPU rendering; the work is done
+    os._exit(status)

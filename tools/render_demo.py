@@ -5,6 +5,7 @@ passes) and out/demo.blend. Usage: render_demo.py [--output DIR] [--percentage N
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -64,4 +65,8 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    status = main(sys.argv[1:])
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # why: bpy 4.5 can hang in its exit-time cleanup after GPU rendering; the work is done
+    os._exit(status)

@@ -107,6 +107,9 @@ def test_the_packed_extension_installs_and_renders_a_saved_file(tmp_path):
         scene.frame_start = scene.frame_end = 1
         scene.render.filepath = {str(tmp_path / "frame_")!r}
         bpy.ops.render.render(animation=True)
+        import os, sys
+        sys.stdout.flush()
+        os._exit(0)  # why: bpy 4.5 can hang in its exit-time cleanup after GPU rendering
         """,
         {"BLENDER_USER_RESOURCES": str(user)},
         tmp_path,
