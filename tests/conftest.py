@@ -33,3 +33,17 @@ def addon():
     spheretracer.register()
     yield spheretracer
     spheretracer.unregister()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    session.config.sdf_exitstatus = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    # why: bpy 4.5 can hang in its exit-time cleanup after GPU rendering (seen with the 4.5 LTS
+    # suite); once pytest has reported everything, leave without that cleanup
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and bpy.app.version < (5, 0, 0):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(getattr(config, "sdf_exitstatus", 0))

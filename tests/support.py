@@ -41,12 +41,17 @@ def new_scene(
     sun.rotation_euler = (0.9, 0.0, 0.8)
     scene.collection.objects.link(sun)
     scene.world = bpy.data.worlds.new("World")
-    scene.world.color = (0.1, 0.1, 0.1)
-    if getattr(scene.world, "node_tree", None) is not None:  # 5.0: new worlds use nodes
-        scene.world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.1,) * 3 + (1,)
+    set_world_color(scene, (0.1, 0.1, 0.1))
     if root is not None:
         scene.sdf.node_tree = build_tree("Scene", root)
     return scene
+
+
+def set_world_color(scene, rgb) -> None:
+    """The world's background colour, whether the world uses nodes (5.0's default) or not."""
+    scene.world.color = rgb
+    if getattr(scene.world, "node_tree", None) is not None:
+        scene.world.node_tree.nodes["Background"].inputs["Color"].default_value = (*rgb, 1.0)
 
 
 def render_passes(scene, path: Path) -> dict[str, np.ndarray]:
@@ -70,12 +75,15 @@ def read_exr(path: Path) -> dict[str, np.ndarray]:
     assert image is not None, oiio.geterror()
     try:
         subimage = 0
+        # Blender 5 writes one EXR part per pass, 4.5 one part with every channel: group the
+        # channels of each part by pass ("ViewLayer.Depth.Z" -> "Depth") either way.
         while image.seek_subimage(subimage, 0):
-            spec = image.spec()
-            pixels = image.read_image(oiio.FLOAT)  # the current subimage, all channels
-            names = spec.channelnames
-            pass_name = names[0].split(".")[-2]  # "ViewLayer.Depth.Z" -> "Depth"
-            passes[pass_name] = np.asarray(pixels)[::-1].copy()  # top-down file -> bottom-up
+            pixels = np.asarray(image.read_image(oiio.FLOAT))[::-1]  # top-down file -> bottom-up
+            groups: dict[str, list[int]] = {}
+            for index, channel in enumerate(image.spec().channelnames):
+                groups.setdefault(channel.split(".")[-2], []).append(index)
+            for name, indices in groups.items():
+                passes[name] = pixels[..., indices].copy()
             subimage += 1
     finally:
         image.close()

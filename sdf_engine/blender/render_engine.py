@@ -30,17 +30,16 @@ class SDFRenderEngine(bpy.types.RenderEngine):
             traceback.print_exc()
             self.session.fail(f"internal error, please report it: {type(error).__name__}: {error}")
 
-    def _viewport(self, depsgraph):
+    def _viewport(self):
         from .viewport import ViewportSession
 
         if not isinstance(self.session, ViewportSession):
             self.session = ViewportSession(self)
-            self.session.sync(depsgraph)
         return self.session
 
     def view_update(self, context, depsgraph):
         try:
-            session = self._viewport(depsgraph)
+            session = self._viewport()
             error = session.error
             session.sync(depsgraph)
             if session.error != error:
@@ -55,9 +54,12 @@ class SDFRenderEngine(bpy.types.RenderEngine):
         from .viewport import view_from_context
 
         try:
+            session = self._viewport()
+            if not session.synced:  # Blender calls view_update first; this is the fallback
+                session.sync(depsgraph)
             scene = depsgraph.scene
             view = view_from_context(context, scene, self.get_preview_pixel_size(scene))
-            if self._viewport(depsgraph).draw(view, scene):
+            if session.draw(view, scene):
                 self.tag_redraw()
         except Exception as error:  # why: as in view_update; the text says what happened
             traceback.print_exc()
@@ -72,9 +74,32 @@ class SDFRenderEngine(bpy.types.RenderEngine):
             )
 
 
+def _without_gpu(problem: str) -> type:
+    """The engine as registered where headless EGL cannot work: Blender would abort the process
+    creating the GPU context, so this one asks for none and reports the problem instead."""
+
+    def render(self, depsgraph):
+        message = f"Spheretracer: {problem}"
+        print(message)
+        self.report({'ERROR'}, message)
+        self.error_set(message)
+
+    return type(
+        "SDFRenderEngine", (SDFRenderEngine,), {"bl_use_gpu_context": False, "render": render}
+    )
+
+
+_REGISTERED: list[type] = []
+
+
 def register() -> None:
-    bpy.utils.register_class(SDFRenderEngine)
+    from .gpu_check import missing_gpu
+
+    # Only headless sessions create their context through EGL; a UI session has its window's.
+    problem = missing_gpu() if bpy.app.background else None
+    _REGISTERED[:] = [_without_gpu(problem) if problem else SDFRenderEngine]
+    bpy.utils.register_class(_REGISTERED[0])
 
 
 def unregister() -> None:
-    bpy.utils.unregister_class(SDFRenderEngine)
+    bpy.utils.unregister_class(_REGISTERED.pop())

@@ -4,7 +4,7 @@ and the penumbra that a light's size casts."""
 import bpy
 import pytest
 from spheretracer.sdf_engine.ir import node
-from support import new_scene, render_passes
+from support import new_scene, render_passes, set_world_color
 
 SIZE = (96, 54)
 CAMERA = {"camera_location": (0.0, -7.0, 4.0), "camera_rotation": (1.05, 0.0, 0.0)}
@@ -65,7 +65,7 @@ def _cycles(scene, path):
 @pytest.mark.parametrize("kind", ['SUN', 'POINT', 'AREA'])
 def test_lit_area_brightness_is_within_ten_percent_of_cycles(kind, tmp_path):
     scene = new_scene(_diffuse_scene(), size=SIZE, **CAMERA)
-    scene.world.node_tree.nodes["Background"].inputs["Color"].default_value = (0, 0, 0, 1)
+    set_world_color(scene, (0.0, 0.0, 0.0))
     scene.sdf.ao_strength = 0.0
     scene.view_layers[0].sdf.use_pass_shadow = True
     _set_light(scene, kind)

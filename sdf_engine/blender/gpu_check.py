@@ -1,0 +1,113 @@
+"""Before a headless render: can EGL give Blender an OpenGL 4.3 context? A broken EGL aborts
+the whole process inside Blender (a libepoxy assertion), so the engine asks first, through
+ctypes, without touching Blender's gpu module. SPHERETRACER_EGL names another libEGL."""
+
+from __future__ import annotations
+
+import ctypes
+import os
+
+EGL_DEFAULT_DISPLAY = 0
+EGL_PLATFORM_SURFACELESS_MESA = 0x31DD
+EGL_NONE = 0x3038
+EGL_RENDERABLE_TYPE = 0x3040
+EGL_SURFACE_TYPE = 0x3033
+EGL_PBUFFER_BIT = 0x0001
+EGL_OPENGL_BIT = 0x0008
+EGL_OPENGL_API = 0x30A2
+EGL_CONTEXT_MAJOR_VERSION = 0x3098
+EGL_CONTEXT_MINOR_VERSION = 0x30FB
+EGL_CONTEXT_OPENGL_PROFILE_MASK = 0x30FD
+EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT = 0x0001
+
+
+def _attributes(*values: int):
+    return (ctypes.c_int32 * len(values))(*values)
+
+
+def _display(egl):
+    """The surfaceless display (how headless Blender and Mesa meet), else the default one."""
+    get_proc = egl.eglGetProcAddress
+    get_proc.restype = ctypes.c_void_p
+    get_proc.argtypes = [ctypes.c_char_p]
+    address = get_proc(b"eglGetPlatformDisplayEXT")
+    if address:
+        platform_display = ctypes.CFUNCTYPE(
+            ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p
+        )(address)
+        display = platform_display(EGL_PLATFORM_SURFACELESS_MESA, None, None)
+        if display:
+            return display
+    egl.eglGetDisplay.restype = ctypes.c_void_p
+    egl.eglGetDisplay.argtypes = [ctypes.c_void_p]
+    return egl.eglGetDisplay(EGL_DEFAULT_DISPLAY)
+
+
+def missing_gpu(library: str | None = None) -> str | None:
+    """None if EGL can make an OpenGL 4.3 core context; else one line saying what is missing."""
+    name = library or os.environ.get("SPHERETRACER_EGL", "libEGL.so.1")
+    try:
+        egl = ctypes.CDLL(name)
+    except OSError:
+        return (
+            f"no usable GPU: {name} (EGL) is not installed; headless rendering needs EGL with "
+            "a GPU driver or Mesa's llvmpipe (Debian: libegl1 libgl1-mesa-dri)"
+        )
+    display = _display(egl)
+    egl.eglInitialize.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    if not display or not egl.eglInitialize(display, None, None):
+        return (
+            f"no usable GPU: {name} found no display to render on (no GPU driver, and no "
+            "Mesa llvmpipe: Debian libgl1-mesa-dri)"
+        )
+    try:
+        egl.eglBindAPI(EGL_OPENGL_API)
+        config = ctypes.c_void_p()
+        count = ctypes.c_int32()
+        egl.eglChooseConfig.argtypes = [
+            ctypes.c_void_p,
+            ctypes.c_void_p,
+            ctypes.c_void_p,
+            ctypes.c_int32,
+            ctypes.c_void_p,
+        ]
+        # why pbuffer: the surfaceless platform has no window configurations (the default)
+        attributes = _attributes(
+            EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE
+        )
+        if (
+            not egl.eglChooseConfig(
+                display, attributes, ctypes.byref(config), 1, ctypes.byref(count)
+            )
+            or count.value < 1
+        ):
+            return "no usable GPU: EGL offers no OpenGL configuration (only OpenGL ES?)"
+        egl.eglCreateContext.restype = ctypes.c_void_p
+        egl.eglCreateContext.argtypes = [
+            ctypes.c_void_p,
+            ctypes.c_void_p,
+            ctypes.c_void_p,
+            ctypes.c_void_p,
+        ]
+        context = egl.eglCreateContext(
+            display,
+            config,
+            None,
+            _attributes(
+                EGL_CONTEXT_MAJOR_VERSION,
+                4,
+                EGL_CONTEXT_MINOR_VERSION,
+                3,
+                EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                EGL_NONE,
+            ),
+        )
+        if not context:
+            return "no usable GPU: the driver has no OpenGL 4.3 core context, which Blender needs"
+        egl.eglDestroyContext.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        egl.eglDestroyContext(display, context)
+        return None
+    finally:
+        egl.eglTerminate.argtypes = [ctypes.c_void_p]
+        egl.eglTerminate(display)
