@@ -108,3 +108,53 @@ def test_frames_rendered_out_of_order_equal_frames_rendered_in_order(tmp_path):
     assert not np.array_equal(in_order[1], in_order[3])  # the animation changes the image
     for frame in (1, 2, 3):
         assert np.array_equal(in_order[frame], out_of_order[frame])
+
+
+def test_a_cancelled_render_stops_after_the_tile_in_progress():
+    # Escape in the UI and test_break() headless both make the per-tile callback return False;
+    # Blender gives no way to press Escape headless, so the callback stands in for it here.
+    from spheretracer.sdf_engine import frame
+    from spheretracer.sdf_engine.blender import gpu_runtime
+    from spheretracer.sdf_engine.camera import Camera, Film
+    from support import run_in_gpu_context
+
+    root = node("sphere")
+    film = Film(256, 256)
+    camera = Camera(((1, 0, 0, 0), (0, 0, -1, -5), (0, 1, 0, 0), (0, 0, 0, 1)))
+    block = frame.pack(frame.Frame(camera, film))
+    seen = []
+
+    def job():
+        compiled = gpu_runtime.CompiledShader(codegen.generate(root))
+        gpu_runtime.draw_tiles(
+            compiled,
+            block,
+            codegen.pack_params(root),
+            256,
+            256,
+            64,
+            lambda tile, images: seen.append(tile) or len(seen) < 2,
+        )
+        return len(list(gpu_runtime.tiles(256, 256, 64)))
+
+    (total,) = run_in_gpu_context([job])
+    assert total == 16 and len(seen) == 2  # stopped right after the tile that saw the request
+
+
+def test_a_16384_square_frame_renders_in_tiles_with_bounded_memory():
+    # About 90 s on llvmpipe. Blender itself holds the 4.3 GB float result; tiling keeps what the
+    # engine adds to a few tiles' worth (a whole-frame read-back of five targets would be 21 GB).
+    import resource
+
+    scene = new_scene(
+        node("sphere", radius=1.0),
+        size=(16384, 16384),
+        camera_location=(0, -6, 0),
+        camera_rotation=(1.5708, 0, 0),
+    )
+    scene.sdf.shadows, scene.sdf.ao_strength = False, 0.0
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    bpy.ops.render.render()
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    result_bytes = 16384 * 16384 * 4 * 4  # Blender's RGBA float Combined pass
+    assert peak - before < 1.25 * result_bytes
