@@ -146,8 +146,7 @@ class _Converter:
     def shape_input(self, frame: _Frame, node, identifier: str) -> ir.Node:
         socket = node.inputs.get(identifier)
         if socket is None:
-            raise TreeError(f"has no \"{identifier}\" input (a file from another version?)",
-                            node)
+            raise TreeError(f"has no \"{identifier}\" input (a file from another version?)", node)
         source, from_socket = _linked_from(socket)
         if source is None:
             raise TreeError(f"input \"{socket.name}\" is not connected", node)
@@ -209,8 +208,9 @@ class _Converter:
             return [item[0] for item in param.items].index(getattr(node, param.name))
         socket = node.inputs.get(param.name)
         if socket is None:  # a node from a newer or damaged file: keep rendering with defaults
-            self.warnings.append(f"node \"{node.name}\" has no {param.ui_label} input; "
-                                 "using its default")
+            self.warnings.append(
+                f"node \"{node.name}\" has no {param.ui_label} input; using its default"
+            )
             return param.coerce(param.default)
         raw, source_type = self.socket_value(frame, node, socket, param.type)
         raw = _convert_value(raw, source_type, param.type, node, socket.name)

@@ -7,8 +7,8 @@ the mean brightness bias (mean / reference mean - 1). Usage: measure_lod_aa.py [
 from __future__ import annotations
 
 import argparse
-import os
 import json
+import os
 import sys
 import tempfile
 import time

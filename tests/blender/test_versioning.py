@@ -3,11 +3,10 @@
 import shutil
 
 import bpy
-from support import ROOT
-
 from spheretracer.node_tree.to_ir import convert
 from spheretracer.node_tree.version_update import DATA_VERSION, stored_version
 from spheretracer.sdf_engine import registry
+from support import ROOT
 
 FIXTURE = ROOT / "tests" / "blender" / "fixtures" / "scene_v1.blend"  # saved by commit 68f04fe
 
