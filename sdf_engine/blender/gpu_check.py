@@ -43,9 +43,19 @@ def _display(egl):
     return egl.eglGetDisplay(EGL_DEFAULT_DISPLAY)
 
 
+_RESULTS: dict[str, str | None] = {}
+
+
 def missing_gpu(library: str | None = None) -> str | None:
-    """None if EGL can make an OpenGL 4.3 core context; else one line saying what is missing."""
+    """None if EGL can make an OpenGL 4.3 core context; else one line saying what is missing.
+    Asked once per library and process: the answer does not change while Blender runs."""
     name = library or os.environ.get("SPHERETRACER_EGL", "libEGL.so.1")
+    if name not in _RESULTS:
+        _RESULTS[name] = _probe(name)
+    return _RESULTS[name]
+
+
+def _probe(name: str) -> str | None:
     try:
         egl = ctypes.CDLL(name)
     except OSError:
@@ -60,54 +70,27 @@ def missing_gpu(library: str | None = None) -> str | None:
             f"no usable GPU: {name} found no display to render on (no GPU driver, and no "
             "Mesa llvmpipe: Debian libgl1-mesa-dri)"
         )
-    try:
-        egl.eglBindAPI(EGL_OPENGL_API)
-        config = ctypes.c_void_p()
-        count = ctypes.c_int32()
-        egl.eglChooseConfig.argtypes = [
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-            ctypes.c_int32,
-            ctypes.c_void_p,
-        ]
-        # why pbuffer: the surfaceless platform has no window configurations (the default)
-        attributes = _attributes(
-            EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE
-        )
-        if (
-            not egl.eglChooseConfig(
-                display, attributes, ctypes.byref(config), 1, ctypes.byref(count)
-            )
-            or count.value < 1
-        ):
-            return "no usable GPU: EGL offers no OpenGL configuration (only OpenGL ES?)"
-        egl.eglCreateContext.restype = ctypes.c_void_p
-        egl.eglCreateContext.argtypes = [
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-        ]
-        context = egl.eglCreateContext(
-            display,
-            config,
-            None,
-            _attributes(
-                EGL_CONTEXT_MAJOR_VERSION,
-                4,
-                EGL_CONTEXT_MINOR_VERSION,
-                3,
-                EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
-                EGL_NONE,
-            ),
-        )
-        if not context:
-            return "no usable GPU: the driver has no OpenGL 4.3 core context, which Blender needs"
-        egl.eglDestroyContext.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-        egl.eglDestroyContext(display, context)
-        return None
-    finally:
-        egl.eglTerminate.argtypes = [ctypes.c_void_p]
-        egl.eglTerminate(display)
+    # why no eglTerminate: the display is the process's one, which Blender's GPU context uses
+    # too; terminating it took Blender's context down with ours (seen in the test suite)
+    egl.eglBindAPI(EGL_OPENGL_API)
+    config, count = ctypes.c_void_p(), ctypes.c_int32()
+    egl.eglChooseConfig.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_int32, ctypes.c_void_p]
+    # why pbuffer: the surfaceless platform has no window configurations (the default)
+    attributes = _attributes(
+        EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE
+    )
+    chosen = egl.eglChooseConfig(display, attributes, ctypes.byref(config), 1, ctypes.byref(count))
+    if not chosen or count.value < 1:
+        return "no usable GPU: EGL offers no OpenGL configuration (only OpenGL ES?)"
+    egl.eglCreateContext.restype = ctypes.c_void_p
+    egl.eglCreateContext.argtypes = [ctypes.c_void_p] * 4
+    version = _attributes(
+        EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 3,
+        EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE,
+    )  # fmt: skip
+    context = egl.eglCreateContext(display, config, None, version)
+    if not context:
+        return "no usable GPU: the driver has no OpenGL 4.3 core context, which Blender needs"
+    egl.eglDestroyContext.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    egl.eglDestroyContext(display, context)
+    return None

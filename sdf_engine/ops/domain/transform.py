@@ -58,6 +58,9 @@ def _pack(params, ctx):
         GpuArg("s", "float"),
     ),
     lipschitz=1.0,  # the inverse map stretches by 1/min(s); the post factor min(s) undoes it
+    # why: nested near-zero scales (1e-4, the clamp) put points near 1e8 and float32 loses the
+    # distance (found by tests/gpu/test_fuzz.py); differential tests keep scales ordinary
+    test_ranges={"scale": (0.05, 3.0)},
     glsl_name="opTransform",
     post_glsl_name="opTransformPost",
     glsl="""
