@@ -38,20 +38,20 @@ class SDFRenderEngine(bpy.types.RenderEngine):
         return self.session
 
     def view_update(self, context, depsgraph):
+        from .viewport import redraw_node_editors
+
         try:
             session = self._viewport()
             error = session.error
             session.sync(depsgraph)
-            if session.error != error:
-                from .viewport import redraw_node_editors
-
+            if session.error != error:  # node editors show errors on the nodes
                 redraw_node_editors(context)
         except Exception as error:  # why: an error here must not take the viewport down
             traceback.print_exc()
             self.update_stats("", f"Spheretracer: internal error: {error}")
 
     def view_draw(self, context, depsgraph):
-        from .viewport import view_from_context
+        from .viewport import redraw_node_editors, view_from_context
 
         try:
             session = self._viewport()
@@ -59,8 +59,11 @@ class SDFRenderEngine(bpy.types.RenderEngine):
                 session.sync(depsgraph)
             scene = depsgraph.scene
             view = view_from_context(context, scene, self.get_preview_pixel_size(scene))
+            error = session.error
             if session.draw(view, scene):
                 self.tag_redraw()
+            if session.error != error:  # a shader that failed to compile
+                redraw_node_editors(context)
         except Exception as error:  # why: as in view_update; the text says what happened
             traceback.print_exc()
             self.update_stats("", f"Spheretracer: internal error: {error}")

@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ...node_tree.nodes import ERRORS, SDFNodeOutput
 from ...node_tree.to_ir import TreeError, convert
 from .. import codegen, ir, shader
 from ..camera import Film, camera_from_matrices, crop_plane, view_plane
@@ -118,6 +119,8 @@ class _Scene:
 
     root: ir.Node
     key: str
+    tree_name: str
+    node_ops: tuple  # (node name, op id or node type) of the tree's top level
     settings: Settings
     lights: tuple
     world: tuple
@@ -140,19 +143,20 @@ class _RateControl:
     moves by the square root of the trace's time over that share. Feedback, not a cost model,
     because a small image costs more per pixel (fixed costs; fewer tiles than CPU threads)."""
 
-    HEADROOM = 0.9  # of the budget: the host draws overlays in the same frame
-    GAIN = 0.7  # of a full correction per frame: damps noise from one frame to the next
+    HEADROOM = 0.85  # of the budget: the host clears and draws overlays in the same frame
+    GAIN = 0.7  # of a full correction per frame near the target: damps frame-to-frame noise
 
     def __init__(self):
-        self.scale = 8.0  # a guess until the first measurement
+        self.scale = 32.0  # until measured: too coarse costs a blurry frame, too fine a slow one
         self.overhead: float | None = None  # seconds per frame outside the trace
 
     def measured(self, trace: float, frame: float, budget: float) -> None:
         overhead = max(frame - trace, 0.0)
         self.overhead = overhead if self.overhead is None else 0.5 * (self.overhead + overhead)
         share = max(self.HEADROOM * budget - self.overhead, 0.2 * budget)
-        ratio = min(max(trace / share, 0.25), 4.0)
-        self.scale = min(max(self.scale * ratio ** (0.5 * self.GAIN), 1.0), MAX_PREVIEW_SCALE)
+        ratio = min(max(trace / share, 1.0 / 16.0), 16.0)
+        gain = self.GAIN if 0.5 < ratio < 2.0 else 1.0  # far off (the first frames): all of it
+        self.scale = min(max(self.scale * ratio ** (0.5 * gain), 1.0), MAX_PREVIEW_SCALE)
 
     @property
     def quantized(self) -> float:
@@ -175,6 +179,7 @@ class _Accumulation:
         self.display_depth = gpu.types.GPUTexture(size, format='R32F')
         self.display_fb = gpu.types.GPUFrameBuffer(color_slots=(self.display, self.display_depth))
         self.cost: float | None = None  # seconds per full-quality pixel
+        self.last_rows = max(8, size[1] // 64)  # of the last strip
         self.reset()
 
     def reset(self) -> None:
@@ -249,13 +254,6 @@ def _display_shader(name: str):
     return _DISPLAY_SHADERS[name]
 
 
-def _full_target(program):
-    """One triangle over the whole target (as the tracer draws)."""
-    from gpu_extras.batch import batch_for_shader
-
-    return batch_for_shader(program, 'TRIS', {"pos": [(-1, -1), (3, -1), (-1, 3)]})
-
-
 def _finish(framebuffer) -> None:
     """Waits for the GPU: reading a pixel back ends the queued draws, so times are real."""
     framebuffer.read_color(0, 0, 1, 1, 4, 0, 'FLOAT')
@@ -264,12 +262,13 @@ def _finish(framebuffer) -> None:
 class ViewportSession:
     def __init__(self, engine=None, shaders: gpu_runtime.ShaderCache | None = None):
         self.engine = engine  # the RenderEngine: display shader, stats text (None: no text)
+        self.synced = False
         self.shaders = final.SHADERS if shaders is None else shaders
         self.scene: _Scene | None = None  # the last valid scene
         self.shown: _Shader | None = None  # the shader that draws (the last good one)
         self.pending: _Scene | None = None  # a new topology, compiled at the next draw
         self.compile_now = False
-        self.failed_key: str | None = None
+        self.failed = None  # (key, tree, node names, message) of the last shader that failed
         self.error: str | None = None
         self.version = 0  # counts changes of the image
         self.rate = _RateControl()
@@ -280,7 +279,8 @@ class ViewportSession:
         self._drawn = None  # (view, version) of the accumulation
         self._camera = None  # (view, its Camera)
         self._bpy_scene = None  # for the display space shader
-        self._first_draw = False
+        self._first_draw = False  # this frame's time is not typical: no rate measurement
+        self._sync_s = 0.0  # spent in sync() since the last frame
         # Read by the status text, the tests and the benchmark:
         self.frame_s = 0.0
         self.drawn_key: str | None = None  # topology of the last frame drawn
@@ -291,6 +291,14 @@ class ViewportSession:
     def sync(self, depsgraph) -> None:
         """Reads the scene (view_update). A value change only replaces the parameter values; a
         topology change is compiled by the next draw; an error keeps what draws now."""
+        started = time.perf_counter()
+        try:
+            self._sync(depsgraph)
+        finally:  # why: the frame that shows an edit pays for it, so the rate control counts it
+            self.synced = True
+            self._sync_s += time.perf_counter() - started
+
+    def _sync(self, depsgraph) -> None:
         scene = depsgraph.scene
         warnings: list[str] = []
         try:
@@ -304,9 +312,12 @@ class ViewportSession:
         key = ir.topology_key(root)
         settings = replace(settings_of(scene), samples=1)
         zenith = extract.zenith_color_of(scene)
+        tree = scene.sdf.node_tree
         data = _Scene(
             root,
             key,
+            tree.name,
+            tuple((n.name, getattr(n, "sdf_op", None) or n.bl_idname) for n in tree.nodes),
             settings,
             lights,
             world,
@@ -322,9 +333,9 @@ class ViewportSession:
             if self.scene is None or data.signature != self.scene.signature:
                 self.version += 1
             self.scene = data
-        elif key == self.failed_key:
+        elif self.failed is not None and key == self.failed[0]:
             self.pending = None
-            self.error = "this node setup's shader failed to compile (details in the console)"
+            self._report_compile_error(*self.failed)  # again: convert() cleared the nodes
         else:  # a new topology: compiled by the next draw, or the one after while one draws
             self.pending = data
             self.error = None
@@ -342,14 +353,25 @@ class ViewportSession:
         try:
             compiled = self.shaders.get(codegen.generate(data.root))
         except gpu_runtime.ShaderError as error:
-            self.failed_key = data.key
-            self.error = f"internal error, please report it: {error}"
+            # The driver's log went to the console. Suspects: the nodes whose ops this shader
+            # is the first to use, else the Scene Output node.
+            known = {n.op for n in ir.walk(self.scene.root)} if self.scene is not None else set()
+            new = {n.op for n in ir.walk(data.root)} - known
+            names = [name for name, op in data.node_ops if op in new]
+            names = names or [name for name, op in data.node_ops if op == SDFNodeOutput.bl_idname]
+            self.failed = (data.key, data.tree_name, tuple(names), str(error))
+            self._report_compile_error(*self.failed)
             return
         self.shown = _Shader(compiled, data.key)
         self.scene = data
         self.error = None
         self.version += 1
         self._first_draw = True  # why: its time includes the driver's own compile
+
+    def _report_compile_error(self, key, tree_name, names, message) -> None:
+        self.error = f"internal error, please report it: {message}"
+        for name in names:
+            ERRORS[(tree_name, name)] = "the shader failed to compile with this node (see console)"
 
     # Frames ----------------------------------------------------------------------------------
     def _camera_of(self, view: View):
@@ -420,7 +442,9 @@ class ViewportSession:
                 acc.touch(0, height)  # the display shows the preview where rows are missing
             left = deadline - time.perf_counter()
             rows = max(8, height // 64) if acc.cost is None else left / (acc.cost * width)
-            rows = int(min(max(rows, 1), height - acc.rows))
+            # why: costs vary by row (sky, detail); growing at most 2x bounds an overshoot
+            rows = int(min(max(rows, 1), 2 * acc.last_rows, height - acc.rows))
+            acc.last_rows = rows
             framebuffer = acc.targets.framebuffer if acc.samples == 0 else acc.sum_only
             started = time.perf_counter()
             with framebuffer.bind():
@@ -450,7 +474,7 @@ class ViewportSession:
         if key not in self._batches:
             if len(self._batches) > 8:
                 self._batches.clear()
-            self._batches[key] = batch_for_shader(program, 'TRI_FAN', attributes)
+            self._batches[key] = batch_for_shader(program, 'TRI_STRIP', attributes)
         return self._batches[key]
 
     def _resolve(self) -> None:
@@ -474,7 +498,7 @@ class ViewportSession:
             resolve.uniform_sampler("full_aux", acc.targets.textures["aux"])
             resolve.uniform_sampler("preview", self.preview.textures["color"])
             resolve.uniform_sampler("preview_aux", self.preview.textures["aux"])
-            full = ((-1, -1), (1, -1), (1, 1), (-1, 1))
+            full = ((-1, -1), (1, -1), (-1, 1), (1, 1))
             self._batch(resolve, "resolve", {"pos": full}).draw(resolve)
             gpu.state.scissor_set(0, 0, width, height)
             gpu.state.scissor_test_set(False)
@@ -495,7 +519,7 @@ class ViewportSession:
         x, y, w, h = view.rect
         x0, y0 = 2.0 * x / view.width - 1.0, 2.0 * y / view.height - 1.0
         x1, y1 = 2.0 * (x + w) / view.width - 1.0, 2.0 * (y + h) / view.height - 1.0
-        corners = ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
+        corners = ((x0, y0), (x1, y0), (x0, y1), (x1, y1))  # a triangle strip
         p = view.projection
         depth_shader = _display_shader("depth")
         test, mask = gpu.state.depth_test_get(), gpu.state.depth_mask_get()
@@ -512,7 +536,7 @@ class ViewportSession:
         gpu.state.depth_test_set(test)
 
         image = gpu.shader.from_builtin('IMAGE')
-        uv = ((0, 0), (1, 0), (1, 1), (0, 1))
+        uv = ((0, 0), (1, 0), (0, 1), (1, 1))
         batch = self._batch(image, "image", {"pos": corners, "texCoord": uv})
         blend = gpu.state.blend_get()
         gpu.state.blend_set('ALPHA_PREMULT')
@@ -536,6 +560,7 @@ class ViewportSession:
         import gpu
 
         started = time.perf_counter()
+        _finish(gpu.state.active_framebuffer_get())  # why: the host's queued work is no trace
         self._bpy_scene = scene
         self._update_shader()
         if self.shown is None:
@@ -550,6 +575,7 @@ class ViewportSession:
             size = view.target_size()
             if self.acc is None or self.acc.size != size:
                 self.acc = _Accumulation(size)
+                self._first_draw = True  # why: allocating full-size targets is no frame cost
             else:
                 self.acc.reset()
         else:
@@ -559,8 +585,9 @@ class ViewportSession:
         _finish(gpu.state.active_framebuffer_get())  # why: the frame time includes the display
         self.frame_s = time.perf_counter() - started
         if previewed and not self._first_draw:
-            self.rate.measured(trace, self.frame_s, budget)
+            self.rate.measured(trace, self.frame_s + self._sync_s, budget)
         self._first_draw = False
+        self._sync_s = 0.0
         self.drawn_key = self.shown.key
         self._set_status()
         return not self.converged or self.pending is not None

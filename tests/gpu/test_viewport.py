@@ -1,0 +1,459 @@
+"""The viewport session, drawn headless: from explicit view and projection matrices into an
+offscreen framebuffer, inside RenderEngine.render() of a small test engine (the only place the
+gpu module works without a window). Real GPU code throughout."""
+
+from types import SimpleNamespace
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Matrix
+from spheretracer.node_tree.nodes import ERRORS, node_idname
+from spheretracer.sdf_engine import camera as core_camera
+from spheretracer.sdf_engine.blender import extract, final, gpu_runtime, viewport
+from spheretracer.sdf_engine.ir import node
+from support import new_scene, render_passes, save_failure
+
+VIEW = {"camera_location": (0.6, -7.5, 1.5), "camera_rotation": (1.45, 0.0, 0.08)}
+SIMPLE = node(
+    "union",
+    node(
+        "smooth_union",
+        node("sphere", radius=0.8),
+        node("transform", node("box", half_size=(0.5, 0.3, 0.4)), location=(0.9, 0.0, 0.5)),
+        k=0.3,
+    ),
+    node("plane", offset=-0.8),
+)
+SIZE = (64, 36)
+
+
+class SDFViewportTestEngine(bpy.types.RenderEngine):
+    """Runs `job(engine)` inside render(), where the gpu module has a context."""
+
+    bl_idname = "SDF_VIEWPORT_TEST"
+    bl_label = "Viewport test"
+    bl_use_gpu_context = True
+    job = None
+    outcome = None
+
+    def render(self, depsgraph):
+        cls = type(self)
+        try:
+            cls.outcome = (True, cls.job(self))
+        except Exception as error:  # re-raised in the test, outside Blender's render call
+            cls.outcome = (False, error)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _test_engine():
+    bpy.utils.register_class(SDFViewportTestEngine)
+    yield
+    bpy.utils.unregister_class(SDFViewportTestEngine)
+
+
+def in_gpu_context(job):
+    """job(engine) run inside a render of the test engine; -> its result."""
+    scene = bpy.context.scene
+    saved = (scene.render.engine, scene.render.resolution_x, scene.render.resolution_y)
+    scene.render.engine = SDFViewportTestEngine.bl_idname
+    scene.render.resolution_x = scene.render.resolution_y = 4
+    SDFViewportTestEngine.job, SDFViewportTestEngine.outcome = job, None
+    try:
+        bpy.ops.render.render()
+    finally:
+        scene.render.engine, scene.render.resolution_x, scene.render.resolution_y = saved
+    ok, value = SDFViewportTestEngine.outcome
+    if not ok:
+        raise value
+    return value
+
+
+def camera_view(scene, size=SIZE, border=None) -> viewport.View:
+    """The scene camera's view, as the viewport has it when looking through the camera."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    cam = scene.camera.evaluated_get(depsgraph)
+    projection = cam.calc_matrix_camera(depsgraph, x=size[0], y=size[1])
+    return viewport.View(
+        viewport._rows(cam.matrix_world.inverted()), viewport._rows(projection), *size, border
+    )
+
+
+def converge(session, view, target, scene, limit=500):
+    """Draws until the session has nothing more to show; -> the frames drawn."""
+    for frames in range(1, limit + 1):
+        if not viewport.draw_offscreen(session, view, target, scene):
+            return frames
+    raise AssertionError(f"no convergence in {limit} frames: {session.status}")
+
+
+def sync(session):
+    session.sync(bpy.context.evaluated_depsgraph_get())
+
+
+def _tree_node(tree, op_id):
+    return next(n for n in tree.nodes if n.bl_idname == node_idname(op_id))
+
+
+# Camera maths ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("kind", ["PERSP", "ORTHO"])
+def test_a_camera_from_blenders_matrices_has_the_cameras_view_plane_and_clip_range(kind):
+    scene = new_scene(SIMPLE, size=(60, 40), **VIEW)
+    data = scene.camera.data
+    data.type, data.ortho_scale = kind, 5.0
+    data.shift_x, data.shift_y, data.clip_start, data.clip_end = 0.1, -0.05, 0.3, 250.0
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    view = camera_view(scene, (60, 40))
+    derived = core_camera.camera_from_matrices(view.view_matrix, view.projection)
+    expected = extract.camera_of(depsgraph)
+    film = extract.film_of(scene)
+    assert derived.type == kind
+    assert np.allclose(
+        core_camera.view_plane(derived, film), core_camera.view_plane(expected, film), atol=1e-5
+    )
+    assert np.allclose(derived.matrix_world, expected.matrix_world, atol=1e-5)
+    assert derived.clip_start == pytest.approx(data.clip_start, rel=1e-4)
+    assert derived.clip_end == pytest.approx(data.clip_end, rel=1e-3)
+
+
+def test_border_rects_of_the_camera_frame_and_of_the_viewport():
+    assert viewport.border_rect((10, 20, 110, 70), (0.5, 0.0, 1.0, 0.5), (200, 100)) == (
+        60,
+        20,
+        50,
+        25,
+    )
+    assert viewport.border_rect((0, 0, 100, 100), (0.2, 0.2, 0.2, 0.9), (100, 100)) is None
+    scene = new_scene(SIMPLE, **VIEW)
+    base = camera_view(scene)
+    space = SimpleNamespace(
+        use_render_border=True,
+        render_border_min_x=0.25,
+        render_border_min_y=0.0,
+        render_border_max_x=0.75,
+        render_border_max_y=0.5,
+    )
+    rv3d = SimpleNamespace(
+        view_perspective='PERSP',
+        view_matrix=Matrix(base.view_matrix),
+        window_matrix=Matrix(base.projection),
+    )
+    context = SimpleNamespace(
+        region=SimpleNamespace(width=SIZE[0], height=SIZE[1]), region_data=rv3d, space_data=space
+    )
+    assert viewport.view_from_context(context, scene).border == (16, 0, 32, 18)
+    # Camera view with the scene's render region: fractions of the camera frame, which here
+    # fills the region (the projection is the camera's own).
+    rv3d.view_perspective = 'CAMERA'
+    rv3d.perspective_matrix = Matrix(base.projection) @ Matrix(base.view_matrix)
+    scene.render.use_border = True
+    scene.render.border_min_x, scene.render.border_max_x = 0.5, 1.0
+    scene.render.border_min_y, scene.render.border_max_y = 0.0, 1.0
+    assert viewport.view_from_context(context, scene).border == (32, 0, 32, 36)
+
+
+def test_the_rate_control_settles_where_the_trace_fits_the_budget():
+    rate = viewport._RateControl()
+    budget, overhead, cost = 1 / 30, 0.01, 2e-5  # seconds; per pixel at full resolution
+    for _ in range(40):
+        trace = cost * (1280 * 720) / rate.scale**2
+        rate.measured(trace, trace + overhead, budget)
+    trace = cost * (1280 * 720) / rate.scale**2
+    assert trace + overhead == pytest.approx(rate.HEADROOM * budget, rel=0.05)
+    assert 2.0 ** (round(8 * np.log2(rate.scale)) / 8) == rate.quantized
+
+
+# Drawing --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("kind", ["PERSP", "ORTHO"])
+def test_the_converged_viewport_matches_a_final_render_of_the_same_camera(tmp_path, kind):
+    scene = new_scene(SIMPLE, size=SIZE, **VIEW)
+    if kind == "ORTHO":  # level, so that the upper rows miss
+        scene.camera.data.type, scene.camera.data.ortho_scale = 'ORTHO', 6.0
+        scene.camera.rotation_euler.x, scene.camera.location.z = 1.5708, 0.3
+    scene.view_layers[0].use_pass_z = True
+    scene.sdf.viewport_samples = 1  # sample 0 is the pixel centre: a 1-sample final render
+    passes = render_passes(scene, tmp_path / "final.exr")
+    compiles = final.SHADERS.compiles
+    view = camera_view(scene)
+
+    def job(engine):
+        session = viewport.ViewportSession(engine)  # shares final.SHADERS
+        sync(session)
+        target = viewport.Offscreen(*SIZE)
+        frames = converge(session, view, target, scene)
+        return frames, session, target.read()
+
+    frames, session, image = in_gpu_context(job)
+    assert frames >= 2  # a preview first, then the refinement
+    assert final.SHADERS.compiles == compiles, "the final render's shader is reused"
+    assert session.samples == 1 and "Sample 1/1" in session.status
+    color, expected = image["color"], passes["Combined"]
+    hit = passes["Depth"][..., 0] < 1e9
+    viewport_hit = image["depth"] < 1.0
+    evidence = {"viewport": color, "final": expected, "viewport_depth": image["depth"]}
+    # The display target is half float (Blender's viewport format): 2^-11 relative, and rays
+    # from the derived matrices differ from the camera's by float rounding, which can move a
+    # pixel at a silhouette: so 99% of the pixels, to 2e-3 plus 2e-3 relative.
+    close = np.all(np.abs(color - expected) <= 2e-3 + 2e-3 * np.abs(expected), axis=-1)
+    if close.mean() < 0.99 or (viewport_hit == hit).mean() < 0.99:
+        save_failure(f"viewport_vs_final_{kind}", evidence)
+    assert close.mean() >= 0.99
+    assert (viewport_hit == hit).mean() >= 0.99
+    assert 0.1 < hit.mean() < 0.95
+    # Depth for overlays: the final render's planar depth through the projection matrix.
+    both = hit & viewport_hit
+    want = core_camera.window_depth(passes["Depth"][..., 0], view.projection)
+    assert np.quantile(np.abs(image["depth"][both] - want[both]), 0.99) < 1e-5
+
+
+def test_progressive_samples_anti_alias_edges_and_are_counted():
+    scene = new_scene(SIMPLE, size=SIZE, **VIEW)
+    view = camera_view(scene)
+
+    def job(engine):
+        session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
+        target = viewport.Offscreen(*SIZE)
+        images = []
+        for samples in (1, 8):
+            scene.sdf.viewport_samples = samples
+            sync(session)
+            converge(session, view, target, scene)
+            images.append((session.samples, session.status, target.read()["color"]))
+        return images
+
+    (n1, _, one), (n8, status, eight) = in_gpu_context(job)
+    assert (n1, n8) == (1, 8)
+    assert "Sample 8/8" in status and " ms" in status
+    changed = np.abs(eight - one).max(axis=-1) > 0.02
+    assert 0.0 < changed.mean() < 0.25  # edges and fine detail, not the whole image
+    assert abs(eight[..., :3].mean() - one[..., :3].mean()) < 0.01
+
+
+def test_a_render_border_traces_only_its_rectangle():
+    scene = new_scene(SIMPLE, size=SIZE, **VIEW)
+    scene.sdf.viewport_samples = 1
+    border = (16, 6, 32, 20)
+
+    def job(engine):
+        session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
+        sync(session)
+        images = []
+        for rect in (None, border):
+            target = viewport.Offscreen(*SIZE)
+            converge(session, camera_view(scene, border=rect), target, scene)
+            images.append(target.read())
+        return images
+
+    whole, part = in_gpu_context(job)
+    x, y, w, h = border
+    inside = np.zeros(SIZE[::-1], dtype=bool)
+    inside[y : y + h, x : x + w] = True
+    assert np.all(part["color"][~inside] == 0.0) and np.all(part["depth"][~inside] == 1.0)
+    close = np.abs(part["color"][inside] - whole["color"][inside]) <= 2e-3
+    assert close.all(axis=-1).mean() >= 0.99
+
+
+# Editing --------------------------------------------------------------------------------------
+def _mover_scene():
+    """SIMPLE plus a sphere that an Empty moves through Object Info -> Object Transform."""
+    scene = new_scene(SIMPLE, size=SIZE, **VIEW)
+    tree = scene.sdf.node_tree
+    empty = bpy.data.objects.new("Mover", None)
+    scene.collection.objects.link(empty)
+    moved = tree.nodes.new(node_idname("object_transform"))
+    ball, union = tree.nodes.new(node_idname("sphere")), tree.nodes.new(node_idname("union"))
+    info = tree.nodes.new(node_idname("object_info"))
+    info.object = empty
+    ball.inputs["radius"].default_value = 0.4
+    output = tree.nodes["Scene Output"]
+    tree.links.new(output.inputs[0].links[0].from_socket, union.inputs["a"])
+    tree.links.new(info.outputs["matrix"], moved.inputs["matrix"])
+    tree.links.new(ball.outputs["shape"], moved.inputs["shape"])
+    tree.links.new(moved.outputs["shape"], union.inputs["b"])
+    tree.links.new(union.outputs["shape"], output.inputs[0])
+    return scene, empty, ball
+
+
+def test_value_edits_only_update_the_parameter_block():
+    scene, empty, ball = _mover_scene()
+    empty.location = (-1.5, -1.0, 0.2)
+    empty.keyframe_insert("location", frame=1)
+    empty.location = (1.5, -1.0, 0.2)
+    empty.keyframe_insert("location", frame=11)
+    scene.sdf.viewport_samples = 1
+    view = camera_view(scene)
+    edits = [
+        lambda: setattr(ball.inputs["radius"], "default_value", 0.6),  # a slider
+        lambda: scene.frame_set(6),  # a keyframe moves the Empty
+        lambda: setattr(empty, "location", (0.0, -2.0, 0.8)),  # moving the Empty by hand
+        lambda: setattr(scene.objects["Sun"].data, "energy", 1.0),  # a light
+    ]
+
+    def job(engine):
+        cache = gpu_runtime.ShaderCache()
+        session = viewport.ViewportSession(engine, cache)
+        target = viewport.Offscreen(*SIZE)
+        scene.frame_set(1)
+        sync(session)
+        converge(session, view, target, scene)
+        compiles, images = cache.compiles, [target.read()["color"]]
+        for edit in edits:
+            edit()
+            sync(session)
+            converge(session, view, target, scene)
+            images.append(target.read()["color"])
+        return compiles, cache.compiles, images
+
+    before, after, images = in_gpu_context(job)
+    assert before == 1 and after == 1, "value edits compile nothing"
+    for previous, current in zip(images, images[1:], strict=False):
+        assert np.abs(current - previous).max() > 0.05, "every edit reached the GPU"
+
+
+def test_a_topology_edit_compiles_once_while_the_last_shader_draws():
+    scene = new_scene(SIMPLE, size=SIZE, **VIEW)
+    view = camera_view(scene)
+    tree = scene.sdf.node_tree
+
+    def job(engine):
+        cache = gpu_runtime.ShaderCache()
+        session = viewport.ViewportSession(engine, cache)
+        target = viewport.Offscreen(*SIZE)
+        sync(session)
+        viewport.draw_offscreen(session, view, target, scene)
+        old_key, compiles = session.drawn_key, cache.compiles
+        onion = tree.nodes.new(node_idname("onion"))  # insert before the output
+        output = tree.nodes["Scene Output"]
+        tree.links.new(output.inputs[0].links[0].from_socket, onion.inputs["shape"])
+        tree.links.new(onion.outputs["shape"], output.inputs[0])
+        sync(session)
+        viewport.draw_offscreen(session, view, target, scene)
+        waiting = (session.drawn_key, cache.compiles, session.status)
+        viewport.draw_offscreen(session, view, target, scene)
+        drawn = (session.drawn_key, cache.compiles)
+        onion.inputs["thickness"].default_value = 0.2  # a value of the new topology
+        sync(session)
+        viewport.draw_offscreen(session, view, target, scene)
+        return old_key, compiles, waiting, drawn, cache.compiles
+
+    old_key, compiles, waiting, drawn, final_compiles = in_gpu_context(job)
+    assert compiles == 1
+    assert waiting[:2] == (old_key, 1) and "Compiling shader" in waiting[2]
+    assert drawn[0] != old_key and drawn[1] == 2, "exactly one compile for the new topology"
+    assert final_compiles == 2
+
+
+def test_an_invalid_edit_keeps_the_last_good_shader_and_names_the_node():
+    scene = new_scene(node("difference", node("box"), node("sphere", radius=0.7)), **VIEW)
+    scene.sdf.viewport_samples = 1
+    view = camera_view(scene)
+    tree = scene.sdf.node_tree
+    difference = _tree_node(tree, "difference")
+
+    def job(engine):
+        session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
+        target = viewport.Offscreen(*SIZE)
+        sync(session)
+        converge(session, view, target, scene)
+        good = (session.drawn_key, target.read()["color"])
+        cutter = difference.inputs["cutter"].links[0].from_socket
+        tree.links.remove(difference.inputs["cutter"].links[0])
+        sync(session)
+        more = viewport.draw_offscreen(session, view, target, scene)
+        on_node = ERRORS.get((tree.name, difference.name))
+        broken = (session.drawn_key, target.read()["color"], session.status, more, on_node)
+        tree.links.new(cutter, difference.inputs["cutter"])
+        sync(session)
+        viewport.draw_offscreen(session, view, target, scene)
+        return good, broken, session.status, session.shaders.compiles
+
+    (good_key, good), broken, fixed_status, compiles = in_gpu_context(job)
+    key, image, status, more, on_node = broken
+    message = f'node "{difference.name}": input "Cutter" is not connected'
+    assert message in status and status.startswith("Error:")
+    assert on_node == 'input "Cutter" is not connected'
+    assert key == good_key and np.array_equal(image, good), "the last good image stays"
+    assert not more, "an error alone needs no redraws"
+    assert "Error" not in fixed_status and compiles == 1
+
+
+def test_a_shader_that_fails_to_compile_is_an_error_text_not_a_crash(monkeypatch):
+    scene = new_scene(node("sphere"), size=SIZE, **VIEW)
+    view = camera_view(scene)
+    tree = scene.sdf.node_tree
+    generate = viewport.codegen.generate
+
+    def broken(root):
+        program = generate(root)
+        return type(program)(program.key, program.functions, "syntax error;", program.n_slots)
+
+    def job(engine):
+        session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
+        target = viewport.Offscreen(*SIZE)
+        sync(session)
+        viewport.draw_offscreen(session, view, target, scene)
+        good = session.drawn_key
+        monkeypatch.setattr(viewport.codegen, "generate", broken)
+        box = tree.nodes.new(node_idname("box"))
+        union = tree.nodes.new(node_idname("union"))
+        output = tree.nodes["Scene Output"]
+        tree.links.new(output.inputs[0].links[0].from_socket, union.inputs["a"])
+        tree.links.new(box.outputs["shape"], union.inputs["b"])
+        tree.links.new(union.outputs["shape"], output.inputs[0])
+        sync(session)
+        for _ in range(3):
+            viewport.draw_offscreen(session, view, target, scene)
+        sync(session)  # a value edit of the failed setup: no new try, the error stays
+        viewport.draw_offscreen(session, view, target, scene)
+        on_nodes = {name for (tree_name, name) in ERRORS if tree_name == tree.name}
+        compiles = session.shaders.compiles
+        return good, session.drawn_key, session.status, target.read()["color"], on_nodes, compiles
+
+    good, key, status, image, on_nodes, compiles = in_gpu_context(job)
+    assert key == good and "failed to compile" in status and compiles == 1
+    assert image[..., 3].max() == pytest.approx(1.0), "the sphere still shows"
+    assert on_nodes == {"Box", "Union"}, "the nodes new to this shader are the suspects"
+
+
+def test_a_scene_without_a_tree_says_so():
+    scene = new_scene(None, size=SIZE, **VIEW)
+    view = camera_view(scene)
+
+    def job(engine):
+        session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
+        target = viewport.Offscreen(*SIZE)
+        sync(session)
+        return viewport.draw_offscreen(session, view, target, scene), session.status
+
+    more, status = in_gpu_context(job)
+    assert not more and "no Spheretracer node tree is chosen" in status
+
+
+def test_the_engine_forwards_view_update_and_view_draw(monkeypatch):
+    """RenderEngine.view_update/view_draw create the session once and forward to it."""
+    from types import MethodType
+
+    from spheretracer.sdf_engine.blender.render_engine import SDFRenderEngine
+
+    new_scene(SIMPLE, size=SIZE, **VIEW)
+    calls = []
+
+    def fake_sync(self, depsgraph):
+        calls.append("sync")
+        self.synced = True
+
+    monkeypatch.setattr(viewport.ViewportSession, "sync", fake_sync)
+    monkeypatch.setattr(
+        viewport.ViewportSession, "draw", lambda self, view, scene=None: calls.append(view) or 1
+    )
+    monkeypatch.setattr(viewport, "view_from_context", lambda context, scene, pixel_size: "view")
+    engine = SimpleNamespace(session=None, tag_redraw=lambda: calls.append("redraw"))
+    context = SimpleNamespace()  # no window manager: no node editors to redraw
+    engine.get_preview_pixel_size = lambda scene: 1
+    engine._viewport = MethodType(SDFRenderEngine._viewport, engine)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    SDFRenderEngine.view_update(engine, context, depsgraph)
+    session = engine.session
+    SDFRenderEngine.view_draw(engine, context, depsgraph)
+    assert isinstance(session, viewport.ViewportSession) and engine.session is session
+    assert calls == ["sync", "view", "redraw"]
