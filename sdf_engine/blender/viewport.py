@@ -578,7 +578,7 @@ class ViewportSession:
                 self._first_draw = True  # why: allocating full-size targets is no frame cost
             else:
                 self.acc.reset()
-        else:
+        elif self.pending is None:  # (else a compile follows: this frame only shows)
             overhead = self.rate.overhead or 0.0
             self._refine(view, started + REFINE_BUDGETS * budget - overhead)
         self._display(view)
