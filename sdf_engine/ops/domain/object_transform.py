@@ -5,6 +5,7 @@ inverse-matrix evaluation and minimum-scale correction as Transform, so 1-Lipsch
 import numpy as np
 
 from ...registry import IDENTITY, MATRIX, GpuArg, Kind, Param, op
+from . import transform
 from .transform import MIN_SCALE
 
 
@@ -45,5 +46,4 @@ float opObjectTransformPost(float d, vec4 r0, vec4 r1, vec4 r2, float s) {
     post_fn=lambda d, r0, r1, r2, s: d * s,
 )
 def op_object_transform(p, r0, r1, r2, s):
-    m = np.array([r0, r1, r2], dtype=np.float64)
-    return p @ m[:, :3].T + m[:, 3]
+    return transform.op_transform(p, r0, r1, r2, s)  # the same inverse rows as Transform
