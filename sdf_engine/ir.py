@@ -20,14 +20,12 @@ IR_VERSION = 1
 
 @dataclass(frozen=True, eq=False)
 class Node:
-    """One op application. `params` hold user values (already coerced to the op's types);
-    `source` names the node-editor node it came from, for error messages only: it never reaches
-    generated code."""
+    """One op application. `params` hold user values (already coerced to the op's types).
+    Errors name nodes through node_tree.to_ir.TreeError, so the IR carries no names at all."""
 
     op: str
     params: Mapping[str, Any] = field(default_factory=dict)
     inputs: tuple["Node", ...] = ()
-    source: str | None = None
 
     def __post_init__(self) -> None:
         definition = registry.get(self.op)
@@ -53,9 +51,9 @@ class Node:
         return registry.get(self.op)
 
 
-def node(op_id: str, *inputs: Node, source: str | None = None, **params: Any) -> Node:
+def node(op_id: str, *inputs: Node, **params: Any) -> Node:
     """Shorthand for building trees in code: node("union", node("sphere"), node("box"))."""
-    return Node(op_id, params, tuple(inputs), source)
+    return Node(op_id, params, tuple(inputs))
 
 
 def walk(root: Node) -> Iterator[Node]:

@@ -97,7 +97,7 @@ def _uniform_buffer(block: np.ndarray, n_vec4: int):
 
 def _read(texture, width: int, height: int) -> np.ndarray:
     buffer = texture.read()
-    buffer.dimensions = width * height * 4  # why: numpy reads the 3-D Buffer wrongly (DESIGN.md)
+    buffer.dimensions = width * height * 4  # why: numpy misreads the 3-D Buffer
     return np.array(buffer, dtype=np.float32).reshape(height, width, 4)
 
 
