@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import ir
+from . import bounds, ir
 from .registry import FrameContext, GpuArg, Kind, Op
 
 SLOTS_ATTR = "P.v"  # the parameter block: a std140 uniform block of vec4s, named P
@@ -46,8 +46,14 @@ def slot_layout(root: ir.Node) -> Iterator[tuple[ir.Node, list[tuple[GpuArg, int
         yield n, args
 
 
+def op_slot_count(root: ir.Node) -> int:
+    return sum(len(args) for _, args in slot_layout(root))
+
+
 def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
-    """(n_slots, 4) float32: the parameter block for this tree's values in this frame."""
+    """(n_slots, 4) float32: the parameter block for this tree's values in this frame: the ops'
+    arguments, then the bounding boxes (bounds.pack)."""
+    ctx = ctx or FrameContext()
     rows: list[np.ndarray] = []
     for n, args in slot_layout(root):
         packed = n.definition.packed(n.params, ctx)
@@ -56,7 +62,8 @@ def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
             value = np.atleast_1d(np.asarray(packed[arg.name], dtype=np.float64))
             row[: value.size] = value
             rows.append(row)
-    return np.array(rows, dtype=np.float32).reshape(-1, 4)
+    ops = np.array(rows, dtype=np.float32).reshape(-1, 4)
+    return np.concatenate([ops, bounds.pack(root, ctx)])
 
 
 def _read(arg: GpuArg, slot: int) -> str:
@@ -86,6 +93,12 @@ class _Emitter:
         self.material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(root))}
         self.material_nodes = {i + 1: m for i, m in enumerate(ir.materials(root))}
         self.memo: dict[tuple, tuple[str, tuple]] = {}
+        # The distance function skips subtrees far from their box (bounds.py); their slots
+        # follow the ops' slots in bounds.tested() order. The material pass runs at surface
+        # points only, where nothing is far, so it has no tests.
+        first = op_slot_count(root)
+        tested = bounds.tested(root) if not with_material else []
+        self.bound_slot = {id(n): first + bounds.SLOTS * i for i, n in enumerate(tested)}
 
     def fresh(self, prefix: str) -> str:
         self.counter += 1
@@ -95,8 +108,29 @@ class _Emitter:
         """-> (distance variable, surface) of node n evaluated at point p."""
         key = (id(n), p, material if self.with_material else None)
         if key not in self.memo:
-            self.memo[key] = self._emit(n, n.definition, p, material)
+            if id(n) in self.bound_slot:
+                self.memo[key] = self._emit_bounded(n, p, material)
+            else:
+                self.memo[key] = self._emit(n, n.definition, p, material)
         return self.memo[key]
+
+    def _emit_bounded(self, n: ir.Node, p: str, material: tuple) -> tuple[str, tuple]:
+        """Far from the subtree's box its bound stands in for it; near, it is evaluated. Values
+        computed inside the branch are scoped to it, as in a copy loop."""
+        slot = self.bound_slot[id(n)]
+        d, b = self.fresh("d"), self.fresh("b")
+        box = f"{SLOTS_ATTR}[{slot}], {SLOTS_ATTR}[{slot + 1}]"
+        self.lines.append(f"float {b} = sdf_bound({p}, {box});")
+        self.lines.append(f"float {d} = {b};")
+        outer_lines, outer_memo = self.lines, dict(self.memo)
+        self.lines = []
+        child, surface = self._emit(n, n.definition, p, material)
+        self.lines.append(f"{d} = {child};")
+        body, self.lines, self.memo = self.lines, outer_lines, outer_memo
+        self.lines.append(f"if (!sdf_far({b}, {box}, {SLOTS_ATTR}[{slot + 2}])) {{")
+        self.lines.extend("    " + line for line in body)
+        self.lines.append("}")
+        return d, surface
 
     def args(self, node: ir.Node) -> str:
         return ", ".join(_read(a, s) for a, s in self.layout[id(node)])
@@ -185,6 +219,13 @@ def generate(root: ir.Node) -> Program:
     for n in ir.walk(root):
         used.setdefault(n.op, n.definition)
     functions = "\n".join(used[k].glsl.strip() + "\n" for k in sorted(used))
-    scene = _function(root, False) + "\n" + _function(root, True)
-    n_slots = sum(len(args) for _, args in slot_layout(root))
+    n_bounds = len(bounds.tested(root)) + 1
+    scene_box = op_slot_count(root) + bounds.SLOTS * (n_bounds - 1)  # the root's box is last
+    scene = (
+        f"#define SDF_SCENE_BOX {scene_box}\n"
+        + _function(root, False)
+        + "\n"
+        + _function(root, True)
+    )
+    n_slots = op_slot_count(root) + bounds.SLOTS * n_bounds
     return Program(ir.topology_key(root), functions, scene, n_slots)

@@ -20,8 +20,8 @@ LIGHT_TYPES = {'POINT': 0, 'SUN': 1, 'SPOT': 2, 'AREA': 3}
 FIELDS = (                 # name, vec4 count
     ("camera", 3),         # camera-to-world rows: basis columns xyz, origin w
     ("view_plane", 1),     # xmin, xmax, ymin, ymax
-    ("lens", 1),           # ortho (0/1), clip_start, clip_end, unused
-    ("film", 1),           # width, height, unused, unused (pixels)
+    ("lens", 1),           # ortho (0/1), clip_start, clip_end, acceleration (0/1)
+    ("film", 1),           # width, height (pixels), pixel angle (radians; 0: ortho), unused
     ("march", 1),          # max_steps, max_distance, epsilon, step scale (1 / Lipschitz bound)
     ("shading", 1),        # bounces, shadows (0/1), film transparent (0/1), light count
     ("sampling", 1),       # samples per pixel, soft shadows (0/1), AO distance, sample index
@@ -58,6 +58,9 @@ class Settings:
     soft_shadows: bool = True  # off: every light casts a hard shadow, whatever its size
     film_transparent: bool = False
     lod_scale: float = 1.0  # engine-wide factor on every LOD node's p; 0 turns LOD off
+    # Over-relaxed steps, bounding boxes, pixel-footprint hits, shorter secondary rays (see
+    # glsl/march.glsl). Off: plain sphere tracing (Hart 1996), the benchmark's baseline.
+    accelerate: bool = True
     # Debug output "field slices": the distance and material on a grid instead of a picture.
     probe_slices: int = 0  # 0 = off; else the image holds this many Z slices stacked in Y
     probe_min: tuple[float, float, float] = (-1.0, -1.0, -1.0)
@@ -113,8 +116,13 @@ def pack(frame: Frame) -> np.ndarray:
     parts = {
         "camera": camera_rows(cam),
         "view_plane": view_plane(cam, film),
-        "lens": (1.0 if cam.type == 'ORTHO' else 0.0, cam.clip_start, cam.clip_end, 0.0),
-        "film": (film.width, film.height, 0.0, 0.0),
+        "lens": (
+            1.0 if cam.type == 'ORTHO' else 0.0,
+            cam.clip_start,
+            cam.clip_end,
+            float(s.accelerate),
+        ),
+        "film": (film.width, film.height, pixel_angle(cam, film), 0.0),
         "march": (s.max_steps, s.max_distance, s.epsilon, frame.step_scale),
         "shading": (s.bounces, float(s.shadows), float(s.film_transparent), len(lights)),
         "sampling": (s.samples, float(s.soft_shadows), s.ao_distance, frame.sample_index),
@@ -127,12 +135,23 @@ def pack(frame: Frame) -> np.ndarray:
     return np.concatenate(rows).astype(np.float32)
 
 
+def pixel_angle(camera: Camera, film: Film) -> float:
+    """Radians one pixel covers at the image centre (0 for orthographic cameras)."""
+    xmin, xmax, _, _ = view_plane(camera, film)
+    return 0.0 if camera.type == 'ORTHO' else (xmax - xmin) / film.width
+
+
 def frame_context(camera: Camera, film: Film, settings: Settings) -> FrameContext:
     """The viewer and pixel footprint that packing needs (the LOD operator's o and p)."""
-    xmin, xmax, _, _ = view_plane(camera, film)
-    pixel_angle = 0.0 if camera.type == 'ORTHO' else (xmax - xmin) / film.width
+    angle = pixel_angle(camera, film)
     origin = tuple(float(v) for v in camera_rows(camera)[:, 3])
-    return FrameContext(view_origin=origin, pixel_angle=pixel_angle, lod_scale=settings.lod_scale)
+    # why twice the range: a shadow or reflected ray starts up to max_distance away
+    return FrameContext(
+        view_origin=origin,
+        pixel_angle=angle,
+        lod_scale=settings.lod_scale,
+        view_range=2.0 * settings.max_distance,
+    )
 
 
 def probe_points(film: Film, settings: Settings) -> np.ndarray:

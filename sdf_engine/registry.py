@@ -119,6 +119,7 @@ class FrameContext:
     view_origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     pixel_angle: float = 0.0  # radians covered by one pixel at the image centre; 0 = ortho
     lod_scale: float = 1.0  # engine-wide LOD factor; 0 switches every LOD node off
+    view_range: float = math.inf  # no point the tracer evaluates is farther from view_origin
 
 
 @dataclass(frozen=True)
@@ -169,6 +170,9 @@ class Op:
     # Parameter ranges under which the property tests check the bound, where the op needs them
     # narrower than its UI range (repetition needs the child to fit in one cell).
     test_ranges: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    # Bounding volume (bounds.py): (params, children's Bounds, FrameContext) -> this op's
+    # Bound in its input space. None: unbounded, and no subtree below it skips its box.
+    bound: Callable[..., Any] | None = None
     # INPUT only: output sockets (name, type); `fn(params, SceneContext)` returns their values.
     outputs: tuple[tuple[str, ParamType], ...] = ()
     icon: str = 'NONE'
@@ -223,7 +227,15 @@ def op(**kwargs: Any) -> Callable[[Callable[..., np.ndarray]], Callable[..., np.
     return wrap
 
 
+_DISCOVERED: list[bool] = []
+
+
 def _discover() -> None:
+    """Imports every op module once. why a flag: importing one op module directly (to use a
+    helper of it) registers that op alone, so an empty registry is not the test."""
+    if _DISCOVERED:
+        return
+    _DISCOVERED.append(True)
     from . import ops
 
     for info in pkgutil.walk_packages(ops.__path__, ops.__name__ + "."):
@@ -232,18 +244,15 @@ def _discover() -> None:
 
 def all_ops() -> Sequence[Op]:
     """Every registered op, in a stable order (category, then id)."""
-    if not _REGISTRY:
-        _discover()
+    _discover()
     return sorted(_REGISTRY.values(), key=lambda o: (o.category, o.id))
 
 
 def get(op_id: str) -> Op:
-    if not _REGISTRY:
-        _discover()
+    _discover()
     return _REGISTRY[_ALIASES.get(op_id, op_id)]
 
 
 def exists(op_id: str) -> bool:
-    if not _REGISTRY:
-        _discover()
+    _discover()
     return _ALIASES.get(op_id, op_id) in _REGISTRY

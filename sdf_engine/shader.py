@@ -35,10 +35,13 @@ void main() {
 """
 
 
-def assemble(program: Program) -> ShaderSource:
+def assemble(program: Program, count_evals: bool = False) -> ShaderSource:
+    """`count_evals`: the benchmark's counting build, which writes the number of field
+    evaluations of each pixel to the emission target's alpha."""
     slots = max(program.n_slots, 1)  # why: GLSL has no zero-length arrays
     typedefs = frame.glsl_struct() + f"struct SdfParams {{\n    vec4 v[{slots}];\n}};\n"
-    parts = [_stage("prelude"), _stage("noise"), program.functions, program.scene] + [
+    defines = "#define SDF_COUNT_EVALS\n" if count_evals else ""
+    parts = [defines + _stage("prelude"), _stage("noise"), program.functions, program.scene] + [
         _stage(s) for s in STAGES
     ]
     return ShaderSource(typedefs, "\n".join(parts), VERTEX, slots)

@@ -133,6 +133,12 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         name="Probe Max", default=(1.0, 1.0, 1.0), subtype='TRANSLATION', size=3
     )
     probe_slices: bpy.props.IntProperty(name="Slices", default=4, min=1, max=1024)
+    accelerate: bpy.props.BoolProperty(
+        name="Acceleration",
+        description="Over-relaxed steps, bounding boxes, hits at the pixel footprint and "
+        "shorter shadow and reflection rays. Off: plain sphere tracing, slower, for comparison",
+        default=_DEFAULTS.accelerate,
+    )
     tile_size: bpy.props.IntProperty(
         name="Tile Size",
         description="Final renders are traced in square tiles of this size, so a large frame "
@@ -158,6 +164,7 @@ def settings_of(scene) -> Settings:
         soft_shadows=s.soft_shadows,
         film_transparent=scene.render.film_transparent,
         lod_scale=s.lod_scale,
+        accelerate=s.accelerate,
         probe_slices=s.probe_slices if s.debug_mode == 'FIELD' else 0,
         probe_min=tuple(s.probe_min),
         probe_max=tuple(s.probe_max),

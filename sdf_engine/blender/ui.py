@@ -80,6 +80,7 @@ class SDF_PT_render_performance(SDFPanel, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         layout.use_property_split = True
+        layout.prop(context.scene.sdf, "accelerate")
         layout.prop(context.scene.sdf, "tile_size")
         layout.prop(context.scene.sdf, "viewport_fps")
 

@@ -6,14 +6,19 @@
 // Quilez, "soft shadows"): that miss distance d at distance t - y covers d / (tan_half (t - y))
 // of the light's disc.
 float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
-    float scale = F.march.w;
     bool soft = tan_half > 0.0 && F.sampling.y > 0.5;
+    bool fast = sdf_accelerated();
+    float t = eps;
+    // leaving the scene's box, nothing more can block the light
+    if (fast && !sdf_clip(ro, rd, eps, t, t_end)) {
+        return 1.0;
+    }
     float visible = 1.0;
     float previous = 1e20;
-    float t = eps;
-    int max_steps = int(F.march.x);
+    int max_steps = sdf_step_budget(false);
     for (int i = 0; i < max_steps && t < t_end; i++) {
-        float h = sdf_map(ro + rd * t) * scale;
+        // exact where the ray could still darken the penumbra: within tan_half t of a surface
+        float h = sdf_map_within(ro + rd * t, 2.0 * max(eps, soft ? tan_half * t : 0.0));
         if (h < eps) {
             return 0.0;
         }
@@ -21,6 +26,9 @@ float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
             float y = h * h / (2.0 * previous);
             float d = sqrt(max(h * h - y * y, 0.0));
             visible = min(visible, d / (tan_half * max(t - y, 1e-6)));
+            if (fast && visible < 1e-3) {
+                return 0.0;  // as dark as it gets to the eye (the smoothstep below is ~3e-6)
+            }
         }
         previous = h;
         t += h;
@@ -38,7 +46,7 @@ float sdf_ambient_occlusion(vec3 p, vec3 n) {
     float reach = F.sampling.z;
     for (int i = 1; i <= 5; i++) {
         float h = reach * float(i * i) / 25.0;
-        occlusion += weight * max(h - sdf_map(p + n * h) * F.march.w, 0.0) / max(reach, 1e-6);
+        occlusion += weight * max(h - sdf_map_within(p + n * h, 2.0 * reach), 0.0) / max(reach, 1e-6);
         weight *= 0.6;
     }
     return clamp(1.0 - 1.9 * occlusion * F.world.w, 0.0, 1.0);

@@ -30,7 +30,7 @@ SdfPath sdf_trace_path(vec2 pixel, out SdfFirstHit first) {
     vec3 throughput = vec3(1.0);
     int bounces = int(F.shading.x);
     for (int bounce = 0; bounce <= bounces; bounce++) {
-        SdfHit h = sdf_march(ro, rd, t_start, t_end);
+        SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(bounce == 0));
         if (bounce == 0) {
             first.steps = h.steps;
         }
@@ -83,7 +83,7 @@ SdfFirstHit sdf_first_hit(vec2 pixel) {
     vec3 ro, rd;
     float t_start, t_end, depth_per_t;
     sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);
-    SdfHit h = sdf_march(ro, rd, t_start, t_end);
+    SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(true));
     if (!h.hit) {
         return SdfFirstHit(false, SDF_MISS_DEPTH, h.steps, 0, vec3(0.0), vec3(0.0));
     }
@@ -156,5 +156,9 @@ void main() {
     out_normal = vec4(first.normal, sum.ao);
     out_aux = vec4(first.depth, float(first.steps), float(first.id), first.hit ? 1.0 : 0.0);
     out_position = vec4(first.position, sum.shadow);
+#ifdef SDF_COUNT_EVALS
+    out_emission = vec4(sum.emission, float(sdf_evals));
+#else
     out_emission = vec4(sum.emission, 0.0);
+#endif
 }

@@ -1,17 +1,84 @@
 // Sphere tracing (Hart 1996): step by the distance bound, scaled by 1 / Lipschitz so the field
 // is a true bound; a hit when the distance falls below a threshold that grows with t (the
 // footprint of a pixel grows linearly with distance). Mirrors reference.trace() in Python.
-SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end) {
-    int max_steps = int(F.march.x);
-    float eps = F.march.z;
-    float scale = F.march.w;
+//
+// Acceleration (Render Properties > Performance, on by default; off is the Hart baseline):
+// over-relaxed steps with their safe fallback, rays clipped to the scene's bounding box, far
+// subtrees replaced by their boxes (sdf_slack), hits at the pixel footprint, and secondary rays
+// with half the step budget.
+
+// Over-relaxation factor (Keinert et al. 2014, "Enhanced Sphere Tracing"): 1 is plain sphere
+// tracing; towards 2 grazing rays gain most, and the fallback below keeps it safe at any value.
+#define SDF_OVER_RELAXATION 1.6
+
+#ifdef SDF_COUNT_EVALS
+int sdf_evals = 0;  // the benchmark's counting build: field evaluations in this pixel
+#endif
+
+bool sdf_accelerated() {
+    return F.lens.w > 0.5;
+}
+
+// The field at p, where the caller needs it exact to within `slack` (its own units, that is
+// after the step scale); the one entry point of the tracer stages, so the counting build sees
+// every evaluation.
+float sdf_map_within(vec3 p, float slack) {
+#ifdef SDF_COUNT_EVALS
+    sdf_evals++;
+#endif
+    sdf_slack = sdf_accelerated() ? slack / F.march.w : 1e30;
+    return sdf_map(p) * F.march.w;
+}
+
+// Clips [t0, t1] to the scene's bounding box (slab test; an unbounded side is 1e30 wide, which
+// never divides to NaN). False when the ray misses the box. `pad` widens the box: a hit is
+// declared up to that far outside the surface.
+bool sdf_clip(vec3 ro, vec3 rd, float pad, inout float t0, inout float t1) {
+    vec4 lo = P.v[SDF_SCENE_BOX];
+    vec4 hi = P.v[SDF_SCENE_BOX + 1];
+    vec3 grow = vec3(pad / max(lo.w * F.march.w, 1e-6));  // f < pad / w there: c dist < that
+    vec3 inv = 1.0 / mix(vec3(1e-30), rd, greaterThan(abs(rd), vec3(1e-30)));
+    vec3 a = (lo.xyz - grow - ro) * inv;
+    vec3 b = (hi.xyz + grow - ro) * inv;
+    vec3 near = min(a, b);
+    vec3 far = max(a, b);
+    t0 = max(t0, max(near.x, max(near.y, near.z)));
+    t1 = min(t1, min(far.x, min(far.y, far.z)));
+    return t0 <= t1;
+}
+
+// The hit threshold per unit of distance: the setting, or with acceleration at least half a
+// pixel's footprint (finer detail cannot show).
+float sdf_hit_epsilon() {
+    return sdf_accelerated() ? max(F.march.z, 0.5 * F.film.z) : F.march.z;
+}
+
+SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps) {
+    float eps = sdf_hit_epsilon();
+    bool fast = sdf_accelerated();
+    if (fast && !sdf_clip(ro, rd, 2.0 * eps * t_end + 1e-4, t_start, t_end)) {
+        return SdfHit(t_end, 0, false);
+    }
+    float omega = fast ? SDF_OVER_RELAXATION : 1.0;
     float t = t_start;
+    float step = 0.0;
+    float previous = 0.0;  // the radius where the last step began
     for (int i = 0; i < max_steps; i++) {
-        float d = sdf_map(ro + rd * t) * scale;
-        if (d < eps * t) {
+        float radius = sdf_map_within(ro + rd * t, 2.0 * eps * t);
+        // The over-relaxed step is safe only if this sphere overlaps the last one (then their
+        // union covers the segment); else a surface may lie in the gap: fall back to where a
+        // plain step lands, and take plain steps from there.
+        if (omega > 1.0 && abs(radius) + previous < step) {
+            t += previous - step;
+            omega = 1.0;
+            continue;
+        }
+        if (radius < eps * t) {
             return SdfHit(t, i + 1, true);
         }
-        t += d;
+        previous = radius;
+        step = omega * radius;
+        t += step;
         if (t > t_end) {
             return SdfHit(t, i + 1, false);
         }
@@ -19,10 +86,20 @@ SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end) {
     return SdfHit(t, max_steps, false);
 }
 
+// The step budget of a ray: primary rays get all of it; secondary ones (reflections, shadows)
+// half when accelerated, since their hits are seen blurred through a surface.
+int sdf_step_budget(bool primary) {
+    int steps = int(F.march.x);
+    return primary || !sdf_accelerated() ? steps : max(steps / 2, 16);
+}
+
 // Gradient from four taps at the vertices of a tetrahedron: each tap's direction weighted by
 // its value sums to 4h times the gradient, at one evaluation fewer than central differences.
 vec3 sdf_normal(vec3 p, float h) {
     vec2 k = vec2(1.0, -1.0);
-    return normalize(k.xyy * sdf_map(p + k.xyy * h) + k.yyx * sdf_map(p + k.yyx * h) +
-                     k.yxy * sdf_map(p + k.yxy * h) + k.xxx * sdf_map(p + k.xxx * h));
+    float slack = 4.0 * h;
+    return normalize(k.xyy * sdf_map_within(p + k.xyy * h, slack) +
+                     k.yyx * sdf_map_within(p + k.yyx * h, slack) +
+                     k.yxy * sdf_map_within(p + k.yxy * h, slack) +
+                     k.xxx * sdf_map_within(p + k.xxx * h, slack));
 }

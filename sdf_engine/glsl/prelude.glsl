@@ -39,3 +39,21 @@ struct SdfHit {
     int steps;
     bool hit;
 };
+
+// Bounding boxes (bounds.py). The slack is how close to the true field a caller needs values
+// (the hit threshold, a soft shadow's penumbra, the AO reach), in the root's distance units:
+// a subtree farther than that from its box returns its bound instead of being evaluated.
+// Callers set it before sdf_map (sdf_map_within); 1e30 evaluates everything.
+float sdf_slack = 1e30;
+
+// c times the distance to the box: a smaller valid field value outside it. lo.w is c.
+float sdf_bound(vec3 p, vec4 lo, vec4 hi) {
+    vec3 q = max(lo.xyz - p, p - hi.xyz);
+    return lo.w * (length(max(q, 0.0)) + min(max(q.x, max(q.y, q.z)), 0.0));
+}
+
+// Far enough that the bound may stand in: beyond the slack plus the margin (hi.w) that blends
+// above the subtree could pull its surface out; s.x converts to the root's units.
+bool sdf_far(float bound, vec4 lo, vec4 hi, vec4 s) {
+    return bound * s.x > sdf_slack + hi.w;
+}

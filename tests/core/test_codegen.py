@@ -5,7 +5,7 @@ import re
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from spheretracer.sdf_engine import codegen, ir, shader
+from spheretracer.sdf_engine import bounds, codegen, ir, shader
 from spheretracer.sdf_engine.ir import node
 
 finite = st.floats(-50, 50, allow_nan=False)
@@ -79,7 +79,10 @@ def test_the_parameter_block_has_one_row_per_slot_the_source_reads():
     block = codegen.pack_params(BASE)
     assert block.shape == (program.n_slots, 4)
     read = {int(i) for i in re.findall(r"P\.v\[(\d+)\]", program.source)}
-    assert read == set(range(program.n_slots))
+    # the tracer stages read the scene's box, the last rows, through SDF_SCENE_BOX
+    box = int(re.search(r"#define SDF_SCENE_BOX (\d+)", program.source).group(1))
+    assert box == program.n_slots - bounds.SLOTS
+    assert read | set(range(box, program.n_slots)) == set(range(program.n_slots))
 
 
 def test_each_used_op_function_is_emitted_once():

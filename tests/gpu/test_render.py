@@ -37,6 +37,7 @@ def _compare_with_reference(scene, tmp_path, name, with_depth=True):
 
     scene.view_layers[0].use_pass_z = with_depth
     scene.render.film_transparent = not with_depth
+    scene.sdf.accelerate = False  # the reference is plain sphere tracing
     passes = render_passes(scene, tmp_path / f"{name}.exr")
     depsgraph = bpy.context.evaluated_depsgraph_get()
     expected = reference.trace(

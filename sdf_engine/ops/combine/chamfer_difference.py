@@ -14,6 +14,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Chamfer Difference",
     category="Combine",
+    bound=lambda q, ch, ctx: ch[0].with_(reach=q["radius"]),
     icon='MOD_BEVEL',
     description="Carves the cutter out of the base with a flat 45-degree bevel on the cut edge",
     inputs=("base", "cutter"),

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ...bounds import intersect
 from ...registry import FLOAT, Kind, Param, op
 
 
@@ -14,6 +15,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Chamfer Intersection",
     category="Combine",
+    bound=lambda q, ch, ctx: intersect(ch).with_(reach=q["radius"]),
     icon='MOD_BEVEL',
     description="The common part of two bodies with a flat 45-degree bevel along their edge",
     inputs=("a", "b"),

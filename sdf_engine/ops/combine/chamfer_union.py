@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ...bounds import hull
 from ...registry import FLOAT, Kind, Param, op
 
 
@@ -14,6 +15,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Chamfer Union",
     category="Combine",
+    bound=lambda q, ch, ctx: hull(ch).grow(q["radius"] / hull(ch).rate).with_(reach=q["radius"]),
     icon='MOD_BEVEL',
     description="The union of two bodies with a flat 45-degree bevel along their crease",
     inputs=("a", "b"),

@@ -11,6 +11,7 @@ from ...registry import Kind, op
     kind=Kind.COMBINE,
     label="Difference",
     category="Combine",
+    bound=lambda q, ch, ctx: ch[0],
     icon='SELECT_SUBTRACT',
     inputs=("base", "cutter"),
     weight_fn=lambda base, cutter, *_: (-cutter > base).astype(float),

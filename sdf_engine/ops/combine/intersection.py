@@ -3,6 +3,7 @@ the body whose surface bounds the result."""
 
 import numpy as np
 
+from ...bounds import intersect
 from ...registry import Kind, op
 
 
@@ -11,6 +12,7 @@ from ...registry import Kind, op
     kind=Kind.COMBINE,
     label="Intersection",
     category="Combine",
+    bound=lambda q, ch, ctx: intersect(ch),
     icon='SELECT_INTERSECT',
     inputs=("a", "b"),
     weight_fn=lambda a, b, *_: (b > a).astype(float),

@@ -4,6 +4,7 @@ inputs' gradients for t in [0, 1], so it stays 1-Lipschitz. Takes b's material w
 
 import numpy as np
 
+from ...bounds import hull
 from ...registry import FLOAT, Kind, Param, op
 
 
@@ -12,6 +13,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Mix",
     category="Combine",
+    bound=lambda q, ch, ctx: hull(ch),
     icon='IPO_LINEAR',
     description="Blends the two fields linearly: 0 gives the first body, 1 the second",
     inputs=("a", "b"),

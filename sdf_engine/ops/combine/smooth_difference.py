@@ -12,6 +12,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Smooth Difference",
     category="Combine",
+    bound=lambda q, ch, ctx: ch[0].with_(reach=q["k"]),
     icon='SELECT_SUBTRACT',
     description="Carves the cutter out of the base, rounding the cut edge over the blend radius",
     inputs=("base", "cutter"),

@@ -4,6 +4,7 @@ most k/4, and its gradient is a convex combination of the inputs' gradients, so 
 
 import numpy as np
 
+from ...bounds import intersect
 from ...registry import FLOAT, Kind, Param, op
 
 
@@ -12,6 +13,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Smooth Intersection",
     category="Combine",
+    bound=lambda q, ch, ctx: intersect(ch).with_(reach=q["k"]),
     icon='SELECT_INTERSECT',
     description="The common part of two bodies, with the crease rounded over the blend radius",
     inputs=("a", "b"),

@@ -4,6 +4,7 @@ convex combination of the inputs' gradients, so it stays 1-Lipschitz. k = 0 is t
 
 import numpy as np
 
+from ...bounds import hull
 from ...registry import FLOAT, Kind, Param, op
 
 
@@ -12,6 +13,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Smooth Union",
     category="Combine",
+    bound=lambda q, ch, ctx: hull(ch).grow(q["k"] / (4.0 * hull(ch).rate)).with_(reach=q["k"]),
     icon='MOD_FLUIDSIM',
     inputs=("a", "b"),
     params=[Param("k", FLOAT, 0.25, min=0.0, subtype='DISTANCE', label="Blend Radius")],

@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from ...bounds import hull
 from ...registry import Kind, op
 
 
@@ -10,6 +11,7 @@ from ...registry import Kind, op
     kind=Kind.COMBINE,
     label="Union",
     category="Combine",
+    bound=lambda q, ch, ctx: hull(ch),
     icon='SELECT_EXTEND',
     inputs=("a", "b"),
     weight_fn=lambda a, b, *_: (b < a).astype(float),

@@ -4,6 +4,7 @@ rotation plus a rank-one term of norm |rate| r (r = |(x, z)| <= radius): L = 1 +
 
 import numpy as np
 
+from ...bounds import around_axis
 from ...registry import FLOAT, GpuArg, Kind, Param, op
 
 
@@ -12,6 +13,7 @@ from ...registry import FLOAT, GpuArg, Kind, Param, op
     kind=Kind.DOMAIN,
     label="Bend",
     category="Deform",
+    bound=lambda q, ch, ctx: around_axis(ch[0], 1),  # rotations about Y
     icon='MOD_SIMPLEDEFORM',
     description="Bends the body along X towards +Z, turning each slice by the rate times its x",
     inputs=("shape",),

@@ -13,6 +13,7 @@ from .._np import vec
     kind=Kind.DOMAIN,
     label="Elongate",
     category="Deform",
+    bound=lambda q, ch, ctx: ch[0].grow(np.abs(q["half_length"])),
     icon='FULLSCREEN_ENTER',
     description="Stretches the body along each axis by twice the half length, keeping its ends",
     inputs=("shape",),

@@ -4,6 +4,7 @@ functions": symmetry). A bound where the child crosses a plane; |.| is 1-Lipschi
 
 import numpy as np
 
+from ...bounds import mirrored
 from ...registry import BOOL, Kind, Param, op
 
 
@@ -12,6 +13,7 @@ from ...registry import BOOL, Kind, Param, op
     kind=Kind.DOMAIN,
     label="Mirror",
     category="Deform",
+    bound=lambda q, ch, ctx: mirrored(ch[0], (q["x"], q["y"], q["z"])),
     icon='MOD_MIRROR',
     description="Copies the positive side of the body onto the negative side of each chosen axis",
     inputs=("shape",),

@@ -4,6 +4,7 @@ inverse-matrix evaluation and minimum-scale correction as Transform, so 1-Lipsch
 
 import numpy as np
 
+from ...bounds import inverse_mapped
 from ...registry import IDENTITY, MATRIX, GpuArg, Kind, Param, op
 from . import transform
 from .transform import MIN_SCALE
@@ -24,6 +25,9 @@ def _pack(params, ctx):
     kind=Kind.DOMAIN,
     label="Object Transform",
     category="Deform",
+    bound=lambda q, ch, ctx: inverse_mapped(
+        ch[0], [_pack(q, ctx)[r] for r in ("r0", "r1", "r2")], _pack(q, ctx)["s"]
+    ),
     icon='OBJECT_DATA',
     inputs=("shape",),
     params=[Param("matrix", MATRIX, IDENTITY)],

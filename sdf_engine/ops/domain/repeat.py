@@ -5,6 +5,7 @@ field (Quilez, "domain repetition", on why the nearest cell alone is not enough)
 
 import numpy as np
 
+from ...bounds import unbounded_along
 from ...registry import VEC3, Kind, Param, op
 from .._np import vec
 
@@ -14,6 +15,7 @@ from .._np import vec
     kind=Kind.DOMAIN,
     label="Repeat",
     category="Deform",
+    bound=lambda q, ch, ctx: unbounded_along(ch[0], [s > 0 for s in q["spacing"]]),
     icon='MOD_ARRAY',
     inputs=("shape",),
     params=[Param("spacing", VEC3, (2.0, 2.0, 0.0), min=0.0, subtype='XYZ')],

@@ -20,6 +20,9 @@ def _pack(params, ctx):
     kind=Kind.DOMAIN,
     label="Repeat Limited",
     category="Deform",
+    bound=lambda q, ch, ctx: ch[0].grow(
+        np.abs(q["spacing"]) * 0.5 * (np.array([q["count_x"], q["count_y"], q["count_z"]]) - 1)
+    ),
     icon='MOD_ARRAY',
     inputs=("shape",),
     params=[

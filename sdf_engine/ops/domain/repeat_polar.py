@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ...bounds import around_axis
 from ...registry import INT, Kind, Param, op
 
 
@@ -14,6 +15,7 @@ from ...registry import INT, Kind, Param, op
     kind=Kind.DOMAIN,
     label="Repeat Polar",
     category="Deform",
+    bound=lambda q, ch, ctx: around_axis(ch[0]),
     icon='MOD_SCREW',
     inputs=("shape",),
     params=[Param("count", INT, 6, min=1, max=10000)],

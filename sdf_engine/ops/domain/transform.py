@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from ...bounds import inverse_mapped
 from ...registry import VEC3, GpuArg, Kind, Param, op
 from .._np import vec
 
@@ -43,6 +44,9 @@ def _pack(params, ctx):
     kind=Kind.DOMAIN,
     label="Transform",
     category="Deform",
+    bound=lambda q, ch, ctx: inverse_mapped(
+        ch[0], [_pack(q, ctx)[r] for r in ("r0", "r1", "r2")], _pack(q, ctx)["s"]
+    ),
     icon='OBJECT_ORIGIN',
     inputs=("shape",),
     params=[

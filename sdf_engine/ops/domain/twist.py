@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ...bounds import around_axis
 from ...registry import FLOAT, GpuArg, Kind, Param, op
 
 
@@ -21,6 +22,7 @@ def _lipschitz(params) -> float:
     kind=Kind.DOMAIN,
     label="Twist",
     category="Deform",
+    bound=lambda q, ch, ctx: around_axis(ch[0]),
     icon='MOD_SCREW',
     description="Twists the body about the Z axis, turning each slice by the rate times its height",
     inputs=("shape",),

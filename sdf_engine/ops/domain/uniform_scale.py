@@ -4,6 +4,7 @@ shrinks by 1/s and the correction stretches by s, so L = 1."""
 
 import numpy as np
 
+from ...bounds import affine
 from ...registry import FLOAT, Kind, Param, op
 
 MIN_SCALE = 1e-4  # why: a zero scale collapses the body and divides by zero
@@ -14,6 +15,9 @@ MIN_SCALE = 1e-4  # why: a zero scale collapses the body and divides by zero
     kind=Kind.DOMAIN,
     label="Uniform Scale",
     category="Deform",
+    bound=lambda q, ch, ctx: affine(
+        ch[0], np.eye(3) * max(q["scale"], 1e-4), (0.0, 0.0, 0.0)
+    ).with_(scale=max(q["scale"], 1e-4)),
     icon='CON_SIZELIKE',
     description="Scales the body by the same factor on every axis, keeping exact distances",
     inputs=("shape",),

@@ -6,6 +6,7 @@ zero where the escape count changes (measured below 0.09 over the parameter rang
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, INT, Param, op
 
 
@@ -13,6 +14,7 @@ from ...registry import FLOAT, INT, Param, op
     id="mandelbulb",
     label="Mandelbulb",
     category="Fractals",
+    bound=lambda q, ch, ctx: centred(2.0, rate=0.5),
     icon='MOD_PARTICLES',
     params=[
         Param("power", FLOAT, 8.0, min=2.0, max=16.0),

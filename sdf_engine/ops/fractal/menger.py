@@ -5,6 +5,7 @@ continuous, so the field is a 1-Lipschitz bound. After Quilez, "Menger fractal".
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, INT, Param, op
 
 MAX_ITERATIONS = 15  # why: level 15 cells are 1e-7 of the box, below float32 resolution
@@ -14,6 +15,7 @@ MAX_ITERATIONS = 15  # why: level 15 cells are 1e-7 of the box, below float32 re
     id="menger",
     label="Menger Sponge",
     category="Fractals",
+    bound=lambda q, ch, ctx: centred(q["half_size"]),
     icon='MOD_BUILD',
     params=[
         Param("half_size", FLOAT, 1.0, min=0.0, subtype='DISTANCE'),

@@ -7,6 +7,7 @@ divides it back), so it stays a distance bound. p comes from one pixel's angle t
 
 import numpy as np
 
+from ...bounds import lod_grown
 from ...registry import BOOL, FLOAT, GpuArg, Kind, Param, op
 
 
@@ -20,6 +21,7 @@ def _pack(params, ctx):
     kind=Kind.COMBINE,
     label="Level of Detail",
     category="LOD",
+    bound=lambda q, ch, ctx: lod_grown(ch[0], _pack(q, ctx)["k"], ctx),
     icon='MOD_DECIM',
     inputs=("shape",),
     params=[

@@ -3,6 +3,7 @@ outside, the length of the positive part of |p| - b; inside, the largest (negati
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import VEC3, Param, op
 from .._np import length, vec
 
@@ -11,6 +12,7 @@ from .._np import length, vec
     id="box",
     label="Box",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred(q["half_size"]),
     icon='MESH_CUBE',
     params=[Param("half_size", VEC3, (0.5, 0.5, 0.5), min=0.0, subtype='XYZ')],
     exact=True,

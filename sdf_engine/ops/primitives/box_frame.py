@@ -4,6 +4,7 @@ three bars after folding into one octant; inside, the box minus three tunnels th
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, VEC3, Param, op
 from .._np import length, vec
 
@@ -17,6 +18,7 @@ def _orthant(q):
     id="box_frame",
     label="Box Frame",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred(q["half_size"]),
     icon='MOD_WIREFRAME',
     params=[
         Param("half_size", VEC3, (0.6, 0.6, 0.6), min=0.0, subtype='XYZ'),

@@ -4,6 +4,7 @@ half-plane, revolved (Quilez, "distance functions": capped cone)."""
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, Param, op
 from .._np import length
 
@@ -12,6 +13,9 @@ from .._np import length
     id="capped_cone",
     label="Capped Cone",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred(
+        (max(q["radius_bottom"], q["radius_top"]),) * 2 + (q["half_height"],)
+    ),
     icon='MESH_CONE',
     params=[
         Param("half_height", FLOAT, 0.5, min=0.0, subtype='DISTANCE'),

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, Param, op
 from .._np import length
 
@@ -14,6 +15,9 @@ from .._np import length
     id="capped_torus",
     label="Capped Torus",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred(
+        (q["major_radius"] + q["minor_radius"],) * 2 + (q["minor_radius"],)
+    ),
     icon='MESH_TORUS',
     params=[
         Param("major_radius", FLOAT, 0.5, min=0.0, subtype='DISTANCE'),

@@ -4,6 +4,7 @@ functions": capsule)."""
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, Param, op
 from .._np import length
 
@@ -12,6 +13,7 @@ from .._np import length
     id="capsule",
     label="Capsule",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred((q["radius"], q["radius"], q["half_height"] + q["radius"])),
     icon='MESH_CAPSULE',
     params=[
         Param("half_height", FLOAT, 0.4, min=0.0, subtype='DISTANCE'),

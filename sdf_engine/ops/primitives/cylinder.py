@@ -3,6 +3,7 @@
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, Param, op
 from .._np import length
 
@@ -11,6 +12,7 @@ from .._np import length
     id="cylinder",
     label="Cylinder",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred((q["radius"], q["radius"], q["half_height"])),
     icon='MESH_CYLINDER',
     params=[
         Param("radius", FLOAT, 0.4, min=0.0, subtype='DISTANCE'),

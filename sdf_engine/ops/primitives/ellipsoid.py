@@ -4,6 +4,7 @@ functions": ellipsoid) is not proven 1-Lipschitz, so a sphere tracer could step 
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import VEC3, Param, op
 from .._np import length, vec
 
@@ -12,6 +13,9 @@ from .._np import length, vec
     id="ellipsoid",
     label="Ellipsoid",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred(
+        np.maximum(q["radii"], 1e-8), rate=max(min(q["radii"]), 1e-8) / max(max(q["radii"]), 1e-8)
+    ),
     icon='MESH_UVSPHERE',
     params=[Param("radii", VEC3, (0.6, 0.4, 0.3), min=0.0, subtype='XYZ')],
     exact=False,

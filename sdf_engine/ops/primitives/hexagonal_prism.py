@@ -4,6 +4,7 @@ hexagon distance, extruded (Quilez, "distance functions": hexagonal prism)."""
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, Param, op
 from .._np import length
 
@@ -15,6 +16,7 @@ _MIRROR = np.array([-0.8660254037844386, 0.5])
     id="hexagonal_prism",
     label="Hexagonal Prism",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred((1.1547006 * q["radius"],) * 2 + (q["half_height"],)),
     icon='MESH_CYLINDER',
     params=[
         Param(

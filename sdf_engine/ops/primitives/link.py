@@ -5,6 +5,7 @@ sides of length 2 * `half_length`). Exact while minor_radius <= major_radius (Qu
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, Param, op
 from .._np import length
 
@@ -13,6 +14,13 @@ from .._np import length
     id="link",
     label="Link",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred(
+        (
+            q["major_radius"] + q["minor_radius"],
+            q["half_length"] + q["major_radius"] + q["minor_radius"],
+            q["minor_radius"],
+        )
+    ),
     icon='LINKED',
     params=[
         Param("half_length", FLOAT, 0.3, min=0.0, subtype='DISTANCE'),

@@ -4,6 +4,7 @@ octahedron): inside, the nearest face plane; outside, the projection onto the ne
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, Param, op
 from .._np import length
 
@@ -12,6 +13,7 @@ from .._np import length
     id="octahedron",
     label="Octahedron",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred(q["size"]),
     icon='MESH_ICOSPHERE',
     params=[
         Param(

@@ -3,6 +3,7 @@ The normal is normalised on the CPU (pack), so the GPU never divides by a zero l
 
 import numpy as np
 
+from ...bounds import halfspace
 from ...registry import FLOAT, VEC3, GpuArg, Param, op
 from .._np import vec
 
@@ -18,6 +19,7 @@ def _pack(params, ctx):
     id="plane",
     label="Plane",
     category="Primitives",
+    bound=lambda q, ch, ctx: halfspace(**_pack(q, ctx)),
     icon='MESH_PLANE',
     params=[
         Param("normal", VEC3, (0.0, 0.0, 1.0), subtype='XYZ'),

@@ -4,14 +4,29 @@ an underestimate outside near edges and corners); each is a unit-normal plane, s
 
 import numpy as np
 
+from ...bounds import box
 from ...registry import FLOAT, Param, op
 from .._np import length
+
+
+def _bound(q, ch, ctx):
+    """A maximum of planes grows away from the box no slower than along the direction where it
+    grows slowest: straight over the apex (hb / slant), or diagonally below the base, where
+    the base and two sides rise together, -z = c and (h a - hb c) / slant = c, 2a^2 + c^2 = 1."""
+    hb, h = q["half_base"], q["height"]
+    slant = max(float(np.hypot(hb, h)), 1e-8)
+    if h <= 1e-6:  # flat: the field is 0 everywhere above the base, no box helps
+        return box((-hb, -hb, 0.0), (hb, hb, h), rate=0.0)
+    ratio = (slant + hb) / h
+    below = 1.0 / float(np.sqrt(1.0 + 2.0 * ratio**2))
+    return box((-hb, -hb, 0.0), (hb, hb, h), rate=min(below, hb / slant))
 
 
 @op(
     id="pyramid",
     label="Pyramid",
     category="Primitives",
+    bound=_bound,
     icon='CONE',
     params=[
         Param("half_base", FLOAT, 0.5, min=0.0, subtype='DISTANCE'),

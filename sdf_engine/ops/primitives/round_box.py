@@ -4,6 +4,7 @@ its distance everywhere (Quilez, "distance functions": round box)."""
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, VEC3, Param, op
 from .._np import length, vec
 
@@ -12,6 +13,7 @@ from .._np import length, vec
     id="round_box",
     label="Rounded Box",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred(q["half_size"]),
     icon='MESH_CUBE',
     params=[
         Param("half_size", VEC3, (0.5, 0.4, 0.3), min=0.0, subtype='XYZ'),

@@ -1,5 +1,6 @@
 """Sphere at the origin. Exact (Quilez, "distance functions": sphere)."""
 
+from ...bounds import centred
 from ...registry import FLOAT, Param, op
 from .._np import length
 
@@ -8,6 +9,7 @@ from .._np import length
     id="sphere",
     label="Sphere",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred(q["radius"]),
     icon='MESH_UVSPHERE',
     params=[Param("radius", FLOAT, 0.5, min=0.0, subtype='DISTANCE')],
     exact=True,

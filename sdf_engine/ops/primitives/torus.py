@@ -3,6 +3,7 @@
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, Param, op
 from .._np import length
 
@@ -11,6 +12,9 @@ from .._np import length
     id="torus",
     label="Torus",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred(
+        (q["major_radius"] + q["minor_radius"],) * 2 + (q["minor_radius"],)
+    ),
     icon='MESH_TORUS',
     params=[
         Param("major_radius", FLOAT, 0.5, min=0.0, subtype='DISTANCE'),

@@ -4,6 +4,7 @@ Exact: the 2-D triangle distance, extruded (Quilez, "distance functions", gives 
 
 import numpy as np
 
+from ...bounds import centred
 from ...registry import FLOAT, Param, op
 from .._np import length
 
@@ -18,6 +19,7 @@ _ALONG = np.array([-0.5, 0.8660254037844386])
     id="triangular_prism",
     label="Triangular Prism",
     category="Primitives",
+    bound=lambda q, ch, ctx: centred((2.0 * q["size"],) * 2 + (q["half_height"],)),
     icon='MESH_CONE',
     params=[
         Param(

@@ -1,0 +1,113 @@
+"""The generated shader outside Blender: a standalone OpenGL context through moderngl (EGL,
+headless), so the benchmark runs the very same program on machines without bpy, a GPU box
+included. Declares the two uniform blocks and the outputs the way Blender's
+GPUShaderCreateInfo does for gpu_runtime.CompiledShader. Needs `moderngl` (a development
+dependency, not the extension's)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import frame, shader
+from .codegen import Program
+
+OUTPUTS = ("color", "normal", "aux", "position", "emission")  # gpu_runtime.TARGETS' order
+
+VERTEX = """#version 330
+in vec2 pos;
+void main() {
+    gl_Position = vec4(pos, 0.0, 1.0);
+}
+"""
+
+
+def fragment_source(src: shader.ShaderSource) -> str:
+    outputs = "".join(
+        f"layout(location = {i}) out vec4 out_{name};\n" for i, name in enumerate(OUTPUTS)
+    )
+    return (
+        "#version 330\n"
+        + src.typedefs
+        + "layout(std140) uniform SdfFrameBlock { SdfFrame F; };\n"
+        + "layout(std140) uniform SdfParamsBlock { SdfParams P; };\n"
+        + "uniform vec2 tile_offset;\n"
+        + outputs
+        + src.fragment
+    )
+
+
+@dataclass
+class StandaloneShader:
+    program: object  # moderngl.Program
+    vao: object
+    n_param_slots: int
+    compile_ms: float
+
+
+class Runner:
+    """One headless context; compiles programs and draws frames into float targets."""
+
+    def __init__(self, backend: str = "egl"):
+        import moderngl
+
+        self.ctx = moderngl.create_context(standalone=True, backend=backend)
+        self.renderer = self.ctx.info["GL_RENDERER"]
+        self._vbo = self.ctx.buffer(np.array([-1, -1, 3, -1, -1, 3], dtype="f4").tobytes())
+
+    def compile(self, program: Program, count_evals: bool = False) -> StandaloneShader:
+        return self.compile_source(shader.assemble(program, count_evals))
+
+    def compile_source(self, src: shader.ShaderSource) -> StandaloneShader:
+        started = time.perf_counter()
+        prog = self.ctx.program(vertex_shader=VERTEX, fragment_shader=fragment_source(src))
+        vao = self.ctx.vertex_array(prog, [(self._vbo, "2f", "pos")])
+        self.ctx.finish()
+        return StandaloneShader(prog, vao, src.n_param_slots, 1e3 * (time.perf_counter() - started))
+
+    def render(
+        self,
+        compiled: StandaloneShader,
+        frame_block: np.ndarray,
+        params: np.ndarray,
+        width: int,
+        height: int,
+        outputs: tuple[str, ...] = ("color",),
+    ) -> tuple[dict[str, np.ndarray], float]:
+        """-> ({output: (h, w, 4) float32, rows bottom-up}, milliseconds until the GPU is
+        done). All five outputs are drawn; `outputs` are the ones read back."""
+        ctx = self.ctx
+        textures = [ctx.texture((width, height), 4, dtype="f4") for _ in OUTPUTS]
+        fbo = ctx.framebuffer(color_attachments=textures)
+        frame_buf = ctx.buffer(_padded(frame_block, frame.n_vec4()).tobytes())
+        param_buf = ctx.buffer(_padded(params, compiled.n_param_slots).tobytes())
+        prog = compiled.program
+        prog["SdfFrameBlock"].binding = 0
+        prog["SdfParamsBlock"].binding = 1
+        if "tile_offset" in prog:
+            prog["tile_offset"].value = (0.0, 0.0)
+        frame_buf.bind_to_uniform_block(0)
+        param_buf.bind_to_uniform_block(1)
+        fbo.use()
+        ctx.finish()
+        started = time.perf_counter()
+        compiled.vao.render(mode=ctx.TRIANGLES, vertices=3)
+        ctx.finish()
+        ms = 1e3 * (time.perf_counter() - started)
+        images = {
+            name: np.frombuffer(textures[OUTPUTS.index(name)].read(), dtype="f4")
+            .reshape(height, width, 4)
+            .copy()
+            for name in outputs
+        }
+        for resource in (*textures, fbo, frame_buf, param_buf):
+            resource.release()
+        return images, ms
+
+
+def _padded(block: np.ndarray, n_vec4: int) -> np.ndarray:
+    data = np.zeros((max(n_vec4, 1), 4), dtype=np.float32)
+    data[: len(block)] = block
+    return data
