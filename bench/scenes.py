@@ -114,7 +114,7 @@ def s1_primitives() -> BenchScene:
 
 def s2_menger(size=SIZE, samples: int = 1) -> BenchScene:
     root = node("union", _floor(reflectivity=0.3), menger_sponge())
-    cam = look_at((3.2, -4.0, 2.6), (0.0, 0.0, 0.9))
+    cam = look_at((4.2, -5.4, 3.2), (0.0, 0.0, 0.9))
     return _frame(root, cam, [sun((0.75, 0.2, -0.5))], size, samples=samples, bounces=1)
 
 

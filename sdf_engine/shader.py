@@ -38,10 +38,14 @@ void main() {
 def assemble(program: Program, count_evals: bool = False) -> ShaderSource:
     """`count_evals`: the benchmark's counting build, which writes the number of field
     evaluations of each pixel to the emission target's alpha."""
-    slots = max(program.n_slots, 1)  # why: GLSL has no zero-length arrays
+    return assemble_scene(program.source, program.n_slots, count_evals)
+
+
+def assemble_scene(scene: str, n_slots: int, count_evals: bool = False) -> ShaderSource:
+    """The full program around scene code that defines sdf_map, sdf_surface and SDF_SCENE_BOX
+    (generated, or written by hand for the benchmark)."""
+    slots = max(n_slots, 1)  # why: GLSL has no zero-length arrays
     typedefs = frame.glsl_struct() + f"struct SdfParams {{\n    vec4 v[{slots}];\n}};\n"
     defines = "#define SDF_COUNT_EVALS\n" if count_evals else ""
-    parts = [defines + _stage("prelude"), _stage("noise"), program.functions, program.scene] + [
-        _stage(s) for s in STAGES
-    ]
+    parts = [defines + _stage("prelude"), _stage("noise"), scene] + [_stage(s) for s in STAGES]
     return ShaderSource(typedefs, "\n".join(parts), VERTEX, slots)

@@ -98,8 +98,11 @@ int sdf_step_budget(bool primary) {
 vec3 sdf_normal(vec3 p, float h) {
     vec2 k = vec2(1.0, -1.0);
     float slack = 4.0 * h;
-    return normalize(k.xyy * sdf_map_within(p + k.xyy * h, slack) +
-                     k.yyx * sdf_map_within(p + k.yyx * h, slack) +
-                     k.yxy * sdf_map_within(p + k.yxy * h, slack) +
-                     k.xxx * sdf_map_within(p + k.xxx * h, slack));
+    vec3 g = k.xyy * sdf_map_within(p + k.xyy * h, slack) +
+             k.yyx * sdf_map_within(p + k.yyx * h, slack) +
+             k.yxy * sdf_map_within(p + k.yxy * h, slack) +
+             k.xxx * sdf_map_within(p + k.xxx * h, slack);
+    // why not normalize(): a flat field (inside an escape-time fractal) has no gradient, and
+    // normalize(0) is NaN, which would poison the pixel; a zero normal is lit by ambient only
+    return g * inversesqrt(max(dot(g, g), 1e-30));
 }
