@@ -41,4 +41,6 @@ def test_accelerated_and_plain_tracing_see_the_same_scene(tmp_path):
     assert np.mean(np.abs(colour)) < 0.05
     both = hit_fast & hit_plain
     depth = fast["Depth"][..., 0][both] / plain["Depth"][..., 0][both]
-    assert np.median(np.abs(depth - 1)) < 1e-3
+    # hits within half a pixel's footprint: 0.5 x 0.72 / 192 = 1.9e-3 of the distance, more
+    # at grazing angles (measured median 1.6e-3)
+    assert np.median(np.abs(depth - 1)) < 4e-3
