@@ -11,10 +11,8 @@ would otherwise make the topology edit look free. Usage: run.py [--frames N] [--
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
-import platform
 import statistics
 import sys
 import time
@@ -22,7 +20,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
-
+sys.path.insert(0, str(ROOT))
+from bench.machine import cpu_model, store  # noqa: E402
 
 # The targets on llvmpipe, 2 cores, 1280x720 (issue 5): metric -> (as text, test).
 TARGETS = {
@@ -31,16 +30,6 @@ TARGETS = {
     "topology_edit_ms": ("<= 200", lambda v: v <= 200),
     "converge_s": ("<= 3", lambda v: v <= 3),
 }
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def simulate(engine, size: tuple[int, int], frames: int) -> dict:
@@ -200,9 +189,7 @@ def main(argv: list[str]) -> int:
     result = outcome["result"]
 
     result["targets_met"] = {name: met(result[name]) for name, (_, met) in TARGETS.items()}
-    data = json.loads(args.output.read_text()) if args.output.exists() else {}
-    data["viewport"] = result
-    args.output.write_text(json.dumps(data, indent=2) + "\n")
+    store("viewport", result, args.output)
 
     print(f"\nViewport session, {size[0]}x{size[1]}, {result['gl_renderer']}, {result['cpu']}")
     print(f"{'metric':24s} {'value':>10s}  {'target':8s} met")

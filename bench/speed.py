@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import resource
 import statistics
 import subprocess
@@ -38,8 +37,8 @@ import numpy as np  # noqa: E402
 from spheretracer.sdf_engine import bounds, codegen, frame, shader  # noqa: E402
 
 from bench import scenes as bench_scenes  # noqa: E402
+from bench.machine import cpu_model, store  # noqa: E402
 
-RESULTS = ROOT / "bench" / "results.json"
 HANDWRITTEN = ROOT / "bench" / "handwritten" / "s2_menger.glsl"
 
 # Targets (issue 6), ratios measured in this run: metric -> (as text, test on the results).
@@ -53,16 +52,6 @@ TARGETS = {
     "S2_menger_final >= 10x faster than cycles_mesh": lambda r: r["cycles_mesh"]["speedup"] >= 10,
     "cold_start_s <= 4": lambda r: r["cold_start"]["cold_start_s"] <= 4,
 }
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def psnr(a: np.ndarray, b: np.ndarray) -> float:
@@ -224,9 +213,7 @@ def main(argv: list[str]) -> int:
         except KeyError:
             pass  # not measured in this run
     results["targets_met"] = met
-    stored = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
-    stored["speed"] = results
-    RESULTS.write_text(json.dumps(stored, indent=2) + "\n")
+    store("speed", results)
     print_table(results)
     return 0
 

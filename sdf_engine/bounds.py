@@ -10,7 +10,7 @@ packed per frame after the op slots. Pure Python + numpy."""
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -42,6 +42,12 @@ class Bound:
 
     def with_(self, **changes: Any) -> Bound:
         return replace(self, **changes)
+
+    def lowered(self, drop: float, reach: float | None = None) -> Bound:
+        """For an op whose field lies at most `drop` below its child's (blends, rounding,
+        shells, displacement): f >= c D - drop = c (D - drop / c), so the box grows by drop / c.
+        `reach` (default: drop) is how far it may pull the surface, for the margins below."""
+        return self.grow(drop / self.rate).with_(reach=drop if reach is None else reach)
 
 
 def _clip(v) -> tuple[float, float, float]:
@@ -144,6 +150,30 @@ def lod_grown(b: Bound, k: float, ctx: FrameContext) -> Bound:
     return grown.with_(rate=(b.rate - k) / (1.0 + k), reach=k * far, scale=1.0 / (1.0 + k))
 
 
+def inverse_mapped(b: Bound, r0, r1, r2, s: float) -> Bound:
+    """A transform's bound from its packed inverse rows r0..r2 and distance factor s: the child
+    is evaluated at q = A p + t and the distance multiplied by s; the forward map stretches
+    distances by at most its largest singular value, so the rate becomes c s / sigma_max."""
+    inverse = np.array([r0, r1, r2, (0.0, 0.0, 0.0, 1.0)], dtype=np.float64)
+    forward = np.linalg.inv(inverse)
+    sigma = float(np.linalg.svd(forward[:3, :3], compute_uv=False)[0])
+    return affine(b, forward[:3, :3], forward[:3, 3], s / max(sigma, 1e-12)).with_(scale=s)
+
+
+def mirrored(b: Bound, axes: Sequence[bool]) -> Bound:
+    """The hull of the box and its reflections through the mirrored axes' planes."""
+    lo = [min(lo, -hi) if m else lo for m, lo, hi in zip(axes, b.lo, b.hi, strict=True)]
+    hi = [max(hi, -lo) if m else hi for m, lo, hi in zip(axes, b.lo, b.hi, strict=True)]
+    return box(lo, hi, b.rate)
+
+
+def unbounded_along(b: Bound, axes: Sequence[bool]) -> Bound:
+    """Infinite along the given axes (repetition), unchanged along the others."""
+    lo = [-BIG if m else lo for m, lo in zip(axes, b.lo, strict=True)]
+    hi = [BIG if m else hi for m, hi in zip(axes, b.hi, strict=True)]
+    return box(lo, hi, b.rate)
+
+
 def of_node(n: ir.Node, children: Sequence[Bound], ctx: FrameContext) -> Bound:
     definition = n.definition
     if definition.kind is Kind.MATERIAL:
@@ -168,12 +198,11 @@ MIN_COST = 4
 
 
 def cost(root: ir.Node) -> dict[int, float]:
-    """A rough count of GLSL calls per evaluation of each subtree; fractals weigh like ten."""
+    """A rough count of GLSL calls per evaluation of each subtree (`Op.cost` each)."""
     out: dict[int, float] = {}
     for n in ir.walk(root):
         d = n.definition
-        own = 10.0 if d.category == "Fractals" else (0.0 if d.kind is Kind.MATERIAL else 1.0)
-        out[id(n)] = own + d.copies * sum(out[id(c)] for c in n.inputs)
+        out[id(n)] = d.cost + d.copies * sum(out[id(c)] for c in n.inputs)
     return out
 
 
@@ -228,30 +257,3 @@ def pack(root: ir.Node, ctx: FrameContext) -> np.ndarray:
         rows.append((*b.hi, min(1.25 * margin, BIG)))  # why 1.25: a blend dips k/4 below min
         rows.append((scale, 0.0, 0.0, 0.0))
     return np.array(rows, dtype=np.float32).reshape(-1, 4)
-
-
-BoundFn = Callable[[Mapping[str, Any], Sequence[Bound], FrameContext], Bound]
-
-
-def inverse_mapped(b: Bound, rows, s: float) -> Bound:
-    """A transform's bound from its packed inverse rows (3, 4) and distance factor s: the child
-    is evaluated at q = A p + t and the distance multiplied by s; the forward map stretches
-    distances by at most its largest singular value, so the rate becomes c s / sigma_max."""
-    inverse = np.vstack([np.asarray(rows, dtype=np.float64).reshape(3, 4), (0.0, 0.0, 0.0, 1.0)])
-    forward = np.linalg.inv(inverse)
-    sigma = float(np.linalg.svd(forward[:3, :3], compute_uv=False)[0])
-    return affine(b, forward[:3, :3], forward[:3, 3], s / max(sigma, 1e-12)).with_(scale=s)
-
-
-def mirrored(b: Bound, axes: Sequence[bool]) -> Bound:
-    """The hull of the box and its reflections through the mirrored axes' planes."""
-    lo = [min(lo, -hi) if m else lo for m, lo, hi in zip(axes, b.lo, b.hi, strict=True)]
-    hi = [max(hi, -lo) if m else hi for m, lo, hi in zip(axes, b.lo, b.hi, strict=True)]
-    return box(lo, hi, b.rate)
-
-
-def unbounded_along(b: Bound, axes: Sequence[bool]) -> Bound:
-    """Infinite along the given axes (repetition), unchanged along the others."""
-    lo = [-BIG if m else lo for m, lo in zip(axes, b.lo, strict=True)]
-    hi = [BIG if m else hi for m, hi in zip(axes, b.hi, strict=True)]
-    return box(lo, hi, b.rate)

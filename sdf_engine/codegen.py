@@ -85,7 +85,7 @@ class _Emitter:
     Material node (0: the default) evaluated at point variable q, known at compile time, or
     ("dynamic", var), an SdfSurface variable where children with different surfaces meet."""
 
-    def __init__(self, root: ir.Node, with_material: bool):
+    def __init__(self, root: ir.Node, with_material: bool, bound_slot: dict[int, int]):
         self.lines: list[str] = []
         self.counter = 0
         self.with_material = with_material
@@ -93,12 +93,8 @@ class _Emitter:
         self.material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(root))}
         self.material_nodes = {i + 1: m for i, m in enumerate(ir.materials(root))}
         self.memo: dict[tuple, tuple[str, tuple]] = {}
-        # The distance function skips subtrees far from their box (bounds.py); their slots
-        # follow the ops' slots in bounds.tested() order. The material pass runs at surface
-        # points only, where nothing is far, so it has no tests.
-        first = op_slot_count(root)
-        tested = bounds.tested(root) if not with_material else []
-        self.bound_slot = {id(n): first + bounds.SLOTS * i for i, n in enumerate(tested)}
+        # Subtrees that skip themselves far from their box (bounds.py), by id -> first slot.
+        self.bound_slot = bound_slot
 
     def fresh(self, prefix: str) -> str:
         self.counter += 1
@@ -119,15 +115,15 @@ class _Emitter:
         computed inside the branch are scoped to it, as in a copy loop."""
         slot = self.bound_slot[id(n)]
         d, b = self.fresh("d"), self.fresh("b")
-        box = f"{SLOTS_ATTR}[{slot}], {SLOTS_ATTR}[{slot + 1}]"
-        self.lines.append(f"float {b} = sdf_bound({p}, {box});")
+        lo, hi, scale = (f"{SLOTS_ATTR}[{slot + i}]" for i in range(bounds.SLOTS))
+        self.lines.append(f"float {b} = sdf_bound({p}, {lo}, {hi});")
         self.lines.append(f"float {d} = {b};")
         outer_lines, outer_memo = self.lines, dict(self.memo)
         self.lines = []
         child, surface = self._emit(n, n.definition, p, material)
         self.lines.append(f"{d} = {child};")
         body, self.lines, self.memo = self.lines, outer_lines, outer_memo
-        self.lines.append(f"if (!sdf_far({b}, {box}, {SLOTS_ATTR}[{slot + 2}])) {{")
+        self.lines.append(f"if (!sdf_far({b}, {hi}, {scale})) {{")
         self.lines.extend("    " + line for line in body)
         self.lines.append("}")
         return d, surface
@@ -205,8 +201,8 @@ class _Emitter:
         return d, (("dynamic", s) if inner else material)
 
 
-def _function(root: ir.Node, with_material: bool) -> str:
-    e = _Emitter(root, with_material)
+def _function(root: ir.Node, with_material: bool, bound_slot: dict[int, int]) -> str:
+    e = _Emitter(root, with_material, bound_slot)
     d, surface = e.emit(root, "p")
     body = "\n".join("    " + line for line in e.lines)
     if with_material:
@@ -219,13 +215,17 @@ def generate(root: ir.Node) -> Program:
     for n in ir.walk(root):
         used.setdefault(n.op, n.definition)
     functions = "\n".join(used[k].glsl.strip() + "\n" for k in sorted(used))
-    n_bounds = len(bounds.tested(root)) + 1
-    scene_box = op_slot_count(root) + bounds.SLOTS * (n_bounds - 1)  # the root's box is last
+    # The boxes follow the ops' slots, in bounds.tested() order, the root's last (bounds.pack).
+    # Only the distance function tests them: the material pass runs at surface points, where
+    # nothing is far.
+    first = op_slot_count(root)
+    tested = bounds.tested(root)
+    bound_slot = {id(n): first + bounds.SLOTS * i for i, n in enumerate(tested)}
+    scene_box = first + bounds.SLOTS * len(tested)
     scene = (
         f"#define SDF_SCENE_BOX {scene_box}\n"
-        + _function(root, False)
+        + _function(root, False, bound_slot)
         + "\n"
-        + _function(root, True)
+        + _function(root, True, {})
     )
-    n_slots = op_slot_count(root) + bounds.SLOTS * n_bounds
-    return Program(ir.topology_key(root), functions, scene, n_slots)
+    return Program(ir.topology_key(root), functions, scene, scene_box + bounds.SLOTS)

@@ -173,6 +173,9 @@ class Op:
     # Bounding volume (bounds.py): (params, children's Bounds, FrameContext) -> this op's
     # Bound in its input space. None: unbounded, and no subtree below it skips its box.
     bound: Callable[..., Any] | None = None
+    # Rough cost of one evaluation, in simple GLSL calls: decides which subtrees are worth a
+    # bounding-box test (bounds.tested). An iterated fractal costs about ten.
+    cost: float = 1.0
     # INPUT only: output sockets (name, type); `fn(params, SceneContext)` returns their values.
     outputs: tuple[tuple[str, ParamType], ...] = ()
     icon: str = 'NONE'

@@ -13,6 +13,9 @@ from .codegen import Program
 
 GLSL_DIR = Path(__file__).parent / "glsl"
 STAGES = ("camera", "march", "light", "probe", "main")  # order matters: each uses the ones before
+# Fragment outputs, in slot order (see glsl/main.glsl): colour; normal and AO; depth, steps,
+# material index and hit; position and shadow; emission (and the counting build's evaluations).
+OUTPUTS = ("color", "normal", "aux", "position", "emission")
 
 
 @cache

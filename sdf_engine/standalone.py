@@ -14,19 +14,10 @@ import numpy as np
 from . import frame, shader
 from .codegen import Program
 
-OUTPUTS = ("color", "normal", "aux", "position", "emission")  # gpu_runtime.TARGETS' order
-
-VERTEX = """#version 330
-in vec2 pos;
-void main() {
-    gl_Position = vec4(pos, 0.0, 1.0);
-}
-"""
-
 
 def fragment_source(src: shader.ShaderSource) -> str:
     outputs = "".join(
-        f"layout(location = {i}) out vec4 out_{name};\n" for i, name in enumerate(OUTPUTS)
+        f"layout(location = {i}) out vec4 out_{name};\n" for i, name in enumerate(shader.OUTPUTS)
     )
     return (
         "#version 330\n"
@@ -62,7 +53,8 @@ class Runner:
 
     def compile_source(self, src: shader.ShaderSource) -> StandaloneShader:
         started = time.perf_counter()
-        prog = self.ctx.program(vertex_shader=VERTEX, fragment_shader=fragment_source(src))
+        vertex = "#version 330\nin vec2 pos;\n" + src.vertex
+        prog = self.ctx.program(vertex_shader=vertex, fragment_shader=fragment_source(src))
         vao = self.ctx.vertex_array(prog, [(self._vbo, "2f", "pos")])
         self.ctx.finish()
         return StandaloneShader(prog, vao, src.n_param_slots, 1e3 * (time.perf_counter() - started))
@@ -79,7 +71,7 @@ class Runner:
         """-> ({output: (h, w, 4) float32, rows bottom-up}, milliseconds until the GPU is
         done). All five outputs are drawn; `outputs` are the ones read back."""
         ctx = self.ctx
-        textures = [ctx.texture((width, height), 4, dtype="f4") for _ in OUTPUTS]
+        textures = [ctx.texture((width, height), 4, dtype="f4") for _ in shader.OUTPUTS]
         fbo = ctx.framebuffer(color_attachments=textures)
         frame_buf = ctx.buffer(_padded(frame_block, frame.n_vec4()).tobytes())
         param_buf = ctx.buffer(_padded(params, compiled.n_param_slots).tobytes())
@@ -97,7 +89,7 @@ class Runner:
         ctx.finish()
         ms = 1e3 * (time.perf_counter() - started)
         images = {
-            name: np.frombuffer(textures[OUTPUTS.index(name)].read(), dtype="f4")
+            name: np.frombuffer(textures[shader.OUTPUTS.index(name)].read(), dtype="f4")
             .reshape(height, width, 4)
             .copy()
             for name in outputs

@@ -216,3 +216,22 @@ def run_in_gpu_context(jobs):
         scene.render.engine = previous
         bpy.utils.unregister_class(SDFTestGpuContext)
     return results
+
+
+def random_params(op, draw):
+    """Random values for every param of an op within its test ranges (hypothesis `draw`)."""
+    from hypothesis import strategies as st
+    from spheretracer.sdf_engine.registry import ParamType
+
+    params = {}
+    for p in op.params:
+        lo, hi = param_range(op, p)
+        if p.type.width == 3:
+            params[p.name] = draw(st.tuples(*[st.floats(lo, hi)] * 3))
+        elif p.type is ParamType.INT:
+            params[p.name] = draw(st.integers(int(np.ceil(lo)), int(np.floor(hi))))
+        elif p.type is ParamType.BOOL:
+            params[p.name] = draw(st.booleans())
+        elif p.type is ParamType.FLOAT:
+            params[p.name] = draw(st.floats(lo, hi))
+    return params

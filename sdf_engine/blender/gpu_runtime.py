@@ -13,9 +13,7 @@ import numpy as np
 from .. import shader
 from ..codegen import Program
 
-# Fragment outputs, in slot order (see glsl/main.glsl): colour; normal and AO; depth, steps,
-# material index and hit; position and shadow; emission.
-TARGETS = ("color", "normal", "aux", "position", "emission")
+TARGETS = shader.OUTPUTS  # the fragment outputs, in slot order
 
 
 class ShaderError(Exception):

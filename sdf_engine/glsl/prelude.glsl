@@ -54,6 +54,6 @@ float sdf_bound(vec3 p, vec4 lo, vec4 hi) {
 
 // Far enough that the bound may stand in: beyond the slack plus the margin (hi.w) that blends
 // above the subtree could pull its surface out; s.x converts to the root's units.
-bool sdf_far(float bound, vec4 lo, vec4 hi, vec4 s) {
+bool sdf_far(float bound, vec4 hi, vec4 s) {
     return bound * s.x > sdf_slack + hi.w;
 }

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from spheretracer.sdf_engine import bounds, evaluate, ir, registry
 from spheretracer.sdf_engine.ir import node
 from spheretracer.sdf_engine.registry import FrameContext, Kind
-from test_distance_bounds import _random_params
+from support import random_params
 
 BOUNDED = [o for o in registry.all_ops() if o.bound is not None]
 
@@ -42,7 +42,7 @@ def test_every_shape_op_but_the_unbounded_ones_declares_a_bound():
 @given(data=st.data())
 def test_the_field_is_at_least_rate_times_the_distance_to_the_box(op, data):
     children = tuple(_child(data.draw) for _ in op.inputs)
-    root = ir.Node(op.id, _random_params(op, data.draw), children)
+    root = ir.Node(op.id, random_params(op, data.draw), children)
     ctx = FrameContext(view_origin=(0.0, -6.0, 2.0), pixel_angle=1e-3, view_range=200.0)
     b = bounds.all_bounds(root, ctx)[id(root)]
     rng = np.random.default_rng(data.draw(st.integers(0, 2**31)))

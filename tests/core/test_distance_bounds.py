@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from spheretracer.sdf_engine import evaluate, ir, registry
 from spheretracer.sdf_engine.ir import node
 from spheretracer.sdf_engine.registry import Kind
-from support import param_range
+from support import random_params
 
 EXACT_PRIMITIVES = [o for o in registry.all_ops() if o.kind is Kind.PRIMITIVE and o.exact]
 
@@ -46,21 +46,6 @@ def test_exact_primitives_equal_the_distance_to_sampled_surface_points(op):
     assert np.all(nearest - d[outside] < 0.03)
 
 
-def _random_params(op: registry.Op, draw):
-    params = {}
-    for p in op.params:
-        lo, hi = param_range(op, p)
-        if p.type.width == 3:
-            params[p.name] = draw(st.tuples(*[st.floats(lo, hi)] * 3))
-        elif p.type is registry.INT:
-            params[p.name] = draw(st.integers(int(np.ceil(lo)), int(np.floor(hi))))
-        elif p.type is registry.BOOL:
-            params[p.name] = draw(st.booleans())
-        elif p.type is registry.FLOAT:
-            params[p.name] = draw(st.floats(lo, hi))
-    return params
-
-
 # Small children, so that repetition ops see them fit in one cell.
 CHILDREN = (
     node("sphere", radius=0.2),
@@ -73,7 +58,7 @@ SHAPE_OPS = [o for o in registry.all_ops() if o.kind is not Kind.INPUT]
 @settings(max_examples=40, deadline=None)
 @given(data=st.data())
 def test_every_op_is_lipschitz_with_its_declared_factor(op, data):
-    root = ir.Node(op.id, _random_params(op, data.draw), CHILDREN[: len(op.inputs)])
+    root = ir.Node(op.id, random_params(op, data.draw), CHILDREN[: len(op.inputs)])
     radius = op.bound_region(root.params) if op.bound_region else 2.0
     unit = st.floats(-1, 1, allow_nan=False)
     x = np.array([data.draw(st.tuples(unit, unit, unit)) for _ in range(16)]) * radius / np.sqrt(3)

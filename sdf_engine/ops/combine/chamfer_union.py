@@ -15,7 +15,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Chamfer Union",
     category="Combine",
-    bound=lambda q, ch, ctx: hull(ch).grow(q["radius"] / hull(ch).rate).with_(reach=q["radius"]),
+    bound=lambda q, ch, ctx: hull(ch).lowered(q["radius"]),
     icon='MOD_BEVEL',
     description="The union of two bodies with a flat 45-degree bevel along their crease",
     inputs=("a", "b"),

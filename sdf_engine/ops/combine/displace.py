@@ -18,9 +18,7 @@ def _lipschitz(params) -> float:
     kind=Kind.COMBINE,
     label="Displace",
     category="Deform",
-    bound=lambda q, ch, ctx: ch[0]
-    .grow(2.0 * q["amplitude"] / ch[0].rate)
-    .with_(reach=2.0 * q["amplitude"]),
+    bound=lambda q, ch, ctx: ch[0].lowered(2.0 * q["amplitude"]),
     icon='MOD_DISPLACE',
     description="Roughens the surface with fractal noise",
     inputs=("shape",),

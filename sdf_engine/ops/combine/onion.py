@@ -12,7 +12,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Onion",
     category="Deform",
-    bound=lambda q, ch, ctx: ch[0].grow(q["thickness"] / ch[0].rate).with_(reach=q["thickness"]),
+    bound=lambda q, ch, ctx: ch[0].lowered(q["thickness"]),
     icon='MOD_SOLIDIFY',
     description="Turns the body into a shell that reaches the thickness to either side of it",
     inputs=("shape",),

@@ -10,7 +10,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Round",
     category="Deform",
-    bound=lambda q, ch, ctx: ch[0].grow(q["radius"] / ch[0].rate).with_(reach=q["radius"]),
+    bound=lambda q, ch, ctx: ch[0].lowered(q["radius"]),
     icon='MOD_SMOOTH',
     description="Grows the body by the radius, rounding its edges and corners",
     inputs=("shape",),

@@ -13,7 +13,7 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Smooth Union",
     category="Combine",
-    bound=lambda q, ch, ctx: hull(ch).grow(q["k"] / (4.0 * hull(ch).rate)).with_(reach=q["k"]),
+    bound=lambda q, ch, ctx: hull(ch).lowered(q["k"] / 4.0, reach=q["k"]),
     icon='MOD_FLUIDSIM',
     inputs=("a", "b"),
     params=[Param("k", FLOAT, 0.25, min=0.0, subtype='DISTANCE', label="Blend Radius")],

@@ -25,9 +25,7 @@ def _pack(params, ctx):
     kind=Kind.DOMAIN,
     label="Object Transform",
     category="Deform",
-    bound=lambda q, ch, ctx: inverse_mapped(
-        ch[0], [_pack(q, ctx)[r] for r in ("r0", "r1", "r2")], _pack(q, ctx)["s"]
-    ),
+    bound=lambda q, ch, ctx: inverse_mapped(ch[0], **_pack(q, ctx)),
     icon='OBJECT_DATA',
     inputs=("shape",),
     params=[Param("matrix", MATRIX, IDENTITY)],

@@ -13,6 +13,7 @@ from ...registry import FLOAT, INT, Param, op
     id="mandelbox",
     label="Mandelbox",
     category="Fractals",
+    cost=10.0,  # an iterated loop per evaluation
     icon='MOD_LATTICE',
     params=[
         Param("scale", FLOAT, -1.5, min=-4.0, max=4.0),

@@ -14,6 +14,7 @@ from ...registry import FLOAT, INT, Param, op
     id="mandelbulb",
     label="Mandelbulb",
     category="Fractals",
+    cost=10.0,  # an iterated loop per evaluation
     bound=lambda q, ch, ctx: centred(2.0, rate=0.5),
     icon='MOD_PARTICLES',
     params=[

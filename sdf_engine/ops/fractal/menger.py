@@ -15,6 +15,7 @@ MAX_ITERATIONS = 15  # why: level 15 cells are 1e-7 of the box, below float32 re
     id="menger",
     label="Menger Sponge",
     category="Fractals",
+    cost=10.0,  # an iterated loop per evaluation
     bound=lambda q, ch, ctx: centred(q["half_size"]),
     icon='MOD_BUILD',
     params=[

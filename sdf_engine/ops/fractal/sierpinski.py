@@ -12,6 +12,7 @@ from ...registry import FLOAT, INT, Param, op
     id="sierpinski",
     label="Sierpinski Tetrahedron",
     category="Fractals",
+    cost=10.0,  # an iterated loop per evaluation
     icon='MESH_CONE',
     params=[
         Param(

@@ -22,6 +22,7 @@ PATTERNS = (
     kind=Kind.MATERIAL,
     label="Material",
     category="Material",
+    cost=0.0,  # the distance passes through
     icon='MATERIAL',
     inputs=("shape",),
     params=[
