@@ -1,6 +1,7 @@
 """`make bench` (speed part, issue 6): the fixed scenes of bench/scenes.py drawn by the
 generated shader through the standalone runner (moderngl, EGL: llvmpipe here, the GPU on a
-device machine), each beside its baselines in the same run:
+device machine), as a final render compiles it (values folded in; the viewport's unfolded
+program is timed beside it), each beside its baselines in the same run:
 
 - hart: the same program with every acceleration off (Render Properties > Performance >
   Acceleration), its time, evaluations, and the PSNR of the accelerated image against it;
@@ -87,8 +88,16 @@ class Bench:
         images, _ = self.runner.render(counting, block, params, w, h, outputs=("emission",))
         return images["emission"][..., 3]
 
+    def program(self, scene, fold: bool = True):
+        """The final render's program (values folded in), or the viewport's (fold=False)."""
+        f = scene.frame
+        ctx = frame.frame_context(f.camera, f.film, f.settings)
+        return codegen.generate(
+            scene.root, codegen.constant_slots(scene.root, ctx) if fold else None
+        )
+
     def scene(self, name: str, scene) -> dict:
-        program = codegen.generate(scene.root)
+        program = self.program(scene)
         compiled = self.runner.compile(program)
         counting = self.runner.compile(program, count_evals=True)
         image, times = self.timed(compiled, scene)
@@ -96,12 +105,19 @@ class Bench:
         hart = bench_scenes.hart(scene)
         hart_image, hart_times = self.timed(compiled, hart)
         hart_evals = self.evals(counting, hart)
+        unfolded = self.runner.compile(self.program(scene, fold=False))
+        _, unfolded_times = self.timed(unfolded, scene)
         result = {
             "size": [scene.frame.film.width, scene.frame.film.height],
             "samples": scene.frame.settings.samples,
             "ms_median": statistics.median(times),
             "ms_all": times,
             "compile_ms": compiled.compile_ms,
+            # the viewport's program, every value read from the parameter block
+            "unfolded": {
+                "ms_median": statistics.median(unfolded_times),
+                "compile_ms": unfolded.compile_ms,
+            },
             "evals_mean": float(evals.mean()),
             "evals_p95": float(np.percentile(evals, 95)),
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -126,7 +142,7 @@ class Bench:
         root_box = bounds.pack(scene.root, ctx)[-bounds.SLOTS :]  # slots 0-2: the scene's box
         source = shader.assemble_scene(HANDWRITTEN.read_text(encoding="utf-8"), len(root_box))
         hand = self.runner.compile_source(source)
-        generated = self.runner.compile(codegen.generate(scene.root))
+        generated = self.runner.compile(self.program(scene))
         block, params = self.blocks(scene)
         w, h = scene.frame.film.width, scene.frame.film.height
         image, _ = self.runner.render(hand, block, root_box, w, h)
@@ -197,7 +213,7 @@ def main(argv: list[str]) -> int:
         print(f"{name}: {results[name]['ms_median']:.0f} ms", file=sys.stderr)
     if not args.only or "S2_menger_final" in args.only:
         final = bench_scenes.final_quality(scenes["S2_menger"])
-        compiled = bench.runner.compile(codegen.generate(final.root))
+        compiled = bench.runner.compile(bench.program(final))
         image, times = bench.timed(compiled, final)
         results["S2_menger_final"] = {"ms_median": statistics.median(times), "ms_all": times}
         _save_png(image, ROOT / "out" / "bench" / "S2_menger_final.png")
@@ -222,14 +238,15 @@ def print_table(r: dict) -> None:
     print(f"renderer: {r['gl_renderer']} | cpu: {r['cpu']} x {r['cpu_count']}")
     print(
         f"{'scene':18s} {'ms':>8s} {'hart ms':>8s} {'evals':>7s} {'hart':>7s} {'ratio':>6s} "
-        f"{'p95':>6s} {'psnr':>6s} {'compile':>8s}"
+        f"{'p95':>6s} {'psnr':>6s} {'compile':>8s} {'unfolded':>8s}"
     )
     for name, s in r.items():
         if isinstance(s, dict) and "hart" in s:
             print(
                 f"{name:18s} {s['ms_median']:8.0f} {s['hart']['ms_median']:8.0f} "
                 f"{s['evals_mean']:7.1f} {s['hart']['evals_mean']:7.1f} {s['evals_ratio']:6.3f} "
-                f"{s['evals_p95']:6.0f} {s['psnr_db']:6.1f} {s['compile_ms']:8.0f}"
+                f"{s['evals_p95']:6.0f} {s['psnr_db']:6.1f} {s['compile_ms']:8.0f} "
+                f"{s['unfolded']['ms_median']:8.0f}"
             )
     if "handwritten" in r.get("S2_menger", {}):
         hw = r["S2_menger"]["handwritten"]

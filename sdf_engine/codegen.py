@@ -1,5 +1,8 @@
 """IR -> GLSL. Pure and deterministic: the same topology gives the same source, whatever the
-values, because every value is read from the parameter block `P.v[slot]`.
+values, because every value is read from the parameter block `P.v[slot]`. A final render may
+fold constants instead (`constants`): the values that do not change with the frame become
+literals, so the compiler unrolls loops and folds arithmetic (measured: twice as fast on
+llvmpipe), at the price of a compile whenever one of them changes.
 
 The generated part is two functions over the same tree (the seed's "two algebras"):
 `float sdf_map(vec3 p)` for the distance and `SdfSurface sdf_surface(vec3 p)` for the material
@@ -8,6 +11,7 @@ at a surface point, blended where smooth operations meet.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -24,7 +28,7 @@ DEFAULT_SURFACE = ("static", 0, "p")  # bodies under no Material node
 class Program:
     """What the GPU runtime needs for one topology."""
 
-    key: str  # topology hash: the shader cache key
+    key: str  # topology hash (and folded values' hash): the shader cache key
     functions: str  # the op library functions this tree uses, each once, in a stable order
     scene: str  # sdf_map and sdf_surface
     n_slots: int  # vec4 slots in the parameter block
@@ -66,7 +70,36 @@ def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
     return np.concatenate([ops, bounds.pack(root, ctx)])
 
 
-def _read(arg: GpuArg, slot: int) -> str:
+def constant_slots(root: ir.Node, ctx: FrameContext) -> dict[int, np.ndarray]:
+    """The op slots whose values do not depend on the frame (camera, pixel footprint, LOD
+    scale): the same when packed under `ctx` and under a different context. Folding just these
+    keeps a moving camera from recompiling."""
+    other = FrameContext(
+        view_origin=tuple(v + 1.618 for v in ctx.view_origin),
+        pixel_angle=ctx.pixel_angle * 1.5 + 1e-3,
+        lod_scale=ctx.lod_scale * 0.5 + 0.25,
+        view_range=ctx.view_range * 0.5 + 7.0,
+    )
+    a, b = pack_params(root, ctx), pack_params(root, other)
+    return {i: a[i] for i in range(op_slot_count(root)) if np.array_equal(a[i], b[i])}
+
+
+def _literal(x: float) -> str:
+    """A GLSL float literal that reads back as exactly this float32."""
+    text = repr(float(np.float32(x)))
+    return text if any(c in text for c in ".e") else text + ".0"
+
+
+def _read(arg: GpuArg, slot: int, constants: dict[int, np.ndarray] | None = None) -> str:
+    if constants is not None and slot in constants:
+        v = constants[slot]
+        return {
+            "float": lambda: _literal(v[0]),
+            "int": lambda: str(int(v[0])),
+            "bool": lambda: "true" if v[0] != 0.0 else "false",
+            "vec3": lambda: f"vec3({', '.join(_literal(x) for x in v[:3])})",
+            "vec4": lambda: f"vec4({', '.join(_literal(x) for x in v)})",
+        }[arg.glsl]()
     base = f"{SLOTS_ATTR}[{slot}]"
     return {
         "float": f"{base}.x",
@@ -85,7 +118,13 @@ class _Emitter:
     Material node (0: the default) evaluated at point variable q, known at compile time, or
     ("dynamic", var), an SdfSurface variable where children with different surfaces meet."""
 
-    def __init__(self, root: ir.Node, with_material: bool, bound_slot: dict[int, int]):
+    def __init__(
+        self,
+        root: ir.Node,
+        with_material: bool,
+        bound_slot: dict[int, int],
+        constants: dict[int, np.ndarray] | None,
+    ):
         self.lines: list[str] = []
         self.counter = 0
         self.with_material = with_material
@@ -95,6 +134,7 @@ class _Emitter:
         self.memo: dict[tuple, tuple[str, tuple]] = {}
         # Subtrees that skip themselves far from their box (bounds.py), by id -> first slot.
         self.bound_slot = bound_slot
+        self.constants = constants
 
     def fresh(self, prefix: str) -> str:
         self.counter += 1
@@ -129,7 +169,7 @@ class _Emitter:
         return d, surface
 
     def args(self, node: ir.Node) -> str:
-        return ", ".join(_read(a, s) for a, s in self.layout[id(node)])
+        return ", ".join(_read(a, s, self.constants) for a, s in self.layout[id(node)])
 
     def _call(self, name: str, *first: str, node: ir.Node) -> str:
         extra = self.args(node)
@@ -201,8 +241,13 @@ class _Emitter:
         return d, (("dynamic", s) if inner else material)
 
 
-def _function(root: ir.Node, with_material: bool, bound_slot: dict[int, int]) -> str:
-    e = _Emitter(root, with_material, bound_slot)
+def _function(
+    root: ir.Node,
+    with_material: bool,
+    bound_slot: dict[int, int],
+    constants: dict[int, np.ndarray] | None,
+) -> str:
+    e = _Emitter(root, with_material, bound_slot, constants)
     d, surface = e.emit(root, "p")
     body = "\n".join("    " + line for line in e.lines)
     if with_material:
@@ -210,7 +255,9 @@ def _function(root: ir.Node, with_material: bool, bound_slot: dict[int, int]) ->
     return f"float sdf_map(vec3 p) {{\n{body}\n    return {d};\n}}\n"
 
 
-def generate(root: ir.Node) -> Program:
+def generate(root: ir.Node, constants: dict[int, np.ndarray] | None = None) -> Program:
+    """`constants`: op slots to write as literals (constant_slots()); None reads every value
+    from the parameter block, so that a value edit needs no compile (the viewport)."""
     used: dict[str, Op] = {}
     for n in ir.walk(root):
         used.setdefault(n.op, n.definition)
@@ -224,8 +271,12 @@ def generate(root: ir.Node) -> Program:
     scene_box = first + bounds.SLOTS * len(tested)
     scene = (
         f"#define SDF_SCENE_BOX {scene_box}\n"
-        + _function(root, False, bound_slot)
+        + _function(root, False, bound_slot, constants)
         + "\n"
-        + _function(root, True, {})
+        + _function(root, True, {}, constants)
     )
-    return Program(ir.topology_key(root), functions, scene, scene_box + bounds.SLOTS)
+    key = ir.topology_key(root)
+    if constants:
+        folded = b"".join(np.int32(i).tobytes() + v.tobytes() for i, v in sorted(constants.items()))
+        key += "-" + hashlib.sha1(folded).hexdigest()[:12]
+    return Program(key, functions, scene, scene_box + bounds.SLOTS)

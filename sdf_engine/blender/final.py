@@ -52,14 +52,16 @@ class FinalRender:
             extract.zenith_color_of(scene),
             step_scale=1.0 / ir.lipschitz(root),
         )
-        program = codegen.generate(root)
+        ctx = frame_context(camera, film, settings)
+        constants = codegen.constant_slots(root, ctx) if scene.sdf.fold_constants else None
+        program = codegen.generate(root, constants)
         self.engine.update_stats("", "Compiling shader")
         try:
             compiled = SHADERS.get(program)
         except gpu_runtime.ShaderError as error:
             self.fail(f"internal error, please report it: {error}")
             return
-        params = codegen.pack_params(root, frame_context(camera, film, settings))
+        params = codegen.pack_params(root, ctx)
         self._trace(compiled, frame, params, depsgraph.view_layer, scene)
 
     def _trace(self, compiled, frame: Frame, params: np.ndarray, view_layer, scene) -> None:

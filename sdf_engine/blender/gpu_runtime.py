@@ -63,22 +63,27 @@ class CompiledShader:
 
 
 class ShaderCache:
-    """Compiled shaders by topology key. `compiles` counts real compilations (tests and the
-    viewport benchmark use it: a value edit must not add one)."""
+    """Compiled shaders by program key (topology, and folded values for final renders), the
+    least recently used dropped beyond `limit`: an animation whose folded values change every
+    frame must not keep every frame's program. `compiles` counts real compilations (tests and
+    the viewport benchmark use it: a value edit must not add one)."""
 
-    def __init__(self):
-        self._shaders: dict[str, CompiledShader] = {}
+    def __init__(self, limit: int = 16):
+        self._shaders: dict[str, CompiledShader] = {}  # insertion order = recency
+        self.limit = limit
         self.compiles = 0
 
     def cached(self, key: str) -> CompiledShader | None:
         return self._shaders.get(key)
 
     def get(self, program: Program) -> CompiledShader:
-        compiled = self._shaders.get(program.key)
+        compiled = self._shaders.pop(program.key, None)
         if compiled is None:
             compiled = CompiledShader(program)
             self.compiles += 1
-            self._shaders[program.key] = compiled
+        self._shaders[program.key] = compiled
+        while len(self._shaders) > self.limit:
+            self._shaders.pop(next(iter(self._shaders)))
         return compiled
 
     def clear(self) -> None:

@@ -139,6 +139,13 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         "shorter shadow and reflection rays. Off: plain sphere tracing, slower, for comparison",
         default=_DEFAULTS.accelerate,
     )
+    fold_constants: bpy.props.BoolProperty(
+        name="Fold Constants",
+        description="Final renders write the scene's values into the shader, so it compiles "
+        "to faster code (about twice as fast). A changed value then compiles anew; the "
+        "viewport never folds, so editing stays free of compiles",
+        default=True,
+    )
     tile_size: bpy.props.IntProperty(
         name="Tile Size",
         description="Final renders are traced in square tiles of this size, so a large frame "

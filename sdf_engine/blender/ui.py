@@ -81,6 +81,7 @@ class SDF_PT_render_performance(SDFPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(context.scene.sdf, "accelerate")
+        layout.prop(context.scene.sdf, "fold_constants")
         layout.prop(context.scene.sdf, "tile_size")
         layout.prop(context.scene.sdf, "viewport_fps")
 

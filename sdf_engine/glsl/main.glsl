@@ -29,8 +29,9 @@ SdfPath sdf_trace_path(vec2 pixel, out SdfFirstHit first) {
     first = SdfFirstHit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0));
     vec3 throughput = vec3(1.0);
     int bounces = int(F.shading.x);
+    float travelled = 0.0;  // from the camera to this ray's origin: the pixel cone's length
     for (int bounce = 0; bounce <= bounces; bounce++) {
-        SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(bounce == 0));
+        SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(bounce == 0), travelled);
         if (bounce == 0) {
             first.steps = h.steps;
         }
@@ -68,6 +69,7 @@ SdfPath sdf_trace_path(vec2 pixel, out SdfFirstHit first) {
         throughput *= mirror * mix(vec3(1.0), m.base_color, m.metallic);
         rd = reflect(rd, n);
         ro = p + n * (4.0 * eps);
+        travelled += h.t;
         if (bounce == bounces) {
             path.radiance += throughput * sdf_world(rd);  // out of bounces: the world stands in
             break;
@@ -83,7 +85,7 @@ SdfFirstHit sdf_first_hit(vec2 pixel) {
     vec3 ro, rd;
     float t_start, t_end, depth_per_t;
     sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);
-    SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(true));
+    SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(true), 0.0);
     if (!h.hit) {
         return SdfFirstHit(false, SDF_MISS_DEPTH, h.steps, 0, vec3(0.0), vec3(0.0));
     }

@@ -53,10 +53,13 @@ float sdf_hit_epsilon() {
     return sdf_accelerated() ? max(F.march.z, 0.5 * F.film.z) : F.march.z;
 }
 
-SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps) {
+// `travelled`: how far the ray's pixel cone already reaches at ro (a reflected ray starts where
+// the camera ray hit); with acceleration the hit threshold follows the cone, not just t.
+SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps, float travelled) {
     float eps = sdf_hit_epsilon();
     bool fast = sdf_accelerated();
-    if (fast && !sdf_clip(ro, rd, 2.0 * eps * t_end + 1e-4, t_start, t_end)) {
+    float before = fast ? travelled : 0.0;
+    if (fast && !sdf_clip(ro, rd, 2.0 * eps * (t_end + before) + 1e-4, t_start, t_end)) {
         return SdfHit(t_end, 0, false);
     }
     float omega = fast ? SDF_OVER_RELAXATION : 1.0;
@@ -64,7 +67,7 @@ SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps) {
     float step = 0.0;
     float previous = 0.0;  // the radius where the last step began
     for (int i = 0; i < max_steps; i++) {
-        float radius = sdf_map_within(ro + rd * t, 2.0 * eps * t);
+        float radius = sdf_map_within(ro + rd * t, 2.0 * eps * (t + before));
         // The over-relaxed step is safe only if this sphere overlaps the last one (then their
         // union covers the segment); else a surface may lie in the gap: fall back to where a
         // plain step lands, and take plain steps from there.
@@ -73,7 +76,7 @@ SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps) {
             omega = 1.0;
             continue;
         }
-        if (radius < eps * t) {
+        if (radius < eps * (t + before)) {
             return SdfHit(t, i + 1, true);
         }
         previous = radius;

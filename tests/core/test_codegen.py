@@ -7,6 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from spheretracer.sdf_engine import bounds, codegen, ir, shader
 from spheretracer.sdf_engine.ir import node
+from spheretracer.sdf_engine.registry import FrameContext
 
 finite = st.floats(-50, 50, allow_nan=False)
 positive = st.floats(0.001, 20, allow_nan=False)
@@ -104,3 +105,33 @@ def test_the_assembled_shader_declares_blocks_and_has_a_main():
     assert "struct SdfFrame" in src.typedefs and "struct SdfParams" in src.typedefs
     assert "void main()" in src.fragment
     assert "#version" not in src.fragment  # Blender adds its own header
+
+
+def _lod_sponge(iterations=4, x=0.0):
+    sponge = node("transform", node("menger", iterations=iterations), location=(x, 0.0, 1.0))
+    return node("union", node("plane"), node("lod", sponge))
+
+
+def test_folding_writes_the_frame_independent_values_as_literals():
+    root = _lod_sponge()
+    ctx = FrameContext(view_origin=(0.0, -5.0, 2.0), pixel_angle=1e-3)
+    constants = codegen.constant_slots(root, ctx)
+    n_ops = codegen.op_slot_count(root)
+    # the LOD operator's viewer and p follow the camera: they stay in the parameter block
+    assert len(constants) == n_ops - 2
+    folded = codegen.generate(root, constants)
+    read = {int(i) for i in re.findall(r"P\.v\[(\d+)\]", folded.scene)}
+    assert {i for i in read if i < n_ops} == set(range(n_ops)) - set(constants)
+    assert re.search(r"sdMenger\(p\d+, 1\.0, 4\)", folded.scene)  # a loop of known length
+    generic = codegen.generate(root)
+    assert folded.key != generic.key and folded.key.startswith(generic.key)
+
+
+def test_a_folded_program_changes_with_its_values_but_not_with_the_camera():
+    def key(root, origin):
+        ctx = FrameContext(view_origin=origin, pixel_angle=1e-3)
+        return codegen.generate(root, codegen.constant_slots(root, ctx)).key
+
+    assert key(_lod_sponge(), (0, -5, 2)) == key(_lod_sponge(), (3, -4, 1))
+    assert key(_lod_sponge(), (0, -5, 2)) != key(_lod_sponge(x=0.5), (0, -5, 2))
+    assert key(_lod_sponge(), (0, -5, 2)) != key(_lod_sponge(iterations=5), (0, -5, 2))

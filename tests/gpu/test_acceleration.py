@@ -1,7 +1,8 @@
 """Acceleration against plain sphere tracing (Hart 1996), through a real render: the same
 scene with Render Properties > Performance > Acceleration on and off sees the same bodies and
 nearly the same picture. Detail below the pixel footprint differs by design (hits at half a
-pixel's footprint fill sub-pixel holes), so this sponge has none that small."""
+pixel's footprint fill sub-pixel holes), so this sponge has none that small. Folding the
+values into the shader (final renders) changes nothing but the speed."""
 
 import numpy as np
 from spheretracer.sdf_engine.ir import node
@@ -44,3 +45,17 @@ def test_accelerated_and_plain_tracing_see_the_same_scene(tmp_path):
     # hits within half a pixel's footprint: 0.5 x 0.72 / 192 = 1.9e-3 of the distance, more
     # at grazing angles (measured median 1.6e-3)
     assert np.median(np.abs(depth - 1)) < 4e-3
+
+
+def test_folded_constants_render_the_same_picture(tmp_path):
+    scene = new_scene(
+        _scene(), size=(96, 54), camera_location=(0.0, -6.0, 2.5), camera_rotation=(1.45, 0.0, 0.0)
+    )
+    images = {}
+    for fold in (True, False):
+        scene.sdf.fold_constants = fold
+        images[fold] = render_passes(scene, tmp_path / f"fold_{fold}.exr")["Combined"]
+    assert images[False][..., :3].std() > 0.02
+    # the compiler may reorder folded arithmetic: float32 rounding, no more
+    close = np.abs(images[True] - images[False]).max(axis=-1) < 1e-3
+    assert close.mean() >= 0.995

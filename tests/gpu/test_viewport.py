@@ -172,6 +172,7 @@ def test_the_converged_viewport_matches_a_final_render_of_the_same_camera(tmp_pa
         scene.camera.rotation_euler.x, scene.camera.location.z = 1.5708, 0.3
     scene.view_layers[0].use_pass_z = True
     scene.sdf.viewport_samples = 1  # sample 0 is the pixel centre: a 1-sample final render
+    scene.sdf.fold_constants = False  # then the viewport can reuse the final render's shader
     passes = render_passes(scene, tmp_path / "final.exr")
     compiles = final.SHADERS.compiles
     view = camera_view(scene)
