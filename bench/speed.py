@@ -131,18 +131,17 @@ class Bench:
             "psnr_db": psnr(image, hart_image),
         }
         if name == "S2_menger":
-            result["handwritten"] = self.handwritten(scene, image)
+            result["handwritten"] = self.handwritten(scene, compiled, image)
         _save_png(image, ROOT / "out" / "bench" / f"{name}.png")
         return result
 
-    def handwritten(self, scene, generated_image) -> dict:
+    def handwritten(self, scene, generated, generated_image) -> dict:
         """Frames of the generated and the handwritten program alternate, so that the noise of
         a shared machine falls on both alike."""
         ctx = frame.frame_context(scene.frame.camera, scene.frame.film, scene.frame.settings)
         root_box = bounds.pack(scene.root, ctx)[-bounds.SLOTS :]  # slots 0-2: the scene's box
         source = shader.assemble_scene(HANDWRITTEN.read_text(encoding="utf-8"), len(root_box))
         hand = self.runner.compile_source(source)
-        generated = self.runner.compile(self.program(scene))
         block, params = self.blocks(scene)
         w, h = scene.frame.film.width, scene.frame.film.height
         image, _ = self.runner.render(hand, block, root_box, w, h)

@@ -241,6 +241,8 @@ def _to_root(root: ir.Node, bounds: Mapping[int, Bound]) -> dict[int, tuple[floa
     return out
 
 
+SKIP_BEYOND = 0.5  # of the box's half diagonal: nearer, a box is too loose to stand in
+
 SLOTS = 3  # vec4s per box in the parameter block: (lo, rate), (hi, margin), (scale, 0, 0, 0)
 
 
@@ -253,7 +255,16 @@ def pack(root: ir.Node, ctx: FrameContext) -> np.ndarray:
     for n in tested(root) + [root]:
         b = bounds[id(n)]
         margin, scale = to_root[id(n)]
+        # why only finite boxes skip: a box open along an axis (a floor's slab) is far looser
+        # than the field it stands for (over a floor at height 2 its slab's top may be 0.5
+        # away), so rays above it would creep; measured on the demo: 1.6x the evaluations.
+        # Such a box still clips rays (the root's).
+        if b.finite:
+            size = 0.5 * float(np.linalg.norm(np.subtract(b.hi, b.lo)))
+            margin = 1.25 * margin + SKIP_BEYOND * size * scale  # why 1.25: blends dip k/4
+        else:
+            margin = BIG
         rows.append((*b.lo, b.rate))
-        rows.append((*b.hi, min(1.25 * margin, BIG)))  # why 1.25: a blend dips k/4 below min
+        rows.append((*b.hi, margin))
         rows.append((scale, 0.0, 0.0, 0.0))
     return np.array(rows, dtype=np.float32).reshape(-1, 4)

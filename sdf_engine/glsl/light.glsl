@@ -4,7 +4,8 @@
 // seen from the point (0, or soft shadows off: a hard shadow). Between two steps the ray passes
 // closest to the surface where the two distance spheres meet (Aaltonen's triangulation, in
 // Quilez, "soft shadows"): that miss distance d at distance t - y covers d / (tan_half (t - y))
-// of the light's disc.
+// of the light's disc. With acceleration the steps are over-relaxed as in sdf_march, so the
+// two spheres lie `step` apart rather than one radius.
 float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
     bool soft = tan_half > 0.0 && F.sampling.y > 0.5;
     bool fast = sdf_accelerated();
@@ -14,16 +15,27 @@ float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
         return 1.0;
     }
     float visible = 1.0;
-    float previous = 1e20;
+    float previous = 0.0;  // the radius where the last step began
+    float step = 0.0;      // its length (0: no step yet)
+    float omega = fast ? SDF_OVER_RELAXATION : 1.0;
     int max_steps = sdf_step_budget(false);
     for (int i = 0; i < max_steps && t < t_end; i++) {
         // exact where the ray could still darken the penumbra: within tan_half t of a surface
         float h = sdf_map_within(ro + rd * t, 2.0 * max(eps, soft ? tan_half * t : 0.0));
+        if (omega > 1.0 && h + previous < step) {  // as in sdf_march: back to a plain step
+            t += previous - step;
+            step = previous;
+            omega = 1.0;
+            continue;
+        }
         if (h < eps) {
             return 0.0;
         }
         if (soft) {
-            float y = h * h / (2.0 * previous);
+            // where this sphere and the last (step apart) meet, off the ray by d
+            float y = step > 0.0
+                ? clamp((h * h - previous * previous + step * step) / (2.0 * step), 0.0, h)
+                : 0.0;
             float d = sqrt(max(h * h - y * y, 0.0));
             visible = min(visible, d / (tan_half * max(t - y, 1e-6)));
             if (fast && visible < 1e-3) {
@@ -31,7 +43,8 @@ float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
             }
         }
         previous = h;
-        t += h;
+        step = omega * h;
+        t += step;
     }
     visible = clamp(visible, 0.0, 1.0);
     return visible * visible * (3.0 - 2.0 * visible);

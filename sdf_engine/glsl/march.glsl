@@ -3,9 +3,9 @@
 // footprint of a pixel grows linearly with distance). Mirrors reference.trace() in Python.
 //
 // Acceleration (Render Properties > Performance, on by default; off is the Hart baseline):
-// over-relaxed steps with their safe fallback, rays clipped to the scene's bounding box, far
-// subtrees replaced by their boxes (sdf_slack), hits at the pixel footprint, and secondary rays
-// with half the step budget.
+// over-relaxed steps with their safe fallback (shadow rays too), rays clipped to the scene's
+// bounding box, far subtrees replaced by their boxes (sdf_slack), hits at the pixel cone's
+// footprint, and secondary rays with half the step budget.
 
 // Over-relaxation factor (Keinert et al. 2014, "Enhanced Sphere Tracing"): 1 is plain sphere
 // tracing; towards 2 grazing rays gain most, and the fallback below keeps it safe at any value.

@@ -68,8 +68,19 @@ def test_the_union_tree_becomes_a_hierarchy_of_tested_subtrees():
 
 
 def test_a_smooth_blend_above_a_subtree_widens_its_margin():
-    sponge = node("transform", node("menger", iterations=6), location=(3, 0, 1))
-    root = node("smooth_union", node("plane"), node("union", sponge, node("sphere")), k=0.4)
-    block = bounds.pack(root, FrameContext())
-    row = bounds.tested(root).index(sponge)
-    assert block[bounds.SLOTS * row + 1, 3] == pytest.approx(1.25 * 0.4)
+    def margin(k):
+        sponge = node("transform", node("menger", iterations=6), location=(3, 0, 1))
+        root = node("smooth_union", node("plane"), node("union", sponge, node("sphere")), k=k)
+        row = bounds.tested(root).index(sponge)
+        return bounds.pack(root, FrameContext())[bounds.SLOTS * row + 1, 3]
+
+    assert margin(0.4) - margin(0.0) == pytest.approx(1.25 * 0.4)
+    # and a box skips only beyond half its half diagonal (nearer it is too loose)
+    assert margin(0.0) == pytest.approx(bounds.SKIP_BEYOND * np.sqrt(3.0))
+
+
+def test_a_box_open_along_an_axis_never_stands_in_for_its_subtree():
+    columns = node("repeat", node("menger", iterations=3), spacing=(3.0, 3.0, 0.0))
+    root = node("union", node("sphere"), columns)
+    row = bounds.tested(root).index(columns)
+    assert bounds.pack(root, FrameContext())[bounds.SLOTS * row + 1, 3] >= bounds.BIG

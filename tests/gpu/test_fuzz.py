@@ -123,9 +123,14 @@ def test_random_valid_trees_evaluate_the_same_in_glsl_and_numpy(tmp_path_factory
     field = probe_field(root, tmp_path_factory.mktemp("fuzz"), width=24, band=12, slices=2)
     gpu, ref = field["gpu"]["distance"], field["numpy"]["distance"]
     scale = max(1.0, float(np.abs(ref).max()))
-    if not np.all(np.abs(gpu - ref) <= 1e-3 * scale):
+    # float32 over several ops: 1e-3 relative; an escape-time fractal's field jumps where the
+    # escape count changes (its declared tolerance), and float32 may escape one step apart
+    # from float64 (found: a Mandelbulb, power 4, bailout 4: 0 on the GPU, 0.013 in numpy)
+    jumps = sum(n.definition.lipschitz_tolerance for n in ir.walk(root))
+    allowed = 1e-3 * scale + jumps
+    if not np.all(np.abs(gpu - ref) <= allowed):
         save_failure("fuzz_glsl_numpy", {"gpu": gpu, "numpy": ref}, ir.to_dict(root))
-    assert np.all(np.abs(gpu - ref) <= 1e-3 * scale)  # float32 over several ops: 1e-3 relative
+    assert np.all(np.abs(gpu - ref) <= allowed)
 
 
 def test_random_trees_convert_or_fail_on_a_node_and_accepted_ones_compile():
