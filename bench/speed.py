@@ -107,6 +107,8 @@ class Bench:
         hart_evals = self.evals(counting, hart)
         unfolded = self.runner.compile(self.program(scene, fold=False))
         _, unfolded_times = self.timed(unfolded, scene)
+        # the engine before acceleration and folding: for the before/after ratio
+        _, before_times = self.timed(unfolded, hart)
         result = {
             "size": [scene.frame.film.width, scene.frame.film.height],
             "samples": scene.frame.settings.samples,
@@ -117,7 +119,9 @@ class Bench:
             "unfolded": {
                 "ms_median": statistics.median(unfolded_times),
                 "compile_ms": unfolded.compile_ms,
+                "hart_ms_median": statistics.median(before_times),
             },
+            "after_over_before": statistics.median(times) / statistics.median(before_times),
             "evals_mean": float(evals.mean()),
             "evals_p95": float(np.percentile(evals, 95)),
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
