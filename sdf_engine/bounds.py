@@ -182,7 +182,26 @@ def of_node(n: ir.Node, children: Sequence[Bound], ctx: FrameContext) -> Bound:
         return UNBOUNDED
     # why: reach and scale describe the op itself; a child's must not pass through with it
     clean = [c.with_(reach=0.0, scale=1.0) for c in children]
-    return definition.bound(n.params, clean, ctx)
+    return _sane(definition.bound(n.params, clean, ctx))
+
+
+def _sane(b: Bound) -> Bound:
+    """Extreme values (a location near the float limit) can overflow a bound into inf or NaN:
+    such a side is unbounded, and a rate or scale that is not a positive number never lets the
+    box stand in (found by tests/gpu/test_fuzz.py). NaN must never reach the GPU."""
+
+    def ok(v: float) -> bool:
+        return math.isfinite(v) and v > 0.0
+
+    lo = tuple(-BIG if math.isnan(v) else v for v in b.lo)
+    hi = tuple(BIG if math.isnan(v) else v for v in b.hi)
+    return Bound(
+        _clip(lo),
+        _clip(hi),
+        b.rate if ok(b.rate) else 0.0,
+        b.reach if math.isfinite(b.reach) and b.reach >= 0.0 else BIG,
+        b.scale if ok(b.scale) else 0.0,
+    )
 
 
 def all_bounds(root: ir.Node, ctx: FrameContext) -> dict[int, Bound]:

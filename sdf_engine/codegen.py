@@ -20,6 +20,7 @@ import numpy as np
 from . import bounds, ir
 from .registry import FrameContext, GpuArg, Kind, Op
 
+FLOAT32_MAX = float(np.finfo(np.float32).max)
 SLOTS_ATTR = "P.v"  # the parameter block: a std140 uniform block of vec4s, named P
 DEFAULT_SURFACE = ("static", 0, "p")  # bodies under no Material node
 
@@ -64,7 +65,9 @@ def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
         for arg, _ in args:
             row = np.zeros(4, dtype=np.float32)
             value = np.atleast_1d(np.asarray(packed[arg.name], dtype=np.float64))
-            row[: value.size] = value
+            # why: extreme values (a location near the float limit over a tiny scale) would
+            # overflow float32 into inf; the largest float keeps the body as far, and finite
+            row[: value.size] = np.clip(value, -FLOAT32_MAX, FLOAT32_MAX)
             rows.append(row)
     ops = np.array(rows, dtype=np.float32).reshape(-1, 4)
     return np.concatenate([ops, bounds.pack(root, ctx)])

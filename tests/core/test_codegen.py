@@ -135,3 +135,14 @@ def test_a_folded_program_changes_with_its_values_but_not_with_the_camera():
     assert key(_lod_sponge(), (0, -5, 2)) == key(_lod_sponge(), (3, -4, 1))
     assert key(_lod_sponge(), (0, -5, 2)) != key(_lod_sponge(x=0.5), (0, -5, 2))
     assert key(_lod_sponge(), (0, -5, 2)) != key(_lod_sponge(iterations=5), (0, -5, 2))
+
+
+def test_extreme_values_pack_finite():
+    # found by tests/gpu/test_fuzz.py: a location at the float limit overflowed a bound
+    far = (3.4028234663852886e38,) * 3
+    for root in (
+        node("transform", node("mandelbox"), location=far),
+        node("transform", node("menger"), location=far, scale=(1e-4, 1e-4, 1e-4)),
+        node("union", node("sphere"), node("transform", node("menger"), location=far)),
+    ):
+        assert np.isfinite(codegen.pack_params(root)).all()
