@@ -4,38 +4,39 @@
 // seen from the point (0, or soft shadows off: a hard shadow). Between two steps the ray passes
 // closest to the surface where the two distance spheres meet (Aaltonen's triangulation, in
 // Quilez, "soft shadows"): that miss distance d at distance t - y covers d / (tan_half (t - y))
-// of the light's disc. With acceleration the steps are over-relaxed as in sdf_march, so the
-// two spheres lie `step` apart rather than one radius.
+// of the light's disc.
 float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
     bool soft = tan_half > 0.0 && F.sampling.y > 0.5;
     bool fast = sdf_accelerated();
     float t = eps;
-    // leaving the scene's box, nothing more can block the light
-    if (fast && !sdf_clip(ro, rd, eps, t, t_end)) {
-        return 1.0;
+    // Where the ray leaves the scene's box for good. Beyond it the scene is at least the
+    // box's bound away; once that exceeds the penumbra's reach nothing can darken the light.
+    float t_out = t_end;
+    if (fast) {
+        float t0 = t;
+        t_out = sdf_clip(ro, rd, eps, t0, t_out) ? t_out : t;
     }
     float visible = 1.0;
-    float previous = 0.0;  // the radius where the last step began
-    float step = 0.0;      // its length (0: no step yet)
-    float omega = fast ? SDF_OVER_RELAXATION : 1.0;
-    int max_steps = sdf_step_budget(false);
+    float previous = 1e20;
+    // why all the steps and no over-relaxation (unlike camera rays): both starved or skipped
+    // the samples near an occluder's edge, which narrowed and streaked the penumbra (measured
+    // on S2's floor against plain tracing)
+    int max_steps = int(F.march.x);
     for (int i = 0; i < max_steps && t < t_end; i++) {
-        // exact where the ray could still darken the penumbra: within tan_half t of a surface
-        float h = sdf_map_within(ro + rd * t, 2.0 * max(eps, soft ? tan_half * t : 0.0));
-        if (omega > 1.0 && h + previous < step) {  // as in sdf_march: back to a plain step
-            t += previous - step;
-            step = previous;
-            omega = 1.0;
-            continue;
+        float reach = max(eps, soft ? tan_half * t : 0.0);  // where the penumbra darkens
+        if (t > t_out) {
+            vec3 q = ro + rd * t;
+            if (sdf_bound(q, P.v[SDF_SCENE_BOX], P.v[SDF_SCENE_BOX + 1]) * F.march.w > reach) {
+                break;
+            }
         }
+        // exact where the ray could still darken the penumbra: within tan_half t of a surface
+        float h = sdf_map_within(ro + rd * t, 2.0 * reach);
         if (h < eps) {
             return 0.0;
         }
         if (soft) {
-            // where this sphere and the last (step apart) meet, off the ray by d
-            float y = step > 0.0
-                ? clamp((h * h - previous * previous + step * step) / (2.0 * step), 0.0, h)
-                : 0.0;
+            float y = h * h / (2.0 * previous);
             float d = sqrt(max(h * h - y * y, 0.0));
             visible = min(visible, d / (tan_half * max(t - y, 1e-6)));
             if (fast && visible < 1e-3) {
@@ -43,8 +44,7 @@ float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
             }
         }
         previous = h;
-        step = omega * h;
-        t += step;
+        t += h;
     }
     visible = clamp(visible, 0.0, 1.0);
     return visible * visible * (3.0 - 2.0 * visible);

@@ -3,9 +3,9 @@
 // footprint of a pixel grows linearly with distance). Mirrors reference.trace() in Python.
 //
 // Acceleration (Render Properties > Performance, on by default; off is the Hart baseline):
-// over-relaxed steps with their safe fallback (shadow rays too), rays clipped to the scene's
-// bounding box, far subtrees replaced by their boxes (sdf_slack), hits at the pixel cone's
-// footprint, and secondary rays with half the step budget.
+// over-relaxed steps with their safe fallback, rays clipped to the scene's bounding box, far
+// subtrees replaced by their boxes (sdf_slack), hits at the pixel cone's footprint, and
+// reflected rays with half the step budget; shadow rays stop once out of the box's reach.
 
 // Over-relaxation factor (Keinert et al. 2014, "Enhanced Sphere Tracing"): 1 is plain sphere
 // tracing; towards 2 grazing rays gain most, and the fallback below keeps it safe at any value.
@@ -89,8 +89,8 @@ SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps, fl
     return SdfHit(t, max_steps, false);
 }
 
-// The step budget of a ray: primary rays get all of it; secondary ones (reflections, shadows)
-// half when accelerated, since their hits are seen blurred through a surface.
+// The step budget of a ray: camera rays get all of it; reflected ones half when accelerated,
+// since their hits are seen dimmed through a surface.
 int sdf_step_budget(bool primary) {
     int steps = int(F.march.x);
     return primary || !sdf_accelerated() ? steps : max(steps / 2, 16);
