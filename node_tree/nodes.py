@@ -37,7 +37,7 @@ class SDFNodeBase:
         for param in op.params if op is not None else ():
             if op.kind is Kind.INPUT or param.items:
                 layout.prop(self, param.name, text="" if param.items else param.ui_label)
-        if op is not None and op.kind is not Kind.INPUT and op.lipschitz != 1.0:
+        if op is not None and op.kind is not Kind.INPUT and (op.step_factor or op.lipschitz != 1.0):
             _draw_lipschitz(self, op, layout)
         message = ERRORS.get((self.id_data.name, self.name))
         if message:
@@ -48,7 +48,7 @@ def _draw_lipschitz(node, op, layout):
     """Shows why a deformation renders slower: the tracer divides its steps by this factor."""
     try:
         values = {p.name: p.coerce(_node_value(node, p)) for p in op.params}
-        factor = op.lipschitz_of(values)
+        factor = op.steps_shorter(values)
     except (ValueError, TypeError, KeyError):
         return
     if factor > 1.0 + 1e-6:

@@ -144,6 +144,10 @@ class Op:
     inputs: tuple[str, ...] = ()  # names of the shape inputs (children)
     exact: bool = False  # distance is the Euclidean distance (not only a bound)
     lipschitz: Number = 1.0  # bound on |grad| of this op w.r.t. its input distance/point
+    # An op steeper than 1 that divides its own distance by its factor (twist, bend, displace):
+    # the factor, (params) -> float. Only its body takes the shorter steps; the scene's field
+    # stays 1-Lipschitz (its `lipschitz` is 1). The node shows it.
+    step_factor: Callable[[Mapping[str, Any]], float] | None = None
     # Escape-time fractal estimates jump where the escape count changes: the largest such jump
     # (scene units, at the default size), so |f(x) - f(y)| <= L |x - y| + tolerance.
     lipschitz_tolerance: float = 0.0
@@ -184,6 +188,10 @@ class Op:
 
     def lipschitz_of(self, params: Mapping[str, Any]) -> float:
         return float(self.lipschitz(params) if callable(self.lipschitz) else self.lipschitz)
+
+    def steps_shorter(self, params: Mapping[str, Any]) -> float:
+        """How much shorter steps are in this op's body (its own factor or the scene's)."""
+        return float(self.step_factor(params)) if self.step_factor else self.lipschitz_of(params)
 
     def defaults(self) -> dict[str, Any]:
         return {p.name: p.default for p in self.params}

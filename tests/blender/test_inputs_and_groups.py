@@ -133,11 +133,14 @@ def test_groups_that_contain_each_other_are_reported_not_recursed_forever():
 def test_the_output_node_knows_how_much_deformations_shorten_the_steps():
     from spheretracer.node_tree.nodes import BOUNDS
 
-    tree = build_tree("T", node("twist", node("box"), rate=2.0, radius=0.5))
+    # A twist divides its own distance by its factor: the scene's steps stay whole.
+    tree = build_tree("T", node("union", node("twist", node("box"), rate=2.0), node("sphere")))
     convert(tree)
-    twist = registry.get("twist")
-    assert BOUNDS["T"] == pytest.approx(twist.lipschitz_of(convert(tree).root.params))
-    assert BOUNDS["T"] > 1.5
+    assert BOUNDS["T"] == 1.0
+    tree = build_tree("M", node("mandelbox"))
+    convert(tree)
+    assert BOUNDS["M"] == pytest.approx(registry.get("mandelbox").lipschitz_of({}))
+    assert BOUNDS["M"] > 1.5
 
 
 def test_material_info_reads_a_principled_bsdf_into_a_material_node():

@@ -1,16 +1,27 @@
 """Displace: adds fractal value noise to its child, d + amplitude * fbm(p * frequency) with gain
 1/2 and lacunarity 2. A bound. One octave's per-axis slope is <= 1.5 (smoothstep) * 2 (value
-range) = 3, so |grad| <= 3√3, and each octave adds frequency * 3√3: L = 1 + a f 3√3 octaves."""
+range) = 3, so |grad| <= 3√3, and each octave adds frequency * 3√3: L = 1 + a f 3√3 octaves.
+The result is divided by L, so only this body takes the shorter steps, not the scene."""
 
 import numpy as np
 
 from ...noise import GRADIENT, MAX_OCTAVES, fbm
-from ...registry import FLOAT, INT, Kind, Param, op
+from ...registry import FLOAT, INT, GpuArg, Kind, Param, op
 
 
-def _lipschitz(params) -> float:
+def lipschitz_factor(params) -> float:
     octaves = min(max(int(params["octaves"]), 1), MAX_OCTAVES)
     return 1.0 + abs(params["amplitude"]) * abs(params["frequency"]) * GRADIENT * octaves
+
+
+def _pack(params, ctx):
+    return {**params, "inv_l": 1.0 / lipschitz_factor(params)}
+
+
+def _bound(params, children, ctx):
+    inv_l = 1.0 / lipschitz_factor(params)
+    b = children[0].lowered(2.0 * params["amplitude"])
+    return b.with_(rate=b.rate * inv_l, scale=inv_l)
 
 
 @op(
@@ -18,7 +29,7 @@ def _lipschitz(params) -> float:
     kind=Kind.COMBINE,
     label="Displace",
     category="Deform",
-    bound=lambda q, ch, ctx: ch[0].lowered(2.0 * q["amplitude"]),
+    bound=_bound,
     icon='MOD_DISPLACE',
     description="Roughens the surface with fractal noise",
     inputs=("shape",),
@@ -29,12 +40,19 @@ def _lipschitz(params) -> float:
         Param("octaves", INT, 3, min=1, max=MAX_OCTAVES, description="Layers of finer noise"),
     ],
     # Octave i has weight 2^-i and frequency 2^i f: each contributes f * 3√3 to the slope.
-    lipschitz=_lipschitz,
+    pack=_pack,
+    gpu_args=(
+        GpuArg("amplitude", "float"),
+        GpuArg("frequency", "float"),
+        GpuArg("octaves", "int"),
+        GpuArg("inv_l", "float"),
+    ),
+    step_factor=lipschitz_factor,  # divided out below
     glsl_name="opDisplace",
     glsl="""
-float opDisplace(float d, vec3 p, float amplitude, float frequency, int octaves) {
-    return d + amplitude * sdf_fbm(p * frequency, octaves);
+float opDisplace(float d, vec3 p, float amplitude, float frequency, int octaves, float inv_l) {
+    return (d + amplitude * sdf_fbm(p * frequency, octaves)) * inv_l;
 }""",
 )
-def op_displace(d, p, amplitude, frequency, octaves):
-    return d + amplitude * fbm(np.asarray(p, dtype=np.float64) * frequency, octaves)
+def op_displace(d, p, amplitude, frequency, octaves, inv_l):
+    return (d + amplitude * fbm(np.asarray(p, dtype=np.float64) * frequency, octaves)) * inv_l

@@ -1,6 +1,7 @@
 """Bend in the XZ plane, about the Y axis: the slice at x turned by rate * x in the XZ plane, so
 a bar lying along X curls both ends towards +Z for a positive rate. A bound. The Jacobian is the
-rotation plus a rank-one term of norm |rate| r (r = |(x, z)| <= radius): L = 1 + |rate| radius."""
+rotation plus a rank-one term of norm |rate| r (r = |(x, z)| <= radius): L = 1 + |rate| radius.
+The distance is divided by L here, so only this body takes the shorter steps, not the scene."""
 
 import numpy as np
 
@@ -8,12 +9,27 @@ from ...bounds import around_axis
 from ...registry import FLOAT, GpuArg, Kind, Param, op
 
 
+def lipschitz_factor(params) -> float:
+    # Tight: at x = 0 the Jacobian is diag(1 + rate z, 1, 1) in (x, y, z).
+    return 1.0 + abs(params["rate"]) * params["radius"]
+
+
+def _pack(params, ctx):
+    return {"rate": params["rate"], "inv_l": 1.0 / lipschitz_factor(params)}
+
+
+def _bound(params, children, ctx):
+    inv_l = 1.0 / lipschitz_factor(params)
+    b = around_axis(children[0], 1)  # rotations about Y
+    return b.with_(rate=b.rate * inv_l, scale=inv_l)
+
+
 @op(
     id="bend",
     kind=Kind.DOMAIN,
     label="Bend",
     category="Deform",
-    bound=lambda q, ch, ctx: around_axis(ch[0], 1),  # rotations about Y
+    bound=_bound,
     icon='MOD_SIMPLEDEFORM',
     description="Bends the body along X towards +Z, turning each slice by the rate times its x",
     inputs=("shape",),
@@ -28,20 +44,25 @@ from ...registry import FLOAT, GpuArg, Kind, Param, op
             description="How far from the Y axis the body reaches; the step bound holds within it",
         ),
     ],
-    gpu_args=(GpuArg("rate", "float"),),  # radius only sets the Lipschitz factor
-    # Tight: at x = 0 the Jacobian is diag(1 + rate z, 1, 1) in (x, y, z).
-    lipschitz=lambda params: 1.0 + abs(params["rate"]) * params["radius"],
+    pack=_pack,
+    gpu_args=(GpuArg("rate", "float"), GpuArg("inv_l", "float")),  # radius only sets L
+    step_factor=lipschitz_factor,  # divided out in opBendPost
     bound_region=lambda params: params["radius"],
     glsl_name="opBend",
+    post_glsl_name="opBendPost",
     glsl="""
-vec3 opBend(vec3 p, float rate) {
+vec3 opBend(vec3 p, float rate, float inv_l) {
     float angle = rate * p.x;
     float c = cos(angle);
     float s = sin(angle);
     return vec3(c * p.x + s * p.z, p.y, c * p.z - s * p.x);
+}
+float opBendPost(float d, float rate, float inv_l) {
+    return d * inv_l;
 }""",
+    post_fn=lambda d, rate, inv_l: d * inv_l,
 )
-def op_bend(p, rate):
+def op_bend(p, rate, inv_l):
     angle = rate * p[:, 0]
     c = np.cos(angle)
     s = np.sin(angle)

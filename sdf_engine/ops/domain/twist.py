@@ -1,6 +1,7 @@
 """Twist about Z: the cross-section at height z turned by rate * z (right-handed about +Z); the
 child is read at the point turned back. A bound. The Jacobian is the rotation plus a rank-one
-column of norm w = |rate| r (r = distance to the axis <= radius); its norm is w/2 + √(1 + w²/4)."""
+column of norm w = |rate| r (r = distance to the axis <= radius); its norm L is w/2 + √(1 + w²/4).
+The distance is divided by L here, so only this body takes the shorter steps, not the scene."""
 
 import math
 
@@ -10,11 +11,21 @@ from ...bounds import around_axis
 from ...registry import FLOAT, GpuArg, Kind, Param, op
 
 
-def _lipschitz(params) -> float:
+def lipschitz_factor(params) -> float:
     # J^T J = [[I2, R^T u], [u^T R, 1 + w^2]] with |u| = w: its largest eigenvalue is
     # (w/2 + sqrt(1 + w^2/4))^2 (<= (1 + w)^2, the triangle inequality's bound).
     w = abs(params["rate"]) * params["radius"]
     return w / 2.0 + math.sqrt(1.0 + w * w / 4.0)
+
+
+def _pack(params, ctx):
+    return {"rate": params["rate"], "inv_l": 1.0 / lipschitz_factor(params)}
+
+
+def _bound(params, children, ctx):
+    inv_l = 1.0 / lipschitz_factor(params)
+    b = around_axis(children[0])
+    return b.with_(rate=b.rate * inv_l, scale=inv_l)
 
 
 @op(
@@ -22,7 +33,7 @@ def _lipschitz(params) -> float:
     kind=Kind.DOMAIN,
     label="Twist",
     category="Deform",
-    bound=lambda q, ch, ctx: around_axis(ch[0]),
+    bound=_bound,
     icon='MOD_SCREW',
     description="Twists the body about the Z axis, turning each slice by the rate times its height",
     inputs=("shape",),
@@ -37,19 +48,25 @@ def _lipschitz(params) -> float:
             description="How far from the Z axis the body reaches; the step bound holds within it",
         ),
     ],
-    gpu_args=(GpuArg("rate", "float"),),  # radius only sets the Lipschitz factor
-    lipschitz=_lipschitz,
+    pack=_pack,
+    gpu_args=(GpuArg("rate", "float"), GpuArg("inv_l", "float")),  # radius only sets L
+    step_factor=lipschitz_factor,  # divided out in opTwistPost
     bound_region=lambda params: params["radius"],
     glsl_name="opTwist",
+    post_glsl_name="opTwistPost",
     glsl="""
-vec3 opTwist(vec3 p, float rate) {
+vec3 opTwist(vec3 p, float rate, float inv_l) {
     float angle = rate * p.z;
     float c = cos(angle);
     float s = sin(angle);
     return vec3(c * p.x + s * p.y, c * p.y - s * p.x, p.z);
+}
+float opTwistPost(float d, float rate, float inv_l) {
+    return d * inv_l;
 }""",
+    post_fn=lambda d, rate, inv_l: d * inv_l,
 )
-def op_twist(p, rate):
+def op_twist(p, rate, inv_l):
     angle = rate * p[:, 2]
     c = np.cos(angle)
     s = np.sin(angle)
