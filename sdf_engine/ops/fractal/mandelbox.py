@@ -33,10 +33,8 @@ float sdMandelbox(vec3 p, float scale, int iterations, float folding_limit, floa
     float dr = 1.0;
     float min2 = min_radius * min_radius;
     float fixed2 = max(fixed_radius * fixed_radius, min2);
-    for (int i = 0; i < 64; i++) {
-        if (i >= iterations) {
-            break;
-        }
+    int n = min(iterations, 64);  // why the cap: see sdMenger
+    for (int i = 0; i < n; i++) {
         z = clamp(z, -folding_limit, folding_limit) * 2.0 - z;
         float r2 = dot(z, z);
         float f = r2 < min2 ? fixed2 / min2 : (r2 < fixed2 ? fixed2 / r2 : 1.0);

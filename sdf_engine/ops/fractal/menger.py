@@ -29,10 +29,8 @@ float sdMenger(vec3 p, float half_size, int iterations) {
     float d = length(max(q, 0.0)) + min(max(q.x, max(q.y, q.z)), 0.0);
     float cell = 2.0 * half_size;
     float per_cell = 1.0 / max(cell, 1e-20);  // why: a multiply per level, not a divide
-    for (int i = 0; i < 15; i++) {
-        if (i >= iterations) {
-            break;
-        }
+    int n = min(iterations, 15);  // why the cap: a wild value must not stall the GPU
+    for (int i = 0; i < n; i++) {
         vec3 r = abs(p - cell * floor(p * per_cell + 0.5));
         float beams = min(max(r.x, r.y), min(max(r.y, r.z), max(r.z, r.x))) - cell * (1.0 / 6.0);
         d = max(d, -beams);

@@ -30,10 +30,8 @@ from ...registry import FLOAT, INT, Param, op
 float sdSierpinski(vec3 p, float size, int iterations) {
     vec3 z = p;
     float scale = 1.0;
-    for (int i = 0; i < 30; i++) {
-        if (i >= iterations) {
-            break;
-        }
+    int n = min(iterations, 30);  // why the cap: see sdMenger
+    for (int i = 0; i < n; i++) {
         if (z.x + z.y < 0.0) z.xy = -z.yx;
         if (z.x + z.z < 0.0) z.xz = -z.zx;
         if (z.y + z.z < 0.0) z.yz = -z.zy;
