@@ -144,7 +144,11 @@ class Bench:
         a shared machine falls on both alike."""
         ctx = frame.frame_context(scene.frame.camera, scene.frame.film, scene.frame.settings)
         root_box = bounds.pack(scene.root, ctx)[-bounds.SLOTS :]  # slots 0-2: the scene's box
-        source = shader.assemble_scene(HANDWRITTEN.read_text(encoding="utf-8"), len(root_box))
+        source = shader.assemble_scene(
+            HANDWRITTEN.read_text(encoding="utf-8"),
+            len(root_box),
+            local_params=self.runner.local_params,
+        )
         hand = self.runner.compile_source(source)
         block, params = self.blocks(scene)
         w, h = scene.frame.film.width, scene.frame.film.height

@@ -1,5 +1,5 @@
 """IR -> GLSL. Pure and deterministic: the same topology gives the same source, whatever the
-values, because every value is read from the parameter block `P.v[slot]`. A final render may
+values, because every value is read from the parameter block `SDF_P[slot]`. A final render may
 fold constants instead (`constants`): the values that do not change with the frame become
 literals, so the compiler unrolls loops and folds arithmetic (measured: twice as fast on
 llvmpipe), at the price of a compile whenever one of them changes.
@@ -21,7 +21,7 @@ from . import bounds, ir
 from .registry import FrameContext, GpuArg, Kind, Op
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
-SLOTS_ATTR = "P.v"  # the parameter block: a std140 uniform block of vec4s, named P
+SLOTS_ATTR = "SDF_P"  # the parameter block's vec4s (glsl/prelude.glsl: the block P or a copy)
 DEFAULT_SURFACE = ("static", 0, "p")  # bodies under no Material node
 
 
@@ -165,6 +165,13 @@ class _Emitter:
         self.lines = []
         child, surface = self._emit(n, n.definition, p, material)
         self.lines.append(f"{d} = {child};")
+        if self.with_material and surface != material:
+            # The branch's surface is copied out; where it is skipped, its weight in the
+            # combination above is 0 (the bound exceeds the blends' margins), so any will do.
+            s = self.fresh("s")
+            outer_lines.append(f"SdfSurface {s} = SdfSurface(sdf_default_material(), 0);")
+            self.lines.append(f"{s} = {self.surface(surface)};")
+            surface = ("dynamic", s)
         body, self.lines, self.memo = self.lines, outer_lines, outer_memo
         self.lines.append(f"if (!sdf_far({b}, {hi}, {scale})) {{")
         self.lines.extend("    " + line for line in body)
@@ -266,8 +273,7 @@ def generate(root: ir.Node, constants: dict[int, np.ndarray] | None = None) -> P
         used.setdefault(n.op, n.definition)
     functions = "\n".join(used[k].glsl.strip() + "\n" for k in sorted(used))
     # The boxes follow the ops' slots, in bounds.tested() order, the root's last (bounds.pack).
-    # Only the distance function tests them: the material pass runs at surface points, where
-    # nothing is far.
+    # The material pass tests them too: at a surface point the other bodies are far.
     first = op_slot_count(root)
     tested = bounds.tested(root)
     bound_slot = {id(n): first + bounds.SLOTS * i for i, n in enumerate(tested)}
@@ -276,7 +282,7 @@ def generate(root: ir.Node, constants: dict[int, np.ndarray] | None = None) -> P
         f"#define SDF_SCENE_BOX {scene_box}\n"
         + _function(root, False, bound_slot, constants)
         + "\n"
-        + _function(root, True, {}, constants)
+        + _function(root, True, bound_slot, constants)
     )
     key = ir.topology_key(root)
     if constants:

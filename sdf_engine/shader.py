@@ -38,17 +38,29 @@ void main() {
 """
 
 
-def assemble(program: Program, count_evals: bool = False) -> ShaderSource:
+def is_software(renderer: str) -> bool:
+    """A CPU rasterizer (GL_RENDERER): there the tracer copies the parameter block first."""
+    return any(name in renderer.lower() for name in ("llvmpipe", "softpipe", "swrast"))
+
+
+def assemble(
+    program: Program, count_evals: bool = False, local_params: bool = False
+) -> ShaderSource:
     """`count_evals`: the benchmark's counting build, which writes the number of field
-    evaluations of each pixel to the emission target's alpha."""
-    return assemble_scene(program.source, program.n_slots, count_evals)
+    evaluations of each pixel to the emission target's alpha. `local_params`: copy the
+    parameter block into a private array first (for CPU rasterizers, is_software())."""
+    return assemble_scene(program.source, program.n_slots, count_evals, local_params)
 
 
-def assemble_scene(scene: str, n_slots: int, count_evals: bool = False) -> ShaderSource:
+def assemble_scene(
+    scene: str, n_slots: int, count_evals: bool = False, local_params: bool = False
+) -> ShaderSource:
     """The full program around scene code that defines sdf_map, sdf_surface and SDF_SCENE_BOX
     (generated, or written by hand for the benchmark)."""
     slots = max(n_slots, 1)  # why: GLSL has no zero-length arrays
     typedefs = frame.glsl_struct() + f"struct SdfParams {{\n    vec4 v[{slots}];\n}};\n"
-    defines = "#define SDF_COUNT_EVALS\n" if count_evals else ""
+    defines = f"#define SDF_N_SLOTS {slots}\n"
+    defines += "#define SDF_COUNT_EVALS\n" if count_evals else ""
+    defines += "#define SDF_LOCAL_PARAMS\n" if local_params else ""
     parts = [defines + _stage("prelude"), _stage("noise"), scene] + [_stage(s) for s in STAGES]
     return ShaderSource(typedefs, "\n".join(parts), VERTEX, slots)

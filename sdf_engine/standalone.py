@@ -46,10 +46,11 @@ class Runner:
 
         self.ctx = moderngl.create_context(standalone=True, backend=backend)
         self.renderer = self.ctx.info["GL_RENDERER"]
+        self.local_params = shader.is_software(self.renderer)
         self._vbo = self.ctx.buffer(np.array([-1, -1, 3, -1, -1, 3], dtype="f4").tobytes())
 
     def compile(self, program: Program, count_evals: bool = False) -> StandaloneShader:
-        return self.compile_source(shader.assemble(program, count_evals))
+        return self.compile_source(shader.assemble(program, count_evals, self.local_params))
 
     def compile_source(self, src: shader.ShaderSource) -> StandaloneShader:
         started = time.perf_counter()

@@ -40,7 +40,7 @@ class CompiledShader:
         import gpu
         from gpu_extras.batch import batch_for_shader
 
-        src = shader.assemble(program)
+        src = shader.assemble(program, local_params=_software())
         info = gpu.types.GPUShaderCreateInfo()
         info.typedef_source(src.typedefs)
         info.uniform_buf(0, "SdfFrame", "F")
@@ -60,6 +60,14 @@ class CompiledShader:
         # One triangle that covers the whole target: no diagonal seam, fewer vertices.
         self.batch = batch_for_shader(self.shader, 'TRIS', {"pos": [(-1, -1), (3, -1), (-1, 3)]})
         self.n_param_slots = src.n_param_slots
+
+
+def _software() -> bool:
+    import gpu
+
+    return gpu.platform.device_type_get() == 'SOFTWARE' or shader.is_software(
+        gpu.platform.renderer_get()
+    )
 
 
 class ShaderCache:

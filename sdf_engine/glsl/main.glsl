@@ -20,8 +20,9 @@ struct SdfFirstHit {
     vec3 position;
 };
 
-// Radiance along a camera ray through a full-frame pixel position.
-SdfPath sdf_trace_path(vec2 pixel, out SdfFirstHit first) {
+// Radiance along a camera ray through a full-frame pixel position; without `shade` only the
+// first hit's data (the passes' ray through the pixel centre).
+SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
     vec3 ro, rd;
     float t_start, t_end, depth_per_t;
     sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);
@@ -46,7 +47,11 @@ SdfPath sdf_trace_path(vec2 pixel, out SdfFirstHit first) {
         vec3 p = ro + rd * h.t;
         float eps = max(F.march.z * h.t, 1e-6);
         vec3 n = sdf_normal(p, eps);
-        SdfSurface surface = sdf_surface(p);
+        SdfSurface surface = sdf_surface_within(p, 2.0 * sdf_hit_epsilon() * (h.t + travelled) + 4.0 * eps);
+        if (!shade) {
+            first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p);
+            break;
+        }
         SdfMaterial m = surface.material;
         float shadow, ao;
         vec3 direct = sdf_shade(p, n, -rd, m, eps, shadow, ao);
@@ -80,20 +85,6 @@ SdfPath sdf_trace_path(vec2 pixel, out SdfFirstHit first) {
     return path;
 }
 
-// The passes' data of the ray through the pixel centre, without shading it.
-SdfFirstHit sdf_first_hit(vec2 pixel) {
-    vec3 ro, rd;
-    float t_start, t_end, depth_per_t;
-    sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);
-    SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(true), 0.0);
-    if (!h.hit) {
-        return SdfFirstHit(false, SDF_MISS_DEPTH, h.steps, 0, vec3(0.0), vec3(0.0));
-    }
-    vec3 p = ro + rd * h.t;
-    vec3 n = sdf_normal(p, max(F.march.z * h.t, 1e-6));
-    return SdfFirstHit(true, h.t * depth_per_t, h.steps, sdf_surface(p).id, n, p);
-}
-
 // Stratified jitter: sample s of n*n lies in its own cell of the pixel, at a hashed offset.
 vec2 sdf_jitter(vec2 pixel, int s, int samples) {
     int n = int(ceil(sqrt(float(samples))));
@@ -121,6 +112,9 @@ vec2 sdf_progressive_jitter(int k) {
 }
 
 void main() {
+#ifdef SDF_LOCAL_PARAMS
+    sdf_p = P.v;
+#endif
     vec2 pixel = gl_FragCoord.xy + tile_offset;
     if (F.probe[0].w > 0.5) {
         out_color = sdf_probe(pixel);
@@ -132,19 +126,22 @@ void main() {
     }
     int samples = max(int(F.sampling.x), 1);
     SdfFirstHit first;
-    if (samples > 1) {
-        first = sdf_first_hit(pixel);
-    }
-    // why: one call site of sdf_trace_path; the compiler inlines each call, so two would double
-    // the code it optimises (the compile time of a topology edit).
+    // why one call site of sdf_trace_path, the centre ray's too (s = -1, not shaded): the
+    // compiler inlines each call, so two would double the code it optimises (the compile time
+    // of a topology edit).
     SdfPath sum = SdfPath(vec3(0.0), 0.0, 0.0, 0.0, vec3(0.0));
-    for (int s = 0; s < samples; s++) {
-        vec2 offset = samples > 1 ? sdf_jitter(pixel, s, samples)
+    for (int s = samples > 1 ? -1 : 0; s < samples; s++) {
+        bool centre = s < 0;
+        vec2 offset = centre ? vec2(0.0)
+                    : samples > 1 ? sdf_jitter(pixel, s, samples)
                                   : sdf_progressive_jitter(int(F.sampling.w));
         SdfFirstHit hit;
-        SdfPath path = sdf_trace_path(pixel + offset, hit);
-        if (samples == 1) {
+        SdfPath path = sdf_trace_path(pixel + offset, !centre, hit);
+        if (centre || samples == 1) {
             first = hit;
+        }
+        if (centre) {
+            continue;
         }
         sum.radiance += path.radiance * path.alpha;
         sum.alpha += path.alpha;

@@ -34,8 +34,8 @@ float sdf_map_within(vec3 p, float slack) {
 // never divides to NaN). False when the ray misses the box. `pad` widens the box: a hit is
 // declared up to that far outside the surface.
 bool sdf_clip(vec3 ro, vec3 rd, float pad, inout float t0, inout float t1) {
-    vec4 lo = P.v[SDF_SCENE_BOX];
-    vec4 hi = P.v[SDF_SCENE_BOX + 1];
+    vec4 lo = SDF_P[SDF_SCENE_BOX];
+    vec4 hi = SDF_P[SDF_SCENE_BOX + 1];
     vec3 grow = vec3(pad / max(lo.w * F.march.w, 1e-6));  // f < pad / w there: c dist < that
     vec3 inv = 1.0 / mix(vec3(1e-30), rd, greaterThan(abs(rd), vec3(1e-30)));
     vec3 a = (lo.xyz - grow - ro) * inv;
@@ -98,14 +98,26 @@ int sdf_step_budget(bool primary) {
 
 // Gradient from four taps at the vertices of a tetrahedron: each tap's direction weighted by
 // its value sums to 4h times the gradient, at one evaluation fewer than central differences.
+// why a loop: the compiler inlines the field at every call site; one site instead of four
+// cuts the code it optimises (the compile time of a topology edit) by as many copies.
 vec3 sdf_normal(vec3 p, float h) {
-    vec2 k = vec2(1.0, -1.0);
     float slack = 4.0 * h;
-    vec3 g = k.xyy * sdf_map_within(p + k.xyy * h, slack) +
-             k.yyx * sdf_map_within(p + k.yyx * h, slack) +
-             k.yxy * sdf_map_within(p + k.yxy * h, slack) +
-             k.xxx * sdf_map_within(p + k.xxx * h, slack);
+    vec3 g = vec3(0.0);
+    for (int i = 0; i < 4; i++) {
+        // the vertices (1,-1,-1), (-1,-1,1), (-1,1,-1), (1,1,1): y and z from the bits of i
+        float y = (i & 2) != 0 ? 1.0 : -1.0;
+        float z = (i & 1) != 0 ? 1.0 : -1.0;
+        vec3 k = vec3(y * z, y, z);
+        g += k * sdf_map_within(p + k * h, slack);
+    }
     // why not normalize(): a flat field (inside an escape-time fractal) has no gradient, and
     // normalize(0) is NaN, which would poison the pixel; a zero normal is lit by ambient only
     return g * inversesqrt(max(dot(g, g), 1e-30));
+}
+
+// The material at a surface point, where the caller's hit lies within `slack` of the surface:
+// bodies whose boxes lie farther are skipped (their share of the material is 0 there).
+SdfSurface sdf_surface_within(vec3 p, float slack) {
+    sdf_slack = sdf_accelerated() ? slack / F.march.w : 1e30;
+    return sdf_surface(p);
 }

@@ -40,6 +40,16 @@ struct SdfHit {
     bool hit;
 };
 
+// The parameter block's slots, as SDF_P[i]. On a CPU rasterizer (llvmpipe) main() first copies
+// the block into a private array: reading the block inside the tracing loops made the demo
+// scene three times slower there (measured), where a GPU reads its constant cache as fast.
+#ifdef SDF_LOCAL_PARAMS
+vec4 sdf_p[SDF_N_SLOTS];
+#define SDF_P sdf_p
+#else
+#define SDF_P P.v
+#endif
+
 // Bounding boxes (bounds.py). The slack is how close to the true field a caller needs values
 // (the hit threshold, a soft shadow's penumbra, the AO reach), in the root's distance units:
 // a subtree farther than that from its box returns its bound instead of being evaluated.

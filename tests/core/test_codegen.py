@@ -79,7 +79,7 @@ def test_the_parameter_block_has_one_row_per_slot_the_source_reads():
     program = codegen.generate(BASE)
     block = codegen.pack_params(BASE)
     assert block.shape == (program.n_slots, 4)
-    read = {int(i) for i in re.findall(r"P\.v\[(\d+)\]", program.source)}
+    read = {int(i) for i in re.findall(r"SDF_P\[(\d+)\]", program.source)}
     # the tracer stages read the scene's box, the last rows, through SDF_SCENE_BOX
     box = int(re.search(r"#define SDF_SCENE_BOX (\d+)", program.source).group(1))
     assert box == program.n_slots - bounds.SLOTS
@@ -120,7 +120,7 @@ def test_folding_writes_the_frame_independent_values_as_literals():
     # the LOD operator's viewer and p follow the camera: they stay in the parameter block
     assert len(constants) == n_ops - 2
     folded = codegen.generate(root, constants)
-    read = {int(i) for i in re.findall(r"P\.v\[(\d+)\]", folded.scene)}
+    read = {int(i) for i in re.findall(r"SDF_P\[(\d+)\]", folded.scene)}
     assert {i for i in read if i < n_ops} == set(range(n_ops)) - set(constants)
     assert re.search(r"sdMenger\(p\d+, 1\.0, 4\)", folded.scene)  # a loop of known length
     generic = codegen.generate(root)

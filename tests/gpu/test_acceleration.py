@@ -11,6 +11,7 @@ from support import new_scene, render_passes
 
 def _scene():
     sponge = node("transform", node("menger", iterations=3), location=(0.0, 0.0, 1.0))
+    sponge = node("material", sponge, base_color=(0.9, 0.6, 0.3))  # its own material index
     columns = node(
         "repeat",
         node("transform", node("capsule"), location=(0.0, 0.0, 0.7)),
@@ -27,6 +28,7 @@ def test_accelerated_and_plain_tracing_see_the_same_scene(tmp_path):
         camera_rotation=(1.45, 0.0, 0.0),
     )
     scene.view_layers[0].use_pass_z = True
+    scene.view_layers[0].use_pass_material_index = True
     images = {}
     for on in (True, False):
         scene.sdf.accelerate = on
@@ -35,6 +37,12 @@ def test_accelerated_and_plain_tracing_see_the_same_scene(tmp_path):
     hit_fast, hit_plain = fast["Depth"][..., 0] < 1e9, plain["Depth"][..., 0] < 1e9
     assert 0.2 < hit_plain.mean() < 0.95
     assert (hit_fast == hit_plain).mean() >= 0.98  # edges may flip at the pixel footprint
+    # The material pass skips far bodies too: the floor beside the sponge stays the floor.
+    # Edge pixels may hit the body behind at the footprint: measured 0.969, the same with the
+    # material pass's skipping taken out.
+    index_fast, index_plain = fast["IndexMA"][..., 0], plain["IndexMA"][..., 0]
+    assert len(np.unique(index_plain[hit_plain])) == 3
+    assert (index_fast == index_plain)[hit_fast & hit_plain].mean() >= 0.95
     colour = np.clip(fast["Combined"][..., :3], 0, 1) - np.clip(plain["Combined"][..., :3], 0, 1)
     assert plain["Combined"][..., :3].std() > 0.02  # a picture, not a flat colour
     # A footprint is wide at 192 pixels: edges and far columns thicken by up to half a pixel.
