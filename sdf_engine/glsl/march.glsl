@@ -7,9 +7,11 @@
 // subtrees replaced by their boxes (sdf_slack), hits at the pixel cone's footprint, and
 // reflected rays with half the step budget; shadow rays stop once out of the box's reach.
 
-// Over-relaxation factor (Keinert et al. 2014, "Enhanced Sphere Tracing"): 1 is plain sphere
-// tracing; towards 2 grazing rays gain most, and the fallback below keeps it safe at any value.
-#define SDF_OVER_RELAXATION 1.6
+// Over-relaxed steps (Keinert et al. 2014, "Enhanced Sphere Tracing") sized from how fast the
+// distance falls along the ray: were the surface a plane met at that rate, 2 r / (1 + fall) is
+// the longest step whose sphere still overlaps the last one. This share of it leaves room for
+// curvature (0.9 and 1.0 of it measured worse on S2 and S4; Keinert's fixed 1.6 on S1-S5).
+#define SDF_RELAXATION 0.95
 
 #ifdef SDF_COUNT_EVALS
 int sdf_evals = 0;  // the benchmark's counting build: field evaluations in this pixel
@@ -62,23 +64,24 @@ SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps, fl
     if (fast && !sdf_clip(ro, rd, 2.0 * eps * (t_end + before) + 1e-4, t_start, t_end)) {
         return SdfHit(t_end, 0, false);
     }
-    float omega = fast ? SDF_OVER_RELAXATION : 1.0;
     float t = t_start;
-    float step = 0.0;
-    float previous = 0.0;  // the radius where the last step began
+    float step = 0.0;  // the last step
+    float previous = 0.0;  // the radius where it began
     for (int i = 0; i < max_steps; i++) {
         float radius = sdf_map_within(ro + rd * t, 2.0 * eps * (t + before));
-        // The over-relaxed step is safe only if this sphere overlaps the last one (then their
+        // An over-relaxed step is safe only if this sphere overlaps the last one (then their
         // union covers the segment); else a surface may lie in the gap: fall back to where a
-        // plain step lands, and take plain steps from there.
-        if (omega > 1.0 && abs(radius) + previous < step) {
+        // plain step lands. The next step's rate then comes from that plain step.
+        if (step > previous && abs(radius) + previous < step) {
             t += previous - step;
-            omega = 1.0;
+            step = previous;
             continue;
         }
         if (radius < eps * (t + before)) {
             return SdfHit(t, i + 1, true);
         }
+        float fall = step > 0.0 ? clamp((previous - radius) / step, 0.0, 1.0) : 1.0;
+        float omega = fast ? max(SDF_RELAXATION * 2.0 / (1.0 + fall), 1.0) : 1.0;
         previous = radius;
         step = omega * radius;
         t += step;
