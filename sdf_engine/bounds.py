@@ -10,6 +10,7 @@ packed per frame after the op slots. Pure Python + numpy."""
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -47,7 +48,10 @@ class Bound:
         """For an op whose field lies at most `drop` below its child's (blends, rounding,
         shells, displacement): f >= c D - drop = c (D - drop / c), so the box grows by drop / c.
         `reach` (default: drop) is how far it may pull the surface, for the margins below."""
-        return self.grow(drop / self.rate).with_(reach=drop if reach is None else reach)
+        reach = drop if reach is None else reach
+        if not self.rate > 0.0:  # a degenerate child (a pyramid of height 0): nothing known
+            return UNBOUNDED.with_(reach=reach)
+        return self.grow(drop / self.rate).with_(reach=reach)
 
 
 def _clip(v) -> tuple[float, float, float]:
@@ -204,11 +208,21 @@ def _sane(b: Bound) -> Bound:
     )
 
 
+# Bounds of subtrees that read no frame context, by node: nodes are immutable, so these stay
+# valid while the node lives (the viewport packs the same tree every frame).
+_FRAME_FREE: weakref.WeakKeyDictionary[ir.Node, Bound] = weakref.WeakKeyDictionary()
+
+
 def all_bounds(root: ir.Node, ctx: FrameContext) -> dict[int, Bound]:
     """Bottom-up: every node's bound in its input space, by id."""
     out: dict[int, Bound] = {}
+    free: dict[int, bool] = {}
     for n in ir.walk(root):
-        out[id(n)] = of_node(n, [out[id(c)] for c in n.inputs], ctx)
+        free[id(n)] = not n.definition.reads_frame and all(free[id(c)] for c in n.inputs)
+        cached = _FRAME_FREE.get(n) if free[id(n)] else None
+        out[id(n)] = cached or of_node(n, [out[id(c)] for c in n.inputs], ctx)
+        if free[id(n)] and cached is None:
+            _FRAME_FREE[n] = out[id(n)]
     return out
 
 

@@ -84,3 +84,10 @@ def test_a_box_open_along_an_axis_never_stands_in_for_its_subtree():
     root = node("union", node("sphere"), columns)
     row = bounds.tested(root).index(columns)
     assert bounds.pack(root, FrameContext())[bounds.SLOTS * row + 1, 3] >= bounds.BIG
+
+
+def test_a_degenerate_child_under_a_shell_is_unbounded_not_an_error():
+    # found by the fuzz test: a pyramid of size 0 has rate 0, and the onion divided by it
+    root = node("onion", node("pyramid", half_base=0.0, height=0.0), thickness=0.0)
+    b = bounds.all_bounds(root, FrameContext())[id(root)]
+    assert not b.finite
