@@ -12,6 +12,7 @@ at a surface point, blended where smooth operations meet.
 from __future__ import annotations
 
 import hashlib
+import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -61,16 +62,30 @@ def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
     ctx = ctx or FrameContext()
     rows: list[np.ndarray] = []
     for n, args in slot_layout(root):
-        packed = n.definition.packed(n.params, ctx)
-        for arg, _ in args:
-            row = np.zeros(4, dtype=np.float32)
-            value = np.atleast_1d(np.asarray(packed[arg.name], dtype=np.float64))
-            # why: extreme values (a location near the float limit over a tiny scale) would
-            # overflow float32 into inf; the largest float keeps the body as far, and finite
-            row[: value.size] = np.clip(value, -FLOAT32_MAX, FLOAT32_MAX)
-            rows.append(row)
-    ops = np.array(rows, dtype=np.float32).reshape(-1, 4)
+        own = None if n.definition.reads_frame else _ROWS.get(n)
+        if own is None:
+            own = _node_rows(n, args, ctx)
+            if not n.definition.reads_frame:
+                _ROWS[n] = own
+        rows.append(own)
+    ops = np.concatenate(rows) if rows else np.zeros((0, 4), dtype=np.float32)
     return np.concatenate([ops, bounds.pack(root, ctx)])
+
+
+# A node's packed rows where they read no frame context: nodes are immutable, and the viewport
+# packs the same tree every frame.
+_ROWS: weakref.WeakKeyDictionary[ir.Node, np.ndarray] = weakref.WeakKeyDictionary()
+
+
+def _node_rows(n: ir.Node, args, ctx: FrameContext) -> np.ndarray:
+    packed = n.definition.packed(n.params, ctx)
+    rows = np.zeros((len(args), 4), dtype=np.float32)
+    for i, (arg, _) in enumerate(args):
+        value = np.atleast_1d(np.asarray(packed[arg.name], dtype=np.float64))
+        # why: extreme values (a location near the float limit over a tiny scale) would
+        # overflow float32 into inf; the largest float keeps the body as far, and finite
+        rows[i, : value.size] = np.clip(value, -FLOAT32_MAX, FLOAT32_MAX)
+    return rows
 
 
 def constant_slots(root: ir.Node, ctx: FrameContext) -> dict[int, np.ndarray]:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import weakref
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -56,9 +57,20 @@ def node(op_id: str, *inputs: Node, **params: Any) -> Node:
     return Node(op_id, params, tuple(inputs))
 
 
+# Walk orders by root: nodes are immutable, and the viewport packs the same tree every frame.
+_ORDERS: weakref.WeakKeyDictionary[Node, tuple[Node, ...]] = weakref.WeakKeyDictionary()
+
+
 def walk(root: Node) -> Iterator[Node]:
     """Each distinct node once, children before parents, in a stable order. Codegen, packing and
     the evaluator all use this order, so slot numbers agree between them."""
+    order = _ORDERS.get(root)
+    if order is None:
+        order = _ORDERS[root] = tuple(_walk(root))
+    return iter(order)
+
+
+def _walk(root: Node) -> Iterator[Node]:
     seen: set[int] = set()
     stack: list[tuple[Node, bool]] = [(root, False)]
     while stack:

@@ -177,6 +177,9 @@ class Op:
     # Bounding volume (bounds.py): (params, children's Bounds, FrameContext) -> this op's
     # Bound in its input space. None: unbounded, and no subtree below it skips its box.
     bound: Callable[..., Any] | None = None
+    # Its pack or bound reads the FrameContext (the LOD operator): subtrees without such an op
+    # pack the same every frame, so the viewport's per-frame packing reuses them.
+    reads_frame: bool = False
     # Rough cost of one evaluation, in simple GLSL calls: decides which subtrees are worth a
     # bounding-box test (bounds.tested). An iterated fractal costs about ten.
     cost: float = 1.0

@@ -22,6 +22,7 @@ def _pack(params, ctx):
     label="Level of Detail",
     category="LOD",
     bound=lambda q, ch, ctx: lod_grown(ch[0], _pack(q, ctx)["k"], ctx),
+    reads_frame=True,
     icon='MOD_DECIM',
     inputs=("shape",),
     params=[
