@@ -31,6 +31,7 @@ MAX_PREVIEW_SCALE = 64.0  # coarsest preview: 1/64 of the resolution on each axi
 # Refining frames may take this many frame budgets: a still view needs no frame rate, and each
 # frame's fixed cost (resolve, display) then weighs less; the latency stays near 0.1 s at 30 fps.
 REFINE_BUDGETS = 3.0
+MIN_STRIP_ROWS = 8  # a full-resolution strip has at least this many rows (but the last)
 
 
 @dataclass(frozen=True)
@@ -164,26 +165,33 @@ class _RateControl:
         return 2.0 ** (round(8.0 * math.log2(self.scale)) / 8.0)
 
 
+# Every tracer draw of the viewport adds onto a cleared target (ADDITIVE_PREMULT), previews
+# and progressive samples alike: llvmpipe compiles a shader variant per blend state and target
+# layout, and for this program that took 1.7 s at the first sample after the first (measured).
+TRACE_BLEND = 'ADDITIVE_PREMULT'
+
+
 class _Accumulation:
-    """Full-resolution progressive samples: the colour sum (additive blending) and sample 0's
-    first hit, filled strip by strip from the bottom; `samples` full passes done and `rows` of
-    the next one."""
+    """Full-resolution progressive samples: the colour sum and sample 0's first hit (later
+    samples add only colour, see glsl/main.glsl), filled strip by strip from the bottom;
+    `samples` full passes done and `rows` of the next one."""
 
     def __init__(self, size: tuple[int, int]):
         import gpu
 
         self.size = size
         self.targets = gpu_runtime.Targets(*size, names=("color", "aux"))
-        self.sum_only = gpu.types.GPUFrameBuffer(color_slots=(self.targets.textures["color"],))
         self.display = gpu.types.GPUTexture(size, format='RGBA16F')
         self.display_depth = gpu.types.GPUTexture(size, format='R32F')
         self.display_fb = gpu.types.GPUFrameBuffer(color_slots=(self.display, self.display_depth))
-        self.cost: float | None = None  # seconds per full-quality pixel
-        self.last_rows = max(8, size[1] // 64)  # of the last strip
+        self.managed = _Managed(size)  # the display colour, rows colour-managed as they change
+        self.row_cost = np.zeros(size[1])  # seconds per row in the last pass that traced it
+        self.last_rows = max(MIN_STRIP_ROWS, size[1] // 64)  # of the last strip
         self.reset()
 
     def reset(self) -> None:
-        # why: no clear, sample 0 overwrites (clearing full-size targets each preview is slow)
+        # why no clear here: the first strip clears (clearing full-size targets at every
+        # preview frame is slow)
         self.samples = 0
         self.rows = 0
         self.dirty: tuple[int, int] | None = None  # rows where the display lags the sum
@@ -215,15 +223,17 @@ void main() {
 }
 """
 
+# The display colour (already colour-managed, scaled up from a preview) and the depth in one
+# pass: on llvmpipe each full-viewport pass costs about 6 ms at 1280x720, whatever its shader.
 # Planar view depth -> depth buffer through the projection's z and w rows (camera.window_depth).
-_DEPTH = """
+_PRESENT = """
 void main() {
     vec2 uv = (gl_FragCoord.xy - rect.xy) / rect.zw;
     ivec2 size = textureSize(depth_tex, 0);
     float z = -texelFetch(depth_tex, clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1), 0).x;
     float ndc = (projection_z.x * z + projection_z.y) / (projection_z.z * z + projection_z.w);
     gl_FragDepth = clamp(ndc * 0.5 + 0.5, 0.0, 1.0);
-    out_color = vec4(0.0);
+    out_color = texture(color_tex, uv);
 }
 """
 
@@ -246,12 +256,53 @@ def _display_shader(name: str):
             info.push_constant('VEC4', "rect")  # the traced rectangle, framebuffer pixels
             info.push_constant('VEC4', "projection_z")  # p22, p23, p32, p33
             info.sampler(0, 'FLOAT_2D', "depth_tex")
+            info.sampler(1, 'FLOAT_2D', "color_tex")
             info.depth_write('ANY')
             info.fragment_out(0, 'VEC4', "out_color")
         info.vertex_source(shader.VERTEX)
-        info.fragment_source(_RESOLVE if name == "resolve" else _DEPTH)
+        info.fragment_source(_RESOLVE if name == "resolve" else _PRESENT)
         _DISPLAY_SHADERS[name] = gpu.shader.create_from_info(info)
     return _DISPLAY_SHADERS[name]
+
+
+class _Managed:
+    """Display-referred colour at one size: Blender's display space shader (its view transform
+    and look) applied to the rows that changed, so a frame transforms only those."""
+
+    def __init__(self, size: tuple[int, int]):
+        import gpu
+
+        self.size = size
+        self.texture = gpu.types.GPUTexture(size, format='RGBA16F')
+        self.framebuffer = gpu.types.GPUFrameBuffer(color_slots=(self.texture,))
+
+    def update(self, session: ViewportSession, color, rows: tuple[int, int] | None = None):
+        import gpu
+        from mathutils import Matrix
+
+        width, height = self.size
+        lo, hi = rows or (0, height)
+        image = gpu.shader.from_builtin('IMAGE')
+        full = ((-1, -1), (1, -1), (-1, 1), (1, 1))
+        uv = ((0, 0), (1, 0), (0, 1), (1, 1))
+        batch = session._batch(image, "managed", {"pos": full, "texCoord": uv})
+        with self.framebuffer.bind(), gpu.matrix.push_pop(), gpu.matrix.push_pop_projection():
+            gpu.matrix.load_identity()
+            gpu.matrix.load_projection_matrix(Matrix.Identity(4))
+            gpu.state.blend_set('NONE')
+            gpu.state.scissor_test_set(True)
+            gpu.state.scissor_set(0, lo, width, hi - lo)
+            managed = session.engine is not None and session._bpy_scene is not None
+            if managed:  # binds Blender's image shader for scene-linear colour
+                session.engine.bind_display_space_shader(session._bpy_scene)
+            else:
+                image.bind()
+            image.uniform_sampler("image", color)
+            batch.draw(image)
+            if managed:
+                session.engine.unbind_display_space_shader()
+            gpu.state.scissor_set(0, 0, width, height)
+            gpu.state.scissor_test_set(False)
 
 
 def _finish(framebuffer) -> None:
@@ -274,6 +325,7 @@ class ViewportSession:
         self.rate = _RateControl()
         self.acc: _Accumulation | None = None
         self.preview = None  # Targets of the last preview
+        self._managed_preview: _Managed | None = None  # its display colour
         self._previews: dict[tuple[int, int], gpu_runtime.Targets] = {}
         self._batches: dict = {}
         self._drawn = None  # (view, version) of the accumulation
@@ -423,8 +475,10 @@ class ViewportSession:
         frame_ubo, param_ubo = self._blocks(view, size, settings, 0)
         started = time.perf_counter()
         with self.preview.framebuffer.bind():
-            gpu.state.blend_set('NONE')
+            self.preview.framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
+            gpu.state.blend_set(TRACE_BLEND)
             gpu_runtime.draw_tracer(self.shown.compiled, frame_ubo, param_ubo)
+            gpu.state.blend_set('NONE')
             _finish(self.preview.framebuffer)
         return time.perf_counter() - started
 
@@ -440,16 +494,13 @@ class ViewportSession:
                 acc.ubos = (acc.samples, *self._blocks(view, acc.size, data.settings, acc.samples))
             if not acc.started_display:
                 acc.touch(0, height)  # the display shows the preview where rows are missing
-            left = deadline - time.perf_counter()
-            rows = max(8, height // 64) if acc.cost is None else left / (acc.cost * width)
-            # why: costs vary by row (sky, detail); growing at most 2x bounds an overshoot
-            rows = int(min(max(rows, 1), 2 * acc.last_rows, height - acc.rows))
-            acc.last_rows = rows
-            framebuffer = acc.targets.framebuffer if acc.samples == 0 else acc.sum_only
+            rows = self._strip_rows(deadline - time.perf_counter())
+            framebuffer = acc.targets.framebuffer
             started = time.perf_counter()
             with framebuffer.bind():
-                # Sample 0 overwrites (colour and first hit); later ones add to the sum.
-                gpu.state.blend_set('ADDITIVE_PREMULT' if acc.samples else 'NONE')
+                if acc.samples == 0 and acc.rows == 0:
+                    framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
+                gpu.state.blend_set(TRACE_BLEND)
                 gpu.state.scissor_test_set(True)
                 gpu.state.scissor_set(0, acc.rows, width, rows)
                 gpu_runtime.draw_tracer(self.shown.compiled, acc.ubos[1], acc.ubos[2])
@@ -457,14 +508,31 @@ class ViewportSession:
                 gpu.state.scissor_test_set(False)
                 gpu.state.blend_set('NONE')
                 _finish(framebuffer)
-            cost = (time.perf_counter() - started) / (width * rows)
-            acc.cost = cost if acc.cost is None else 0.5 * (acc.cost + cost)
+            acc.row_cost[acc.rows : acc.rows + rows] = (time.perf_counter() - started) / rows
             acc.touch(acc.rows, acc.rows + rows)
             acc.rows += rows
             if acc.rows >= height:
                 acc.samples, acc.rows = acc.samples + 1, 0
             if time.perf_counter() >= deadline:
                 break
+
+    def _strip_rows(self, left: float) -> int:
+        """Rows of the next strip to fill `left` seconds: from the same rows' cost in the last
+        pass (the next sample costs the same there), else from the rows just below."""
+        acc = self.acc
+        height = acc.size[1]
+        known = acc.row_cost[acc.rows :]
+        if acc.samples > 0:
+            rows = int(np.searchsorted(np.cumsum(known), left))
+        elif acc.rows > 0:  # why the 2x limit: costs vary by row (sky, detail)
+            rows = min(int(left / acc.row_cost[acc.rows - 1]), 2 * acc.last_rows)
+        else:
+            rows = acc.last_rows
+        # why a floor: a strip of a few rows costs a draw's fixed overhead for little (most
+        # strips were under 8 rows, and the passes took 1.7x the samples' own time)
+        rows = max(rows, MIN_STRIP_ROWS)
+        acc.last_rows = rows
+        return min(rows, height - acc.rows)
 
     def _batch(self, program, name: str, attributes: dict):
         """Batches of the display quads, kept while the rectangle stays."""
@@ -502,57 +570,48 @@ class ViewportSession:
             self._batch(resolve, "resolve", {"pos": full}).draw(resolve)
             gpu.state.scissor_set(0, 0, width, height)
             gpu.state.scissor_test_set(False)
+        acc.managed.update(self, acc.display, (lo, hi))
         acc.dirty = None
 
     def _display(self, view: View) -> None:
-        """Depth for overlays, then the colour through Blender's display space shader."""
+        """The colour through Blender's display space shader where it changed, then colour and
+        depth (for overlays) in one pass over the traced rectangle."""
         import gpu
-        from mathutils import Matrix
 
         acc = self.acc
         if acc is not None and acc.started_display:
             self._resolve()
-            color, depth = acc.display, acc.display_depth
+            color, depth = acc.managed.texture, acc.display_depth
         else:
-            color, depth = self.preview.textures["color"], self.preview.textures["aux"]
+            size = (self.preview.width, self.preview.height)
+            if self._managed_preview is None or self._managed_preview.size != size:
+                self._managed_preview = _Managed(size)
+            self._managed_preview.update(self, self.preview.textures["color"])
+            color, depth = self._managed_preview.texture, self.preview.textures["aux"]
 
         x, y, w, h = view.rect
         x0, y0 = 2.0 * x / view.width - 1.0, 2.0 * y / view.height - 1.0
         x1, y1 = 2.0 * (x + w) / view.width - 1.0, 2.0 * (y + h) / view.height - 1.0
         corners = ((x0, y0), (x1, y0), (x0, y1), (x1, y1))  # a triangle strip
         p = view.projection
-        depth_shader = _display_shader("depth")
-        test, mask = gpu.state.depth_test_get(), gpu.state.depth_mask_get()
+        present = _display_shader("present")
+        test, mask, blend = (
+            gpu.state.depth_test_get(),
+            gpu.state.depth_mask_get(),
+            gpu.state.blend_get(),
+        )
         gpu.state.depth_test_set('ALWAYS')
         gpu.state.depth_mask_set(True)
-        gpu.state.color_mask_set(False, False, False, False)
-        depth_shader.bind()
-        depth_shader.uniform_float("rect", (x, y, w, h))
-        depth_shader.uniform_float("projection_z", (p[2][2], p[2][3], p[3][2], p[3][3]))
-        depth_shader.uniform_sampler("depth_tex", depth)
-        self._batch(depth_shader, "depth", {"pos": corners}).draw(depth_shader)
-        gpu.state.color_mask_set(True, True, True, True)
+        gpu.state.blend_set('ALPHA_PREMULT')
+        present.bind()
+        present.uniform_float("rect", (x, y, w, h))
+        present.uniform_float("projection_z", (p[2][2], p[2][3], p[3][2], p[3][3]))
+        present.uniform_sampler("depth_tex", depth)
+        present.uniform_sampler("color_tex", color)
+        self._batch(present, "present", {"pos": corners}).draw(present)
+        gpu.state.blend_set(blend)
         gpu.state.depth_mask_set(mask)
         gpu.state.depth_test_set(test)
-
-        image = gpu.shader.from_builtin('IMAGE')
-        uv = ((0, 0), (1, 0), (0, 1), (1, 1))
-        batch = self._batch(image, "image", {"pos": corners, "texCoord": uv})
-        blend = gpu.state.blend_get()
-        gpu.state.blend_set('ALPHA_PREMULT')
-        with gpu.matrix.push_pop(), gpu.matrix.push_pop_projection():
-            gpu.matrix.load_identity()
-            gpu.matrix.load_projection_matrix(Matrix.Identity(4))
-            managed = self.engine is not None and self._bpy_scene is not None
-            if managed:  # binds Blender's image shader for scene-linear colour
-                self.engine.bind_display_space_shader(self._bpy_scene)
-            else:
-                image.bind()
-            image.uniform_sampler("image", color)
-            batch.draw(image)
-            if managed:
-                self.engine.unbind_display_space_shader()
-        gpu.state.blend_set(blend)
 
     def draw(self, view: View, scene=None) -> bool:
         """Draws a frame into the bound framebuffer; -> True while there is more to show

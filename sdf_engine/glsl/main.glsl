@@ -160,4 +160,12 @@ void main() {
 #else
     out_emission = vec4(sum.emission, 0.0);
 #endif
+    // The viewport adds its progressive samples onto one target: after the first they add
+    // only colour, so the passes keep the first sample's (the pixel centre's) data.
+    if (samples == 1 && int(F.sampling.w) > 0) {
+        out_normal = vec4(0.0);
+        out_aux = vec4(0.0);
+        out_position = vec4(0.0);
+        out_emission = vec4(0.0);
+    }
 }
