@@ -280,9 +280,14 @@ def _function(
     return f"float sdf_map(vec3 p) {{\n{body}\n    return {d};\n}}\n"
 
 
-def generate(root: ir.Node, constants: dict[int, np.ndarray] | None = None) -> Program:
+def generate(
+    root: ir.Node, constants: dict[int, np.ndarray] | None = None, probe: bool = False
+) -> Program:
     """`constants`: op slots to write as literals (constant_slots()); None reads every value
-    from the parameter block, so that a value edit needs no compile (the viewport)."""
+    from the parameter block, so that a value edit needs no compile (the viewport). `probe`:
+    the debug program that draws field slices (glsl/probe.glsl) instead of a picture; a
+    program of its own, since the compiler inlines the field once more for it (measured: 0.7 s
+    of the demo's 2.4 s compile on llvmpipe)."""
     used: dict[str, Op] = {}
     for n in ir.walk(root):
         used.setdefault(n.op, n.definition)
@@ -294,12 +299,13 @@ def generate(root: ir.Node, constants: dict[int, np.ndarray] | None = None) -> P
     bound_slot = {id(n): first + bounds.SLOTS * i for i, n in enumerate(tested)}
     scene_box = first + bounds.SLOTS * len(tested)
     scene = (
-        f"#define SDF_SCENE_BOX {scene_box}\n"
+        ("#define SDF_PROBE\n" if probe else "")
+        + f"#define SDF_SCENE_BOX {scene_box}\n"
         + _function(root, False, bound_slot, constants)
         + "\n"
         + _function(root, True, bound_slot, constants)
     )
-    key = ir.topology_key(root)
+    key = ir.topology_key(root) + ("-probe" if probe else "")
     if constants:
         folded = b"".join(np.int32(i).tobytes() + v.tobytes() for i, v in sorted(constants.items()))
         key += "-" + hashlib.sha1(folded).hexdigest()[:12]

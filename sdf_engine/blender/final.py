@@ -54,7 +54,7 @@ class FinalRender:
         )
         ctx = frame_context(camera, film, settings)
         constants = codegen.constant_slots(root, ctx) if scene.sdf.fold_constants else None
-        program = codegen.generate(root, constants)
+        program = codegen.generate(root, constants, probe=settings.probe_slices > 0)
         self.engine.update_stats("", "Compiling shader")
         try:
             compiled = SHADERS.get(program)

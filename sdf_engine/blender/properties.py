@@ -114,7 +114,8 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
     )
     debug_mode: bpy.props.EnumProperty(
         name="Debug Output",
-        description="Render a diagnostic image instead of the picture",
+        description="Render a diagnostic image instead of the picture (final renders; the "
+        "viewport keeps drawing the picture)",
         items=[
             ('NONE', "Off", "Render the picture"),
             (

@@ -116,14 +116,14 @@ void main() {
     sdf_p = P.v;
 #endif
     vec2 pixel = gl_FragCoord.xy + tile_offset;
-    if (F.probe[0].w > 0.5) {
-        out_color = sdf_probe(pixel);
-        out_normal = vec4(0.0);
-        out_aux = vec4(0.0);
-        out_position = vec4(0.0);
-        out_emission = vec4(0.0);
-        return;
-    }
+#ifdef SDF_PROBE
+    out_color = sdf_probe(pixel);
+    out_normal = vec4(0.0);
+    out_aux = vec4(0.0);
+    out_position = vec4(0.0);
+    out_emission = vec4(0.0);
+    return;
+#endif
     int samples = max(int(F.sampling.x), 1);
     SdfFirstHit first;
     // why one call site of sdf_trace_path, the centre ray's too (s = -1, not shaded): the

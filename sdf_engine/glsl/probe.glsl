@@ -1,3 +1,4 @@
+#ifdef SDF_PROBE
 // Debug output "field slices": distance, material index and base colour (red) at a grid point,
 // instead of a picture. Mirrors frame.probe_points() in Python; tests compare it with numpy.
 vec4 sdf_probe(vec2 pixel) {
@@ -12,3 +13,4 @@ vec4 sdf_probe(vec2 pixel) {
     SdfSurface surface = sdf_surface(p);
     return vec4(sdf_map(p), float(surface.id), surface.material.base_color.r, 1.0);
 }
+#endif
