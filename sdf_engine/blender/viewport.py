@@ -144,7 +144,8 @@ class _RateControl:
     moves by the square root of the trace's time over that share. Feedback, not a cost model,
     because a small image costs more per pixel (fixed costs; fewer tiles than CPU threads)."""
 
-    HEADROOM = 0.85  # of the budget: the host clears and draws overlays in the same frame
+    HEADROOM = 0.8  # of the budget: the host clears and draws overlays in the same frame
+    MIN_SHARE = 0.15  # of the budget for the trace, however much the rest of the frame takes
     GAIN = 0.7  # of a full correction per frame near the target: damps frame-to-frame noise
 
     def __init__(self):
@@ -154,7 +155,7 @@ class _RateControl:
     def measured(self, trace: float, frame: float, budget: float) -> None:
         overhead = max(frame - trace, 0.0)
         self.overhead = overhead if self.overhead is None else 0.5 * (self.overhead + overhead)
-        share = max(self.HEADROOM * budget - self.overhead, 0.2 * budget)
+        share = max(self.HEADROOM * budget - self.overhead, self.MIN_SHARE * budget)
         ratio = min(max(trace / share, 1.0 / 16.0), 16.0)
         gain = self.GAIN if 0.5 < ratio < 2.0 else 1.0  # far off (the first frames): all of it
         self.scale = min(max(self.scale * ratio ** (0.5 * gain), 1.0), MAX_PREVIEW_SCALE)
