@@ -44,6 +44,10 @@ class Bound:
     def with_(self, **changes: Any) -> Bound:
         return replace(self, **changes)
 
+    def divided(self, factor: float) -> Bound:
+        """For an op that divides its child's distance by `factor` (its Lipschitz factor)."""
+        return replace(self, rate=self.rate / factor, scale=self.scale / factor)
+
     def lowered(self, drop: float, reach: float | None = None) -> Bound:
         """For an op whose field lies at most `drop` below its child's (blends, rounding,
         shells, displacement): f >= c D - drop = c (D - drop / c), so the box grows by drop / c.

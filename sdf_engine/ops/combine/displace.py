@@ -18,18 +18,12 @@ def _pack(params, ctx):
     return {**params, "inv_l": 1.0 / lipschitz_factor(params)}
 
 
-def _bound(params, children, ctx):
-    inv_l = 1.0 / lipschitz_factor(params)
-    b = children[0].lowered(2.0 * params["amplitude"])
-    return b.with_(rate=b.rate * inv_l, scale=inv_l)
-
-
 @op(
     id="displace",
     kind=Kind.COMBINE,
     label="Displace",
     category="Deform",
-    bound=_bound,
+    bound=lambda q, ch, ctx: ch[0].lowered(2.0 * q["amplitude"]).divided(lipschitz_factor(q)),
     icon='MOD_DISPLACE',
     description="Roughens the surface with fractal noise",
     inputs=("shape",),

@@ -18,18 +18,13 @@ def _pack(params, ctx):
     return {"rate": params["rate"], "inv_l": 1.0 / lipschitz_factor(params)}
 
 
-def _bound(params, children, ctx):
-    inv_l = 1.0 / lipschitz_factor(params)
-    b = around_axis(children[0], 1)  # rotations about Y
-    return b.with_(rate=b.rate * inv_l, scale=inv_l)
-
-
 @op(
     id="bend",
     kind=Kind.DOMAIN,
     label="Bend",
     category="Deform",
-    bound=_bound,
+    # the box of its rotations about Y
+    bound=lambda q, ch, ctx: around_axis(ch[0], 1).divided(lipschitz_factor(q)),
     icon='MOD_SIMPLEDEFORM',
     description="Bends the body along X towards +Z, turning each slice by the rate times its x",
     inputs=("shape",),

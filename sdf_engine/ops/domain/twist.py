@@ -22,18 +22,12 @@ def _pack(params, ctx):
     return {"rate": params["rate"], "inv_l": 1.0 / lipschitz_factor(params)}
 
 
-def _bound(params, children, ctx):
-    inv_l = 1.0 / lipschitz_factor(params)
-    b = around_axis(children[0])
-    return b.with_(rate=b.rate * inv_l, scale=inv_l)
-
-
 @op(
     id="twist",
     kind=Kind.DOMAIN,
     label="Twist",
     category="Deform",
-    bound=_bound,
+    bound=lambda q, ch, ctx: around_axis(ch[0]).divided(lipschitz_factor(q)),
     icon='MOD_SCREW',
     description="Twists the body about the Z axis, turning each slice by the rate times its height",
     inputs=("shape",),
