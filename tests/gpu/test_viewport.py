@@ -219,10 +219,14 @@ def test_progressive_samples_anti_alias_edges_and_are_counted():
             scene.sdf.viewport_samples = samples
             sync(session)
             converge(session, view, target, scene)
-            images.append((session.samples, session.status, target.read()["color"]))
+            images.append((session.samples, session.status, target.read()))
         return images
 
     (n1, _, one), (n8, status, eight) = in_gpu_context(job)
+    # The samples add onto one target; after the first they add only colour, so the depth
+    # (and the other first-hit data) stays the pixel centre's.
+    np.testing.assert_allclose(eight["depth"], one["depth"], atol=1e-6)
+    one, eight = one["color"], eight["color"]
     assert (n1, n8) == (1, 8)
     assert "Sample 8/8" in status and " ms" in status
     changed = np.abs(eight - one).max(axis=-1) > 0.02
