@@ -7,6 +7,7 @@ parameter block. `topology_key()` is what the shader cache is keyed by. Pure Pyt
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import weakref
 from collections.abc import Iterator, Mapping
@@ -57,17 +58,18 @@ def node(op_id: str, *inputs: Node, **params: Any) -> Node:
     return Node(op_id, params, tuple(inputs))
 
 
-# Walk orders by root: nodes are immutable, and the viewport packs the same tree every frame.
+# Walk orders by root, without the root (last in the order): a value that held its own key
+# would keep it alive. Nodes are immutable, and the viewport packs the same tree every frame.
 _ORDERS: weakref.WeakKeyDictionary[Node, tuple[Node, ...]] = weakref.WeakKeyDictionary()
 
 
 def walk(root: Node) -> Iterator[Node]:
     """Each distinct node once, children before parents, in a stable order. Codegen, packing and
     the evaluator all use this order, so slot numbers agree between them."""
-    order = _ORDERS.get(root)
-    if order is None:
-        order = _ORDERS[root] = tuple(_walk(root))
-    return iter(order)
+    below = _ORDERS.get(root)
+    if below is None:
+        below = _ORDERS[root] = tuple(_walk(root))[:-1]
+    return itertools.chain(below, (root,))
 
 
 def _walk(root: Node) -> Iterator[Node]:

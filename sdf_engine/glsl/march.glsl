@@ -85,6 +85,10 @@ SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps, fl
         previous = radius;
         step = omega * radius;
         t += step;
+        if (t > t_end && step > previous) {  // unchecked: end where the plain step lands
+            t += previous - step;
+            step = previous;
+        }
         if (t > t_end) {
             return SdfHit(t, i + 1, false);
         }

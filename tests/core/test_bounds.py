@@ -91,3 +91,16 @@ def test_a_degenerate_child_under_a_shell_is_unbounded_not_an_error():
     root = node("onion", node("pyramid", half_base=0.0, height=0.0), thickness=0.0)
     b = bounds.all_bounds(root, FrameContext())[id(root)]
     assert not b.finite
+
+
+def test_a_mix_feels_a_far_child_so_neither_child_skips():
+    # found in review: with a finite margin a far sponge stood in for itself by its box, which
+    # moved the blend's surface and mixed the default material into the other body's
+    sponge = node("menger", iterations=4)
+    far_box = node("transform", node("box"), location=(10.0, 0.0, 0.0))
+    root = node("mix", sponge, far_box)
+    packed = bounds.pack(root, FrameContext())
+    tested = bounds.tested(root)
+    assert tested  # the sponge is worth a test, but its margin says never
+    margins = packed[1 : bounds.SLOTS * len(tested) : bounds.SLOTS, 3]
+    assert np.all(margins >= 1e29)

@@ -50,3 +50,19 @@ def test_lipschitz_of_plain_ops_is_one():
         )
         == 1.0
     )
+
+
+def test_packing_keeps_no_tree_alive():
+    # the per-node caches (walk order, packed rows, bounds) must let a tree go: the viewport
+    # builds a new one at every slider step
+    import gc
+    import weakref
+
+    from spheretracer.sdf_engine import codegen
+
+    tree = node("union", node("lod", node("menger")), node("transform", node("box")))
+    codegen.pack_params(tree)
+    gone = weakref.ref(tree)
+    del tree
+    gc.collect()
+    assert gone() is None

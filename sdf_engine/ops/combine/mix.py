@@ -4,7 +4,7 @@ inputs' gradients for t in [0, 1], so it stays 1-Lipschitz. Takes b's material w
 
 import numpy as np
 
-from ...bounds import hull
+from ...bounds import BIG, hull
 from ...registry import FLOAT, Kind, Param, op
 
 
@@ -13,7 +13,9 @@ from ...registry import FLOAT, Kind, Param, op
     kind=Kind.COMBINE,
     label="Mix",
     category="Combine",
-    bound=lambda q, ch, ctx: hull(ch),
+    # why the unlimited reach: a linear blend feels a child however far it is, so neither child
+    # may stand in for itself by its box (that moved the surface and mixed in a wrong material)
+    bound=lambda q, ch, ctx: hull(ch).with_(reach=BIG),
     icon='IPO_LINEAR',
     description="Blends the two fields linearly: 0 gives the first body, 1 the second",
     inputs=("a", "b"),
