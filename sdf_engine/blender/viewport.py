@@ -266,13 +266,30 @@ def _display_shader(name: str):
     return _DISPLAY_SHADERS[name]
 
 
+def _display_key(scene) -> tuple | None:
+    """What Blender's display space shader reads of the scene (curve mapping: only whether)."""
+    if scene is None:
+        return None
+    view, display = scene.view_settings, scene.display_settings
+    return (
+        display.display_device,
+        view.view_transform,
+        view.look,
+        view.exposure,
+        view.gamma,
+        view.use_curve_mapping,
+    )
+
+
 class _Managed:
     """Display-referred colour at one size: Blender's display space shader (its view transform
-    and look) applied to the rows that changed, so a frame transforms only those."""
+    and look) applied to the rows that changed, so a frame transforms only those; `key` is the
+    colour management it was made with."""
 
     def __init__(self, size: tuple[int, int]):
         import gpu
 
+        self.key = None
         self.size = size
         self.texture = gpu.types.GPUTexture(size, format='RGBA16F')
         self.framebuffer = gpu.types.GPUFrameBuffer(color_slots=(self.texture,))
@@ -526,7 +543,7 @@ class ViewportSession:
         if acc.samples > 0:
             rows = int(np.searchsorted(np.cumsum(known), left))
         elif acc.rows > 0:  # why the 2x limit: costs vary by row (sky, detail)
-            rows = min(int(left / acc.row_cost[acc.rows - 1]), 2 * acc.last_rows)
+            rows = min(int(left / max(acc.row_cost[acc.rows - 1], 1e-9)), 2 * acc.last_rows)
         else:
             rows = acc.last_rows
         # why a floor: a strip of a few rows costs a draw's fixed overhead for little (most
@@ -581,6 +598,10 @@ class ViewportSession:
 
         acc = self.acc
         if acc is not None and acc.started_display:
+            key = _display_key(self._bpy_scene)
+            if key != acc.managed.key:  # a new view transform, look or exposure: every row
+                acc.managed.key = key
+                acc.touch(0, acc.size[1])
             self._resolve()
             color, depth = acc.managed.texture, acc.display_depth
         else:
@@ -596,12 +617,7 @@ class ViewportSession:
         corners = ((x0, y0), (x1, y0), (x0, y1), (x1, y1))  # a triangle strip
         p = view.projection
         present = _display_shader("present")
-        test, mask, blend = (
-            gpu.state.depth_test_get(),
-            gpu.state.depth_mask_get(),
-            gpu.state.blend_get(),
-        )
-        gpu.state.depth_test_set('ALWAYS')
+        gpu.state.depth_test_set('ALWAYS')  # (draw() restores the host's state)
         gpu.state.depth_mask_set(True)
         gpu.state.blend_set('ALPHA_PREMULT')
         present.bind()
@@ -610,9 +626,6 @@ class ViewportSession:
         present.uniform_sampler("depth_tex", depth)
         present.uniform_sampler("color_tex", color)
         self._batch(present, "present", {"pos": corners}).draw(present)
-        gpu.state.blend_set(blend)
-        gpu.state.depth_mask_set(mask)
-        gpu.state.depth_test_set(test)
 
     def draw(self, view: View, scene=None) -> bool:
         """Draws a frame into the bound framebuffer; -> True while there is more to show
@@ -626,6 +639,17 @@ class ViewportSession:
         if self.shown is None:
             self._set_status("Compiling shader" if self.pending else "Nothing to draw")
             return self.pending is not None
+        host = (gpu.state.blend_get(), gpu.state.depth_test_get(), gpu.state.depth_mask_get())
+        try:
+            return self._frame(view, started)
+        finally:  # the host's state as it was: it draws overlays after us
+            gpu.state.blend_set(host[0])
+            gpu.state.depth_test_set(host[1])
+            gpu.state.depth_mask_set(host[2])
+
+    def _frame(self, view: View, started: float) -> bool:
+        import gpu
+
         budget = 1.0 / max(self.scene.fps, 1.0)
         state = (view, self.version)
         previewed = state != self._drawn

@@ -234,6 +234,35 @@ def test_progressive_samples_anti_alias_edges_and_are_counted():
     assert abs(eight[..., :3].mean() - one[..., :3].mean()) < 0.01
 
 
+def test_a_new_exposure_recolours_a_converged_view():
+    # Colour management runs on the rows that change: a new exposure must redo them all. (The
+    # display space shader of pip bpy ignores the exposure headless, so this counts the rows.)
+    scene = new_scene(SIMPLE, size=SIZE, **VIEW)
+    scene.sdf.viewport_samples = 1
+    view = camera_view(scene)
+
+    def job(engine):
+        session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
+        target = viewport.Offscreen(*SIZE)
+        sync(session)
+        converge(session, view, target, scene)
+        managed, updated = session.acc.managed, []
+        update = managed.update
+        managed.update = lambda s, color, rows=None: (updated.append(rows), update(s, color, rows))
+        viewport.draw_offscreen(session, view, target, scene)
+        quiet = list(updated)
+        scene.view_settings.exposure = 1.0
+        viewport.draw_offscreen(session, view, target, scene)
+        return quiet, updated[len(quiet) :], session.acc.size[1]
+
+    try:
+        quiet, after, height = in_gpu_context(job)
+    finally:
+        scene.view_settings.exposure = 0.0
+    assert quiet == []  # a still, converged view transforms nothing again
+    assert after == [(0, height)]
+
+
 def test_a_render_border_traces_only_its_rectangle():
     scene = new_scene(SIMPLE, size=SIZE, **VIEW)
     scene.sdf.viewport_samples = 1
