@@ -161,7 +161,7 @@ def test_random_trees_convert_or_fail_on_a_node_and_accepted_ones_compile():
 
     check()
     assert outcomes["accepted"] > 50 and outcomes["rejected"] > 50  # both paths exercised
-    assert len(programs) > 10  # distinct topologies among them (20 to 40 in runs seen)
+    assert len(programs) > 10  # distinct topologies among them (20 in one CI run)
 
     # Node-level fuzzing mostly finds small trees; deep random valid trees compile too.
     @settings(
@@ -185,4 +185,4 @@ def test_random_trees_convert_or_fail_on_a_node_and_accepted_ones_compile():
 
     (failures,) = run_in_gpu_context([compile_all])
     assert failures == [], failures[:3]
-    assert len(programs) > 50  # many distinct topologies (100 to 150 in runs seen)
+    assert len(programs) > 50  # many distinct topologies (exactly 100 in one run)
