@@ -223,10 +223,12 @@ def all_bounds(root: ir.Node, ctx: FrameContext) -> dict[int, Bound]:
     free: dict[int, bool] = {}
     for n in ir.walk(root):
         free[id(n)] = not n.definition.reads_frame and all(free[id(c)] for c in n.inputs)
-        cached = _FRAME_FREE.get(n) if free[id(n)] else None
-        out[id(n)] = cached or of_node(n, [out[id(c)] for c in n.inputs], ctx)
-        if free[id(n)] and cached is None:
-            _FRAME_FREE[n] = out[id(n)]
+        b = _FRAME_FREE.get(n) if free[id(n)] else None
+        if b is None:
+            b = of_node(n, [out[id(c)] for c in n.inputs], ctx)
+            if free[id(n)]:
+                _FRAME_FREE[n] = b
+        out[id(n)] = b
     return out
 
 

@@ -344,7 +344,8 @@ class ViewportSession:
         self.acc: _Accumulation | None = None
         self.preview = None  # Targets of the last preview
         self._managed_preview: _Managed | None = None  # its display colour
-        self._previews: dict[tuple[int, int], gpu_runtime.Targets] = {}
+        # by size, a few kept: the rate control moves between neighbouring sizes
+        self._previews: dict[tuple[int, int], tuple[gpu_runtime.Targets, _Managed]] = {}
         self._batches: dict = {}
         self._drawn = None  # (view, version) of the accumulation
         self._camera = None  # (view, its Camera)
@@ -482,8 +483,9 @@ class ViewportSession:
         if size not in self._previews:
             if len(self._previews) >= 4:
                 self._previews.pop(next(iter(self._previews)))
-            self._previews[size] = gpu_runtime.Targets(*size, names=("color", "aux"))
-        self.preview = self._previews[size]
+            targets = gpu_runtime.Targets(*size, names=("color", "aux"))
+            self._previews[size] = (targets, _Managed(size))
+        self.preview, self._managed_preview = self._previews[size]
         s = self.scene.settings
         settings = replace(
             s,
@@ -605,9 +607,6 @@ class ViewportSession:
             self._resolve()
             color, depth = acc.managed.texture, acc.display_depth
         else:
-            size = (self.preview.width, self.preview.height)
-            if self._managed_preview is None or self._managed_preview.size != size:
-                self._managed_preview = _Managed(size)
             self._managed_preview.update(self, self.preview.textures["color"])
             color, depth = self._managed_preview.texture, self.preview.textures["aux"]
 
