@@ -74,11 +74,13 @@ class Bench:
         return frame.pack(f), codegen.pack_params(scene.root, ctx)
 
     def timed(self, compiled, scene, params=None) -> tuple[np.ndarray, list[float]]:
-        block, packed = self.blocks(scene)
+        """As a final render draws the frame (adaptive sampling where it has samples)."""
+        _, packed = self.blocks(scene)
         params = packed if params is None else params
-        w, h = scene.frame.film.width, scene.frame.film.height
-        image, _ = self.runner.render(compiled, block, params, w, h)  # warm-up
-        times = [self.runner.render(compiled, block, params, w, h)[1] for _ in range(self.frames)]
+        image, _ = self.runner.render_frame(compiled, scene.frame, params)  # warm-up
+        times = [
+            self.runner.render_frame(compiled, scene.frame, params)[1] for _ in range(self.frames)
+        ]
         return image["color"], times
 
     def evals(self, counting, scene, params=None) -> np.ndarray:

@@ -21,7 +21,7 @@ FIELDS = (                 # name, vec4 count
     ("camera", 3),         # camera-to-world rows: basis columns xyz, origin w
     ("view_plane", 1),     # xmin, xmax, ymin, ymax
     ("lens", 1),           # ortho (0/1), clip_start, clip_end, acceleration (0/1)
-    ("film", 1),           # width, height (pixels), pixel angle (radians; 0: ortho), unused
+    ("film", 1),           # width, height (pixels), pixel angle (radians; 0: ortho), masked (0/1)
     ("march", 1),          # max_steps, max_distance, epsilon, step scale (1 / Lipschitz bound)
     ("shading", 1),        # bounces, shadows (0/1), film transparent (0/1), light count
     ("sampling", 1),       # samples per pixel, soft shadows (0/1), AO distance, sample index
@@ -55,6 +55,9 @@ class Settings:
     ao_strength: float = 1.0
     ao_distance: float = 0.75
     samples: int = 1  # per pixel; the passes' first-hit data always come from the centre
+    # Adaptive anti-aliasing (adaptive.py): after a first sample at the pixel centre, only
+    # pixels whose neighbourhood differs by more than this get the other samples; 0: all do.
+    adaptive_threshold: float = 0.02
     soft_shadows: bool = True  # off: every light casts a hard shadow, whatever its size
     film_transparent: bool = False
     lod_scale: float = 1.0  # engine-wide factor on every LOD node's p; 0 turns LOD off
@@ -79,6 +82,8 @@ class Frame:
     # With 1 sample per pixel: which one, for a progressive viewport that adds one per frame.
     # Sample 0 is the pixel centre (what a 1-sample final render traces).
     sample_index: int = 0
+    # Trace only the pixels the bound mask texture marks (the adaptive pass, adaptive.py).
+    masked: bool = False
 
 
 def glsl_struct() -> str:
@@ -122,7 +127,7 @@ def pack(frame: Frame) -> np.ndarray:
             cam.clip_end,
             float(s.accelerate),
         ),
-        "film": (film.width, film.height, pixel_angle(cam, film), 0.0),
+        "film": (film.width, film.height, pixel_angle(cam, film), float(frame.masked)),
         "march": (s.max_steps, s.max_distance, s.epsilon, frame.step_scale),
         "shading": (s.bounces, float(s.shadows), float(s.film_transparent), len(lights)),
         "sampling": (s.samples, float(s.soft_shadows), s.ao_distance, frame.sample_index),

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import frame, shader
+from . import adaptive, frame, shader
 from .codegen import Program
 
 
@@ -25,6 +25,7 @@ def fragment_source(src: shader.ShaderSource) -> str:
         + "layout(std140) uniform SdfFrameBlock { SdfFrame F; };\n"
         + "layout(std140) uniform SdfParamsBlock { SdfParams P; };\n"
         + "uniform vec2 tile_offset;\n"
+        + "uniform sampler2D sdf_mask;\n"
         + outputs
         + src.fragment
     )
@@ -81,9 +82,12 @@ class Runner:
         prog["SdfParamsBlock"].binding = 1
         if "tile_offset" in prog:
             prog["tile_offset"].value = (0.0, 0.0)
+        if "sdf_mask" in prog:
+            prog["sdf_mask"].value = 0  # texture unit 0: render_frame's mask, when it masks
         frame_buf.bind_to_uniform_block(0)
         param_buf.bind_to_uniform_block(1)
         fbo.use()
+        fbo.clear(0.0, 0.0, 0.0, 0.0)  # a masked pass leaves the pixels it discards
         ctx.finish()
         started = time.perf_counter()
         compiled.vao.render(mode=ctx.TRIANGLES, vertices=3)
@@ -98,6 +102,65 @@ class Runner:
         for resource in (*textures, fbo, frame_buf, param_buf):
             resource.release()
         return images, ms
+
+    def render_frame(
+        self,
+        compiled: StandaloneShader,
+        f: frame.Frame,
+        params: np.ndarray,
+        outputs: tuple[str, ...] = ("color",),
+    ) -> tuple[dict[str, np.ndarray], float]:
+        """A final render's frame, as gpu_runtime.draw_tiles draws one tile: with adaptive
+        sampling (adaptive.passes) a centre sample, the mask, then the samples where it marks;
+        -> (images, milliseconds of all passes)."""
+        pair = adaptive.passes(f)
+        width, height = f.film.width, f.film.height
+        if pair is None:
+            return self.render(compiled, frame.pack(f), params, width, height, outputs)
+        first, ms_first = self.render(
+            compiled, frame.pack(pair[0]), params, width, height, shader.OUTPUTS
+        )
+        started = time.perf_counter()
+        mask = self._mask(first, f.settings.adaptive_threshold, width, height)
+        ms_mask = 1e3 * (time.perf_counter() - started)
+        mask.use(location=0)
+        rest, ms_rest = self.render(
+            compiled, frame.pack(pair[1]), params, width, height, shader.OUTPUTS
+        )
+        values = np.frombuffer(mask.read(), dtype="f4").reshape(height, width)
+        mask.release()
+        images = adaptive.combine(first, rest, values)
+        return {name: images[name] for name in outputs}, ms_first + ms_mask + ms_rest
+
+    def _mask(self, first: dict[str, np.ndarray], threshold: float, width: int, height: int):
+        """The mask texture (adaptive.MASK_FRAGMENT) of a first pass's images."""
+        ctx = self.ctx
+        if not hasattr(self, "_mask_vao"):
+            fragment = (
+                "#version 330\nuniform float threshold;\nuniform sampler2D color_tex;\n"
+                "uniform sampler2D aux_tex;\nlayout(location = 0) out vec4 out_mask;\n"
+                + adaptive.MASK_FRAGMENT
+            )
+            vertex = "#version 330\nin vec2 pos;\n" + shader.VERTEX
+            program = ctx.program(vertex_shader=vertex, fragment_shader=fragment)
+            self._mask_vao = ctx.vertex_array(program, [(self._vbo, "2f", "pos")])
+        program = self._mask_vao.program
+        sources = []
+        for unit, name in ((1, "color"), (2, "aux")):
+            texture = ctx.texture((width, height), 4, first[name].tobytes(), dtype="f4")
+            texture.filter = (ctx.NEAREST, ctx.NEAREST)
+            texture.use(location=unit)
+            sources.append(texture)
+        program["color_tex"].value, program["aux_tex"].value = 1, 2
+        program["threshold"].value = threshold
+        mask = ctx.texture((width, height), 1, dtype="f4")
+        fbo = ctx.framebuffer(color_attachments=[mask])
+        fbo.use()
+        self._mask_vao.render(mode=ctx.TRIANGLES, vertices=3)
+        ctx.finish()
+        for resource in (*sources, fbo):
+            resource.release()
+        return mask
 
 
 def _padded(block: np.ndarray, n_vec4: int) -> np.ndarray:

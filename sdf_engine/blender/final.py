@@ -9,7 +9,7 @@ import numpy as np
 
 from ...node_tree.to_ir import TreeError, convert
 from .. import codegen, ir
-from ..frame import Frame, frame_context, pack
+from ..frame import Frame, frame_context
 from . import extract, gpu_runtime
 from .passes import list_passes
 from .properties import settings_of
@@ -90,6 +90,4 @@ class FinalRender:
             self.engine.update_stats("", f"Tile {done}/{total} | {elapsed:.2f} s")
             return not self.engine.test_break()
 
-        gpu_runtime.draw_tiles(
-            compiled, pack(frame), params, film.width, film.height, tile_size, on_tile
-        )
+        gpu_runtime.draw_tiles(compiled, frame, params, tile_size, on_tile)

@@ -10,8 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import shader
+from .. import adaptive, shader
 from ..codegen import Program
+from ..frame import Frame, pack
 
 TARGETS = shader.OUTPUTS  # the fragment outputs, in slot order
 
@@ -46,6 +47,7 @@ class CompiledShader:
         info.uniform_buf(0, "SdfFrame", "F")
         info.uniform_buf(1, "SdfParams", "P")
         info.push_constant('VEC2', "tile_offset")
+        info.sampler(0, 'FLOAT_2D', "sdf_mask")  # the adaptive pass's (adaptive.py)
         info.vertex_in(0, 'VEC2', "pos")
         for slot, name in enumerate(TARGETS):
             info.fragment_out(slot, 'VEC4', f"out_{name}")
@@ -134,40 +136,125 @@ class Targets:
         return _read(self.textures[name], self.width, self.height)
 
 
-def draw_tracer(compiled: CompiledShader, frame_ubo, param_ubo, offset=(0.0, 0.0)) -> None:
+_MASK_SHADERS: dict[str, object] = {}  # the fixed mask program and a 1x1 "no mask", per process
+
+
+def _no_mask():
+    """What the tracer's mask sampler reads outside the adaptive pass (nothing: unmasked)."""
+    import gpu
+
+    if "none" not in _MASK_SHADERS:
+        _MASK_SHADERS["none"] = gpu.types.GPUTexture((1, 1), format='R8')
+    return _MASK_SHADERS["none"]
+
+
+def draw_tracer(
+    compiled: CompiledShader, frame_ubo, param_ubo, offset=(0.0, 0.0), mask=None
+) -> None:
     """One draw of the tracer over the bound framebuffer (or its scissor rectangle); `offset` is
-    the framebuffer's origin in the film, in pixels. Blend and depth state are the caller's."""
+    the framebuffer's origin in the film, in pixels; `mask` the adaptive pass's texture.
+    Blend and depth state are the caller's."""
     compiled.shader.bind()
     compiled.shader.uniform_block("F", frame_ubo)
     compiled.shader.uniform_block("P", param_ubo)
     compiled.shader.uniform_float("tile_offset", (float(offset[0]), float(offset[1])))
+    compiled.shader.uniform_sampler("sdf_mask", mask if mask is not None else _no_mask())
     compiled.batch.draw(compiled.shader)
+
+
+class Mask:
+    """The adaptive pass's mask at one size (adaptive.MASK_FRAGMENT), drawn from a first
+    pass's colour and aux textures."""
+
+    def __init__(self, width: int, height: int):
+        import gpu
+
+        self.texture = gpu.types.GPUTexture((width, height), format='R32F')
+        self.framebuffer = gpu.types.GPUFrameBuffer(color_slots=(self.texture,))
+        self.size = (width, height)
+
+    def draw(self, color, aux, threshold: float) -> None:
+        import gpu
+        from gpu_extras.batch import batch_for_shader
+
+        if "mask" not in _MASK_SHADERS:
+            info = gpu.types.GPUShaderCreateInfo()
+            info.vertex_in(0, 'VEC2', "pos")
+            info.push_constant('FLOAT', "threshold")
+            info.sampler(0, 'FLOAT_2D', "color_tex")
+            info.sampler(1, 'FLOAT_2D', "aux_tex")
+            info.fragment_out(0, 'VEC4', "out_mask")
+            info.vertex_source(shader.VERTEX)
+            info.fragment_source(adaptive.MASK_FRAGMENT)
+            program = gpu.shader.create_from_info(info)
+            batch = batch_for_shader(program, 'TRIS', {"pos": [(-1, -1), (3, -1), (-1, 3)]})
+            _MASK_SHADERS["mask"] = (program, batch)
+        program, batch = _MASK_SHADERS["mask"]
+        with self.framebuffer.bind():
+            gpu.state.blend_set('NONE')
+            program.bind()
+            program.uniform_float("threshold", threshold)
+            program.uniform_sampler("color_tex", color)
+            program.uniform_sampler("aux_tex", aux)
+            batch.draw(program)
+
+    def read(self) -> np.ndarray:
+        buffer = self.texture.read()
+        buffer.dimensions = self.size[0] * self.size[1]
+        return np.array(buffer, dtype=np.float32).reshape(self.size[1], self.size[0])
 
 
 def draw_tiles(
     compiled: CompiledShader,
-    frame_block: np.ndarray,
+    frame: Frame,
     params: np.ndarray,
-    width: int,
-    height: int,
     tile_size: int,
     on_tile: Callable[[Tile, dict[str, np.ndarray]], bool],
 ) -> None:
     """Draws the frame tile by tile; `on_tile(tile, {target: (h, w, 4) array})` returns False to
-    stop (cancellation takes effect between tiles)."""
+    stop (cancellation takes effect between tiles). An adaptive frame (adaptive.passes) draws
+    each tile twice, with an apron for its mask."""
     import gpu
 
-    frame_ubo = _uniform_buffer(frame_block, len(frame_block))
+    width, height = frame.film.width, frame.film.height
+    pair = adaptive.passes(frame)
+    blocks = [pack(f) for f in (pair or (frame,))]
+    frame_ubos = [_uniform_buffer(block, len(block)) for block in blocks]
     param_ubo = _uniform_buffer(params, compiled.n_param_slots)
-    targets: dict[tuple[int, int], Targets] = {}
-    for tile in tiles(width, height, tile_size):
-        size = (tile.width, tile.height)
-        if size not in targets:
-            targets[size] = Targets(*size)
-        target = targets[size]
+    targets: dict[tuple, Targets | Mask] = {}
+
+    def kept(kind, size):  # targets by size: tiles repeat sizes
+        if (kind, size) not in targets:
+            targets[(kind, size)] = Mask(*size) if kind == "mask" else Targets(*size)
+        return targets[(kind, size)]
+
+    def trace(target: Targets, ubo, offset, mask=None) -> None:
         with target.framebuffer.bind():
+            if mask is not None:  # the pass discards unmarked pixels: they must read 0
+                target.framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
             gpu.state.blend_set('NONE')
             gpu.state.depth_test_set('NONE')
-            draw_tracer(compiled, frame_ubo, param_ubo, (tile.x, tile.y))
-        if not on_tile(tile, {name: target.read(name) for name in TARGETS}):
+            draw_tracer(compiled, ubo, param_ubo, offset, mask)
+
+    for tile in tiles(width, height, tile_size):
+        if pair is None:
+            target = kept("all", (tile.width, tile.height))
+            trace(target, frame_ubos[0], (tile.x, tile.y))
+            images = {name: target.read(name) for name in TARGETS}
+        else:
+            grown = adaptive.apron(tile.x, tile.y, tile.width, tile.height, (width, height))
+            (x, y, w, h), (left, bottom) = grown
+            first, rest, mask = kept("first", (w, h)), kept("rest", (w, h)), kept("mask", (w, h))
+            trace(first, frame_ubos[0], (x, y))
+            threshold = frame.settings.adaptive_threshold
+            mask.draw(first.textures["color"], first.textures["aux"], threshold)
+            trace(rest, frame_ubos[1], (x, y), mask.texture)
+            whole = adaptive.combine(
+                {n: first.read(n) for n in TARGETS},
+                {n: rest.read(n) for n in TARGETS},
+                mask.read(),
+            )
+            rows, columns = slice(bottom, bottom + tile.height), slice(left, left + tile.width)
+            images = {name: image[rows, columns] for name, image in whole.items()}
+        if not on_tile(tile, images):
             return

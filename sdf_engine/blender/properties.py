@@ -65,6 +65,18 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         max=1024,
         soft_max=64,
     )
+    adaptive_threshold: bpy.props.FloatProperty(
+        name="Adaptive Threshold",
+        description="After a first sample at each pixel centre, only pixels whose neighbours "
+        "differ in colour by more than this (or show another surface) get the other samples; "
+        "0 gives every pixel every sample",
+        default=_DEFAULTS.adaptive_threshold,
+        min=0.0,
+        max=1.0,
+        soft_max=0.1,
+        precision=3,
+        step=0.1,
+    )
     viewport_samples: bpy.props.IntProperty(
         name="Viewport Samples",
         description="Anti-aliasing samples the viewport adds, one pass at a time, once the view "
@@ -169,6 +181,7 @@ def settings_of(scene) -> Settings:
         ao_strength=s.ao_strength,
         ao_distance=s.ao_distance,
         samples=s.samples,
+        adaptive_threshold=s.adaptive_threshold,
         soft_shadows=s.soft_shadows,
         film_transparent=scene.render.film_transparent,
         lod_scale=s.lod_scale,

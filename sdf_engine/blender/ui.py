@@ -63,6 +63,7 @@ class SDF_PT_render_light_paths(SDFPanel, bpy.types.Panel):
         settings = context.scene.sdf
         for name in (
             "samples",
+            "adaptive_threshold",
             "viewport_samples",
             "bounces",
             "shadows",

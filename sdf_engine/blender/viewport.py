@@ -5,7 +5,8 @@ matrices into the bound framebuffer (view_draw, or an offscreen target in tests 
 Changes of the view or of values draw a preview at reduced resolution and step count, sized
 from measured frame times to hold the target frame rate; when nothing changes, each draw
 refines within the same time budget: full resolution strip by strip, then one anti-aliasing
-sample per pass, summed in a float target. Values only repack the parameter block; a new
+sample per pass, summed in a float target; after the first, a pass traces only the pixels that
+sample 0's mask marks (adaptive.py). Values only repack the parameter block; a new
 topology compiles once (through the shader cache final renders share), while the last good
 shader keeps drawing, and errors become viewport text instead of a blank view."""
 
@@ -186,6 +187,7 @@ class _Accumulation:
         self.display_depth = gpu.types.GPUTexture(size, format='R32F')
         self.display_fb = gpu.types.GPUFrameBuffer(color_slots=(self.display, self.display_depth))
         self.managed = _Managed(size)  # the display colour, rows colour-managed as they change
+        self.mask = gpu_runtime.Mask(*size)  # after sample 0: the pixels that take the rest
         self.row_cost = np.zeros(size[1])  # seconds per row in the last pass that traced it
         self.last_rows = max(MIN_STRIP_ROWS, size[1] // 64)  # of the last strip
         self.reset()
@@ -196,6 +198,7 @@ class _Accumulation:
         self.samples = 0
         self.rows = 0
         self.dirty: tuple[int, int] | None = None  # rows where the display lags the sum
+        self.masked = False  # whether `mask` is sample 0's (then later samples trace only there)
         self.ubos = None  # (sample index, frame block, parameter block)
 
     def touch(self, lo: int, hi: int) -> None:
@@ -212,6 +215,9 @@ _RESOLVE = """
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     int n = int(state.x) + (p.y < int(state.y) ? 1 : 0);
+    if (state.z > 0.5 && texelFetch(mask, p, 0).x < 0.5) {
+        n = min(n, 1);  // adaptive: a pixel the mask leaves out keeps sample 0 alone
+    }
     if (n == 0) {  // not traced at full resolution yet: the preview, scaled up
         vec2 uv = gl_FragCoord.xy / vec2(textureSize(accum, 0));
         ivec2 size = textureSize(preview_aux, 0);
@@ -248,8 +254,9 @@ def _display_shader(name: str):
         info = gpu.types.GPUShaderCreateInfo()
         info.vertex_in(0, 'VEC2', "pos")
         if name == "resolve":
-            info.push_constant('VEC4', "state")  # full passes done, rows of the next one
-            for slot, sampler in enumerate(("accum", "full_aux", "preview", "preview_aux")):
+            info.push_constant('VEC4', "state")  # full passes done, rows of the next one, masked
+            samplers = ("accum", "full_aux", "preview", "preview_aux", "mask")
+            for slot, sampler in enumerate(samplers):
                 info.sampler(slot, 'FLOAT_2D', sampler)
             info.fragment_out(0, 'VEC4', "out_color")
             info.fragment_out(1, 'VEC4', "out_depth")
@@ -453,7 +460,7 @@ class ViewportSession:
             self._camera = (view, replace(cam, plane=plane))
         return self._camera[1]
 
-    def _blocks(self, view: View, size, settings: Settings, sample: int):
+    def _blocks(self, view: View, size, settings: Settings, sample: int, masked=False):
         """The frame and parameter blocks, uploaded, for a target of `size` pixels."""
         data = self.scene
         cam, film = self._camera_of(view), Film(*size)
@@ -466,6 +473,7 @@ class ViewportSession:
             data.zenith,
             step_scale=data.step_scale,
             sample_index=sample,
+            masked=masked,
         )
         block = pack(frame)
         params = codegen.pack_params(data.root, frame_context(cam, film, settings))
@@ -511,7 +519,8 @@ class ViewportSession:
         width, height = acc.size
         while acc.samples < data.samples:
             if acc.ubos is None or acc.ubos[0] != acc.samples:
-                acc.ubos = (acc.samples, *self._blocks(view, acc.size, data.settings, acc.samples))
+                blocks = self._blocks(view, acc.size, data.settings, acc.samples, acc.masked)
+                acc.ubos = (acc.samples, *blocks)
             if not acc.started_display:
                 acc.touch(0, height)  # the display shows the preview where rows are missing
             rows = self._strip_rows(deadline - time.perf_counter())
@@ -523,7 +532,8 @@ class ViewportSession:
                 gpu.state.blend_set(TRACE_BLEND)
                 gpu.state.scissor_test_set(True)
                 gpu.state.scissor_set(0, acc.rows, width, rows)
-                gpu_runtime.draw_tracer(self.shown.compiled, acc.ubos[1], acc.ubos[2])
+                mask = acc.mask.texture if acc.masked else None
+                gpu_runtime.draw_tracer(self.shown.compiled, acc.ubos[1], acc.ubos[2], mask=mask)
                 gpu.state.scissor_set(0, 0, width, height)
                 gpu.state.scissor_test_set(False)
                 gpu.state.blend_set('NONE')
@@ -533,6 +543,11 @@ class ViewportSession:
             acc.rows += rows
             if acc.rows >= height:
                 acc.samples, acc.rows = acc.samples + 1, 0
+                threshold = data.settings.adaptive_threshold
+                if acc.samples == 1 and threshold > 0.0 and data.samples > 1:
+                    textures = acc.targets.textures
+                    acc.mask.draw(textures["color"], textures["aux"], threshold)
+                    acc.masked = True
             if time.perf_counter() >= deadline:
                 break
 
@@ -581,11 +596,12 @@ class ViewportSession:
             gpu.state.scissor_test_set(True)
             gpu.state.scissor_set(0, lo, width, hi - lo)
             resolve.bind()
-            resolve.uniform_float("state", (acc.samples, acc.rows, 0.0, 0.0))
+            resolve.uniform_float("state", (acc.samples, acc.rows, float(acc.masked), 0.0))
             resolve.uniform_sampler("accum", acc.targets.textures["color"])
             resolve.uniform_sampler("full_aux", acc.targets.textures["aux"])
             resolve.uniform_sampler("preview", self.preview.textures["color"])
             resolve.uniform_sampler("preview_aux", self.preview.textures["aux"])
+            resolve.uniform_sampler("mask", acc.mask.texture)
             full = ((-1, -1), (1, -1), (-1, 1), (1, 1))
             self._batch(resolve, "resolve", {"pos": full}).draw(resolve)
             gpu.state.scissor_set(0, 0, width, height)

@@ -1,7 +1,9 @@
 // One pixel: Samples jittered primary rays (stratified over the pixel) with mirror bounces for
 // the colour; the first-hit data of the passes (depth, normal, position, material index, steps)
 // come from the ray through the pixel centre and are never averaged. With one sample, the
-// frame's sample index picks it (the progressive viewport adds one per frame).
+// frame's sample index picks it (the progressive viewport adds one per frame). Adaptive
+// sampling (adaptive.py) draws a frame twice: one sample everywhere, then the samples where
+// its mask marks.
 
 struct SdfPath {
     vec3 radiance;
@@ -112,6 +114,13 @@ vec2 sdf_progressive_jitter(int k) {
 }
 
 void main() {
+    // The adaptive pass (adaptive.py): only the pixels the mask marks, before any other work.
+    // (Tracing a compacted list of them instead measured only 10% faster: marked pixels are
+    // the costly ones, edges and detail.)
+    bool masked = F.film.w > 0.5;
+    if (masked && texelFetch(sdf_mask, ivec2(gl_FragCoord.xy), 0).x < 0.5) {
+        discard;
+    }
 #ifdef SDF_LOCAL_PARAMS
     sdf_p = P.v;
 #endif
@@ -125,12 +134,13 @@ void main() {
     return;
 #endif
     int samples = max(int(F.sampling.x), 1);
-    SdfFirstHit first;
+    SdfFirstHit first = SdfFirstHit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0));
     // why one call site of sdf_trace_path, the centre ray's too (s = -1, not shaded): the
     // compiler inlines each call, so two would double the code it optimises (the compile time
     // of a topology edit).
     SdfPath sum = SdfPath(vec3(0.0), 0.0, 0.0, 0.0, vec3(0.0));
-    for (int s = samples > 1 ? -1 : 0; s < samples; s++) {
+    // (the adaptive pass keeps the first pass's centre ray: its samples add only colour)
+    for (int s = samples > 1 && !masked ? -1 : 0; s < samples; s++) {
         bool centre = s < 0;
         vec2 offset = centre ? vec2(0.0)
                     : samples > 1 ? sdf_jitter(pixel, s, samples)

@@ -96,8 +96,10 @@ def test_camera_settings_match_the_reference(tmp_path, camera):
     )
 
 
-def test_tiles_do_not_change_the_image(tmp_path):
+@pytest.mark.parametrize("samples", [1, 4])
+def test_tiles_do_not_change_the_image(tmp_path, samples):
     scene = new_scene(SIMPLE, size=(70, 45), **VIEW)
+    scene.sdf.samples = samples  # 4: adaptive, whose mask must see across tile borders
     scene.sdf.tile_size = 512
     whole = render_passes(scene, tmp_path / "whole.exr")["Combined"]
     scene.sdf.tile_size = 16  # 5 x 3 tiles, the last ones partial

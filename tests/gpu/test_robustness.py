@@ -121,17 +121,15 @@ def test_a_cancelled_render_stops_after_the_tile_in_progress():
     root = node("sphere")
     film = Film(256, 256)
     camera = Camera(((1, 0, 0, 0), (0, 0, -1, -5), (0, 1, 0, 0), (0, 0, 0, 1)))
-    block = frame.pack(frame.Frame(camera, film))
+    f = frame.Frame(camera, film, frame.Settings(samples=4))  # adaptive: two passes a tile
     seen = []
 
     def job():
         compiled = gpu_runtime.CompiledShader(codegen.generate(root))
         gpu_runtime.draw_tiles(
             compiled,
-            block,
+            f,
             codegen.pack_params(root),
-            256,
-            256,
             64,
             lambda tile, images: seen.append(tile) or len(seen) < 2,
         )

@@ -215,14 +215,20 @@ def test_progressive_samples_anti_alias_edges_and_are_counted():
         session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
         target = viewport.Offscreen(*SIZE)
         images = []
-        for samples in (1, 8):
+        for samples, threshold in ((1, 0.02), (8, 0.02), (8, 0.0)):
             scene.sdf.viewport_samples = samples
+            scene.sdf.adaptive_threshold = threshold
             sync(session)
             converge(session, view, target, scene)
             images.append((session.samples, session.status, target.read()))
         return images
 
-    (n1, _, one), (n8, status, eight) = in_gpu_context(job)
+    (n1, _, one), (n8, status, eight), (_, _, everywhere) = in_gpu_context(job)
+    # Adaptive: after sample 0, only pixels with edges nearby take samples; the rest stay
+    # sample 0's, and the sampled ones are what sampling everywhere gives.
+    kept = np.all(eight["color"] == one["color"], axis=-1)
+    assert np.all(kept | np.all(eight["color"] == everywhere["color"], axis=-1))
+    assert 0.4 < kept.mean() < 0.97
     # The samples add onto one target; after the first they add only colour, so the depth
     # (and the other first-hit data) stays the pixel centre's.
     np.testing.assert_allclose(eight["depth"], one["depth"], atol=1e-6)

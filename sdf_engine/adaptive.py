@@ -1,0 +1,92 @@
+"""Adaptive anti-aliasing, shared by final renders, the viewport and the standalone runner. A
+first pass traces every pixel once, at its centre; a mask marks the pixels whose 3x3
+neighbourhood differs (a colour beyond the threshold, another surface, a miss); a second pass
+traces the frame's samples only there (glsl/main.glsl discards the rest), and the unmarked
+pixels keep their centre sample.
+
+Why it holds up: shading is deterministic per ray (soft shadows and AO are estimates from the
+field, not random), so a pixel whose neighbours all look alike has nothing for more samples to
+find. Measured on the demo at 640x360 against 16 samples everywhere: 4 samples everywhere
+42.92 dB, 4 adaptive samples 42.85 dB with 25% of the pixels marked, one sample 36.9 dB."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .frame import Frame
+
+# The output components the samples average (glsl/main.glsl): colour, AO, shadow, emission.
+# The rest (normal, depth, steps, material index, hit, position) come from the centre ray.
+SAMPLED = {"color": (0, 1, 2, 3), "normal": (3,), "position": (3,), "emission": (0, 1, 2)}
+
+# 1 where a pixel needs the rest of its samples. Colours are compared after c / (1 + c), which
+# bounds bright values (a hot highlight would otherwise mark everything around it) and keeps
+# differences in dark areas, where the display's curve shows them. Neighbours beyond the
+# texture are not compared: tiles are traced with a one-pixel apron (apron()).
+MASK_FRAGMENT = """
+vec4 sdf_toned(vec4 c) {
+    return vec4(c.rgb / (1.0 + abs(c.rgb)), c.a);
+}
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    ivec2 size = textureSize(color_tex, 0);
+    vec4 c = sdf_toned(texelFetch(color_tex, p, 0));
+    vec4 a = texelFetch(aux_tex, p, 0);  // depth, steps, material index, hit
+    bool edge = false;
+    for (int dy = -1; dy <= 1; dy++) {
+        for (int dx = -1; dx <= 1; dx++) {
+            ivec2 q = p + ivec2(dx, dy);
+            if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
+                continue;
+            }
+            vec4 b = texelFetch(aux_tex, q, 0);
+            vec4 d = abs(sdf_toned(texelFetch(color_tex, q, 0)) - c);
+            edge = edge || max(max(d.x, d.y), max(d.z, d.w)) > threshold || b.zw != a.zw;
+        }
+    }
+    out_mask = vec4(edge ? 1.0 : 0.0);
+}
+"""
+
+
+def passes(frame: Frame) -> tuple[Frame, Frame] | None:
+    """The two passes of an adaptive frame: one sample at every pixel centre, then all of the
+    frame's samples where the mask marks; None where it is not adaptive (one sample, a zero
+    threshold, or the field probe, which draws no picture)."""
+    s = frame.settings
+    if s.samples <= 1 or s.adaptive_threshold <= 0.0 or s.probe_slices > 0:
+        return None
+    first = replace(frame, settings=replace(s, samples=1), sample_index=0, masked=False)
+    return first, replace(frame, masked=True)
+
+
+def apron(x: int, y: int, width: int, height: int, film: tuple[int, int]):
+    """A tile grown by a pixel on each side inside the film, so that its mask sees every
+    neighbour and a tiled image equals an untiled one; -> (x, y, width, height) of the grown
+    tile and the tile's (left, bottom) inside it."""
+    x0, y0 = max(x - 1, 0), max(y - 1, 0)
+    x1, y1 = min(x + width + 1, film[0]), min(y + height + 1, film[1])
+    return (x0, y0, x1 - x0, y1 - y0), (x - x0, y - y0)
+
+
+def combine(
+    first: dict[str, np.ndarray], rest: dict[str, np.ndarray], mask: np.ndarray
+) -> dict[str, np.ndarray]:
+    """The frame's outputs: the second pass's sampled components where `mask` (h, w) marks,
+    the first pass's everywhere else."""
+    marked = mask[..., None] > 0.5
+    out = {}
+    for name, image in first.items():
+        image = image.copy()
+        components = list(SAMPLED.get(name, ()))
+        if components:
+            image[..., components] = np.where(
+                marked, rest[name][..., components], image[..., components]
+            )
+        if name == "emission":  # the counting build's evaluations: both passes' (else 0)
+            image[..., 3] += rest[name][..., 3]
+        out[name] = image
+    return out
