@@ -90,4 +90,6 @@ class FinalRender:
             self.engine.update_stats("", f"Tile {done}/{total} | {elapsed:.2f} s")
             return not self.engine.test_break()
 
-        gpu_runtime.draw_tiles(compiled, frame, params, tile_size, on_tile)
+        needed = {spec.target for spec in specs}
+        outputs = tuple(name for name in gpu_runtime.TARGETS if name in needed)
+        gpu_runtime.draw_tiles(compiled, frame, params, tile_size, on_tile, outputs)

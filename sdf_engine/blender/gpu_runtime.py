@@ -210,10 +210,12 @@ def draw_tiles(
     params: np.ndarray,
     tile_size: int,
     on_tile: Callable[[Tile, dict[str, np.ndarray]], bool],
+    outputs: tuple[str, ...] = TARGETS,
 ) -> None:
     """Draws the frame tile by tile; `on_tile(tile, {target: (h, w, 4) array})` returns False to
-    stop (cancellation takes effect between tiles). An adaptive frame (adaptive.passes) draws
-    each tile twice, with an apron for its mask."""
+    stop (cancellation takes effect between tiles). Only `outputs` are read back (why: reading
+    a float target costs about as much as a quarter of a sample). An adaptive frame
+    (adaptive.passes) draws each tile twice, with an apron for its mask."""
     import gpu
 
     width, height = frame.film.width, frame.film.height
@@ -240,7 +242,7 @@ def draw_tiles(
         if pair is None:
             target = kept("all", (tile.width, tile.height))
             trace(target, frame_ubos[0], (tile.x, tile.y))
-            images = {name: target.read(name) for name in TARGETS}
+            images = {name: target.read(name) for name in outputs}
         else:
             grown = adaptive.apron(tile.x, tile.y, tile.width, tile.height, (width, height))
             (x, y, w, h), (left, bottom) = grown
@@ -250,8 +252,8 @@ def draw_tiles(
             mask.draw(first.textures["color"], first.textures["aux"], threshold)
             trace(rest, frame_ubos[1], (x, y), mask.texture)
             whole = adaptive.combine(
-                {n: first.read(n) for n in TARGETS},
-                {n: rest.read(n) for n in TARGETS},
+                {n: first.read(n) for n in outputs},
+                {n: rest.read(n) for n in outputs if n in adaptive.SAMPLED},
                 mask.read(),
             )
             rows, columns = slice(bottom, bottom + tile.height), slice(left, left + tile.width)
