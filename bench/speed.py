@@ -84,10 +84,9 @@ class Bench:
         return image["color"], times
 
     def evals(self, counting, scene, params=None) -> np.ndarray:
-        block, packed = self.blocks(scene)
+        _, packed = self.blocks(scene)
         params = packed if params is None else params
-        w, h = scene.frame.film.width, scene.frame.film.height
-        images, _ = self.runner.render(counting, block, params, w, h, outputs=("emission",))
+        images, _ = self.runner.render_frame(counting, scene.frame, params, outputs=("emission",))
         return images["emission"][..., 3]
 
     def program(self, scene, fold: bool = True):

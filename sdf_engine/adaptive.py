@@ -18,16 +18,20 @@ import numpy as np
 from .frame import Frame
 
 # The output components the samples average (glsl/main.glsl): colour, AO, shadow, emission.
+# Read back per pass: the first pass's outputs and these of the second.
 # The rest (normal, depth, steps, material index, hit, position) come from the centre ray.
 SAMPLED = {"color": (0, 1, 2, 3), "normal": (3,), "position": (3,), "emission": (0, 1, 2)}
 
-# 1 where a pixel needs the rest of its samples. Colours are compared after c / (1 + c), which
-# bounds bright values (a hot highlight would otherwise mark everything around it) and keeps
-# differences in dark areas, where the display's curve shows them. Neighbours beyond the
-# texture are not compared: tiles are traced with a one-pixel apron (apron()).
+# 1 where a pixel needs the rest of its samples. Colours are compared after sqrt(c / (1 + c)):
+# the fraction bounds bright values (a hot highlight would otherwise mark everything around
+# it), the square root weighs dark differences up as a display's curve does (a dark edge in a
+# shadow shows). Neighbours beyond the texture are not compared: tiles are traced with a
+# one-pixel apron (apron()). Thin features do not slip between pixel centres while the
+# tracer hits at the pixel footprint: a wire a quarter of a pixel wide shows in the centre
+# sample too (measured: the same brightness as 4 samples everywhere).
 MASK_FRAGMENT = """
 vec4 sdf_toned(vec4 c) {
-    return vec4(c.rgb / (1.0 + abs(c.rgb)), c.a);
+    return vec4(sqrt(max(c.rgb, 0.0) / (1.0 + max(c.rgb, 0.0))), c.a);
 }
 
 void main() {

@@ -144,7 +144,8 @@ def _no_mask():
     import gpu
 
     if "none" not in _MASK_SHADERS:
-        _MASK_SHADERS["none"] = gpu.types.GPUTexture((1, 1), format='R8')
+        zero = gpu.types.Buffer('FLOAT', 1, [0.0])
+        _MASK_SHADERS["none"] = gpu.types.GPUTexture((1, 1), format='R32F', data=zero)
     return _MASK_SHADERS["none"]
 
 
@@ -172,6 +173,8 @@ class Mask:
         self.texture = gpu.types.GPUTexture((width, height), format='R32F')
         self.framebuffer = gpu.types.GPUFrameBuffer(color_slots=(self.texture,))
         self.size = (width, height)
+        with self.framebuffer.bind():  # nothing marked until drawn
+            self.framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
 
     def draw(self, color, aux, threshold: float) -> None:
         import gpu
@@ -223,20 +226,34 @@ def draw_tiles(
     blocks = [pack(f) for f in (pair or (frame,))]
     frame_ubos = [_uniform_buffer(block, len(block)) for block in blocks]
     param_ubo = _uniform_buffer(params, compiled.n_param_slots)
-    targets: dict[tuple, Targets | Mask] = {}
+    # What each pass writes to: the outputs read back, and the first pass's colour and aux
+    # for its mask (why not all five: the targets at a tile size of 8192 are 5 GB).
+    names = {
+        "all": outputs,
+        "first": tuple(n for n in TARGETS if n in outputs or n in ("color", "aux")),
+        "rest": tuple(n for n in outputs if n in adaptive.SAMPLED) or ("color",),
+    }
+    targets: dict[str, tuple[tuple[int, int], Targets | Mask]] = {}
 
-    def kept(kind, size):  # targets by size: tiles repeat sizes
-        if (kind, size) not in targets:
-            targets[(kind, size)] = Mask(*size) if kind == "mask" else Targets(*size)
-        return targets[(kind, size)]
+    def kept(kind: str, size: tuple[int, int]):  # the last size's: tiles repeat sizes by row
+        if kind not in targets or targets[kind][0] != size:
+            targets.pop(kind, None)  # why first: the old textures go before the new ones come
+            made = Mask(*size) if kind == "mask" else Targets(*size, names=names[kind])
+            targets[kind] = (size, made)
+        return targets[kind][1]
 
-    def trace(target: Targets, ubo, offset, mask=None) -> None:
+    def trace(target: Targets, ubo, offset, mask=None, rect=None) -> None:
         with target.framebuffer.bind():
             if mask is not None:  # the pass discards unmarked pixels: they must read 0
                 target.framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
             gpu.state.blend_set('NONE')
             gpu.state.depth_test_set('NONE')
+            if rect is not None:  # (the apron's marked pixels are the next tile's work)
+                gpu.state.scissor_test_set(True)
+                gpu.state.scissor_set(*rect)
             draw_tracer(compiled, ubo, param_ubo, offset, mask)
+            if rect is not None:
+                gpu.state.scissor_test_set(False)
 
     for tile in tiles(width, height, tile_size):
         if pair is None:
@@ -250,7 +267,9 @@ def draw_tiles(
             trace(first, frame_ubos[0], (x, y))
             threshold = frame.settings.adaptive_threshold
             mask.draw(first.textures["color"], first.textures["aux"], threshold)
-            trace(rest, frame_ubos[1], (x, y), mask.texture)
+            trace(
+                rest, frame_ubos[1], (x, y), mask.texture, (left, bottom, tile.width, tile.height)
+            )
             whole = adaptive.combine(
                 {n: first.read(n) for n in outputs},
                 {n: rest.read(n) for n in outputs if n in adaptive.SAMPLED},

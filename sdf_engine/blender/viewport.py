@@ -199,7 +199,7 @@ class _Accumulation:
         self.rows = 0
         self.dirty: tuple[int, int] | None = None  # rows where the display lags the sum
         self.masked = False  # whether `mask` is sample 0's (then later samples trace only there)
-        self.ubos = None  # (sample index, frame block, parameter block)
+        self.ubos = None  # ((sample index, masked), frame block, parameter block)
 
     def touch(self, lo: int, hi: int) -> None:
         self.dirty = (
@@ -518,9 +518,16 @@ class ViewportSession:
         acc, data = self.acc, self.scene
         width, height = acc.size
         while acc.samples < data.samples:
-            if acc.ubos is None or acc.ubos[0] != acc.samples:
+            threshold = data.settings.adaptive_threshold
+            if acc.samples == 1 and acc.rows == 0 and not acc.masked and threshold > 0.0:
+                # the sum holds sample 0 alone: its mask (also when Viewport Samples was
+                # raised after the view converged at one)
+                textures = acc.targets.textures
+                acc.mask.draw(textures["color"], textures["aux"], threshold)
+                acc.masked = True
+            if acc.ubos is None or acc.ubos[0] != (acc.samples, acc.masked):
                 blocks = self._blocks(view, acc.size, data.settings, acc.samples, acc.masked)
-                acc.ubos = (acc.samples, *blocks)
+                acc.ubos = ((acc.samples, acc.masked), *blocks)
             if not acc.started_display:
                 acc.touch(0, height)  # the display shows the preview where rows are missing
             rows = self._strip_rows(deadline - time.perf_counter())
@@ -543,11 +550,6 @@ class ViewportSession:
             acc.rows += rows
             if acc.rows >= height:
                 acc.samples, acc.rows = acc.samples + 1, 0
-                threshold = data.settings.adaptive_threshold
-                if acc.samples == 1 and threshold > 0.0 and data.samples > 1:
-                    textures = acc.targets.textures
-                    acc.mask.draw(textures["color"], textures["aux"], threshold)
-                    acc.masked = True
             if time.perf_counter() >= deadline:
                 break
 

@@ -139,7 +139,8 @@ void main() {
     // compiler inlines each call, so two would double the code it optimises (the compile time
     // of a topology edit).
     SdfPath sum = SdfPath(vec3(0.0), 0.0, 0.0, 0.0, vec3(0.0));
-    // (the adaptive pass keeps the first pass's centre ray: its samples add only colour)
+    // (the adaptive pass keeps the first pass's centre ray; its samples give the averages:
+    // colour, AO, shadow, emission)
     for (int s = samples > 1 && !masked ? -1 : 0; s < samples; s++) {
         bool centre = s < 0;
         vec2 offset = centre ? vec2(0.0)

@@ -36,9 +36,15 @@ def _psnr(image, reference):
     return -10.0 * np.log10(np.mean((_toned(image) - _toned(reference)) ** 2))
 
 
+PASSES = ("use_pass_z", "use_pass_normal", "use_pass_material_index", "use_pass_ambient_occlusion")
+
+
 def test_adaptive_pixels_are_their_centre_sample_or_fully_sampled(tmp_path):
     scene = new_scene(SCENE, size=(96, 54), **VIEW)
-    scene.view_layers[0].use_pass_z = True
+    layer = scene.view_layers[0]
+    for flag in PASSES:
+        setattr(layer, flag, True)
+    layer.sdf.use_pass_shadow = True
     images = {}
     for name, samples, threshold in (
         ("one", 1, 0.02),
@@ -60,8 +66,14 @@ def test_adaptive_pixels_are_their_centre_sample_or_fully_sampled(tmp_path):
     # against 16 samples everywhere: as good as 4 everywhere, far better than one
     assert _psnr(adaptive, reference) > _psnr(full, reference) - 0.5
     assert _psnr(adaptive, reference) > _psnr(one, reference) + 3.0
-    # the first-hit passes come from the centre ray, as with one sample
-    assert np.array_equal(images["adaptive"]["Depth"], images["one"]["Depth"])
+    # the averaged passes follow the colour's choice; the first-hit ones are the centre ray's
+    marked, unmarked = ~as_one, ~as_full  # (where both colours agree, the pixel can be either)
+    for name in ("AO", "Shadow"):
+        got = images["adaptive"][name]
+        assert np.array_equal(got[unmarked], images["one"][name][unmarked])
+        assert np.array_equal(got[marked], images["all"][name][marked])
+    for name in ("Depth", "Normal", "IndexMA"):
+        assert np.array_equal(images["adaptive"][name], images["one"][name])
 
 
 def test_the_standalone_runner_draws_the_same_adaptive_frame():
@@ -86,5 +98,8 @@ def test_the_standalone_runner_draws_the_same_adaptive_frame():
 
     one, full, adaptive = draw(1, 0.02), draw(4, 0.0), draw(4, 0.02)
     as_one = np.all(adaptive == one, axis=-1)
-    assert np.all(as_one | np.all(adaptive == full, axis=-1))
+    as_full = np.all(adaptive == full, axis=-1)
+    assert np.all(as_one | as_full)
     assert 0.4 < as_one.mean() < 0.95
+    edge = np.abs(_toned(full) - _toned(one)).max(axis=-1) > 0.05
+    assert edge.sum() > 50 and np.all(as_full[edge])

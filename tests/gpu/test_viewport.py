@@ -220,12 +220,16 @@ def test_progressive_samples_anti_alias_edges_and_are_counted():
             scene.sdf.adaptive_threshold = threshold
             sync(session)
             converge(session, view, target, scene)
-            images.append((session.samples, session.status, target.read()))
+            acc = session.acc
+            marked = acc.mask.read().mean() if acc.masked else None
+            images.append((session.samples, session.status, target.read(), marked))
         return images
 
-    (n1, _, one), (n8, status, eight), (_, _, everywhere) = in_gpu_context(job)
-    # Adaptive: after sample 0, only pixels with edges nearby take samples; the rest stay
-    # sample 0's, and the sampled ones are what sampling everywhere gives.
+    (n1, _, one, _), (n8, status, eight, marked), (_, _, everywhere, none) = in_gpu_context(job)
+    # Adaptive: after sample 0 (here raised from 1 to 8 on a converged view), only pixels with
+    # edges nearby take samples; the rest stay sample 0's, the others are what sampling
+    # everywhere gives.
+    assert none is None and 0.03 < marked < 0.6
     kept = np.all(eight["color"] == one["color"], axis=-1)
     assert np.all(kept | np.all(eight["color"] == everywhere["color"], axis=-1))
     assert 0.4 < kept.mean() < 0.97

@@ -1,0 +1,52 @@
+"""The pure parts of adaptive sampling (sdf_engine/adaptive.py): which frames take two passes,
+the tile apron, and how the passes combine."""
+
+import numpy as np
+from spheretracer.sdf_engine import adaptive, shader
+from spheretracer.sdf_engine.camera import Camera, Film
+from spheretracer.sdf_engine.frame import Frame, Settings
+
+CAMERA = Camera(((1, 0, 0, 0), (0, 0, -1, -5), (0, 1, 0, 0), (0, 0, 0, 1)))
+
+
+def test_only_frames_with_samples_and_a_threshold_take_two_passes():
+    def frame(**settings):
+        return Frame(CAMERA, Film(8, 8), Settings(**settings))
+
+    assert adaptive.passes(frame(samples=1)) is None
+    assert adaptive.passes(frame(samples=4, adaptive_threshold=0.0)) is None
+    assert adaptive.passes(frame(samples=4, probe_slices=2)) is None  # the probe: no picture
+    first, rest = adaptive.passes(frame(samples=4))
+    assert (first.settings.samples, first.sample_index, first.masked) == (1, 0, False)
+    assert (rest.settings.samples, rest.masked) == (4, True)
+
+
+def test_the_apron_grows_a_tile_inside_the_film():
+    assert adaptive.apron(0, 0, 16, 16, (40, 20)) == ((0, 0, 17, 17), (0, 0))
+    assert adaptive.apron(16, 16, 16, 4, (40, 20)) == ((15, 15, 18, 5), (1, 1))
+    assert adaptive.apron(32, 0, 8, 16, (40, 20)) == ((31, 0, 9, 17), (1, 0))
+
+
+def test_marked_pixels_take_the_second_pass_averages_and_keep_the_centre_hit():
+    rng = np.random.default_rng(1)
+    first = {name: rng.random((3, 4, 4), dtype=np.float32) for name in shader.OUTPUTS}
+    rest = {name: rng.random((3, 4, 4), dtype=np.float32) for name in adaptive.SAMPLED}
+    mask = np.zeros((3, 4), dtype=np.float32)
+    mask[1, 2] = 1.0
+    out = adaptive.combine(first, rest, mask)
+    for name in shader.OUTPUTS:
+        averaged = list(adaptive.SAMPLED.get(name, ()))
+        kept = [c for c in range(4) if c not in averaged]
+        if name == "emission":
+            kept.remove(3)  # the counting build's evaluations: both passes' sum
+            np.testing.assert_array_equal(
+                out[name][..., 3], first[name][..., 3] + rest[name][..., 3]
+            )
+        np.testing.assert_array_equal(out[name][..., kept], first[name][..., kept])
+        unmarked = mask == 0.0
+        np.testing.assert_array_equal(
+            out[name][unmarked][:, averaged], first[name][unmarked][:, averaged]
+        )
+        if averaged:
+            np.testing.assert_array_equal(out[name][1, 2, averaged], rest[name][1, 2, averaged])
+    assert set(adaptive.SAMPLED) <= set(shader.OUTPUTS)
