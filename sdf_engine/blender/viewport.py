@@ -218,11 +218,12 @@ void main() {
     if (state.z > 0.5 && texelFetch(mask, p, 0).x < 0.5) {
         n = min(n, 1);  // adaptive: a pixel the mask leaves out keeps sample 0 alone
     }
-    if (n == 0) {  // not traced at full resolution yet: the preview, scaled up
+    if (n == 0) {  // not traced at full resolution yet: the preview, scaled up (as blocks)
         vec2 uv = gl_FragCoord.xy / vec2(textureSize(accum, 0));
         ivec2 size = textureSize(preview_aux, 0);
-        out_color = texture(preview, uv);
-        out_depth = vec4(texelFetch(preview_aux, min(ivec2(uv * vec2(size)), size - 1), 0).x);
+        ivec2 texel = min(ivec2(uv * vec2(size)), size - 1);
+        out_color = texelFetch(preview, texel, 0);
+        out_depth = vec4(texelFetch(preview_aux, texel, 0).x);
     } else {
         out_color = texelFetch(accum, p, 0) / float(n);
         out_depth = vec4(texelFetch(full_aux, p, 0).x);
@@ -232,15 +233,18 @@ void main() {
 
 # The display colour (already colour-managed, scaled up from a preview) and the depth in one
 # pass: on llvmpipe each full-viewport pass costs about 6 ms at 1280x720, whatever its shader.
+# Both from the same texel (a preview shows its pixels as blocks, as Cycles' does): overlays
+# then sort against what is shown, and bilinear filtering of the colour cost 7 ms a frame.
 # Planar view depth -> depth buffer through the projection's z and w rows (camera.window_depth).
 _PRESENT = """
 void main() {
     vec2 uv = (gl_FragCoord.xy - rect.xy) / rect.zw;
     ivec2 size = textureSize(depth_tex, 0);
-    float z = -texelFetch(depth_tex, clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1), 0).x;
+    ivec2 texel = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
+    float z = -texelFetch(depth_tex, texel, 0).x;
     float ndc = (projection_z.x * z + projection_z.y) / (projection_z.z * z + projection_z.w);
     gl_FragDepth = clamp(ndc * 0.5 + 0.5, 0.0, 1.0);
-    out_color = texture(color_tex, uv);
+    out_color = texelFetch(color_tex, texel, 0);
 }
 """
 
