@@ -155,19 +155,21 @@ class Bench:
         w, h = scene.frame.film.width, scene.frame.film.height
         image, _ = self.runner.render(hand, block, root_box, w, h)
         times: dict[str, list[float]] = {"hand": [], "generated": []}
-        for _ in range(self.frames):
+        for _ in range(2 * self.frames):  # why twice: a ratio of two noisy timings
             times["generated"].append(self.runner.render(generated, block, params, w, h)[1])
             times["hand"].append(self.runner.render(hand, block, root_box, w, h)[1])
         hand_ms, generated_ms = (
             statistics.median(times["hand"]),
             statistics.median(times["generated"]),
         )
+        # the median of each pair's ratio: a pair ran back to back, under the same load
+        pairs = [g / m for g, m in zip(times["generated"], times["hand"], strict=True)]
         return {
             "ms_median": hand_ms,
             "ms_all": times["hand"],
             "generated_ms_median": generated_ms,
             "compile_ms": hand.compile_ms,
-            "ratio": generated_ms / hand_ms,
+            "ratio": statistics.median(pairs),
             "psnr_db_vs_generated": psnr(generated_image, image["color"]),
         }
 
