@@ -216,9 +216,9 @@ def draw_tiles(
     outputs: tuple[str, ...] = TARGETS,
 ) -> None:
     """Draws the frame tile by tile; `on_tile(tile, {target: (h, w, 4) array})` returns False to
-    stop (cancellation takes effect between tiles). Only `outputs` are read back (why: reading
-    a float target costs about as much as a quarter of a sample). An adaptive frame
-    (adaptive.passes) draws each tile twice, with an apron for its mask."""
+    stop (cancellation takes effect between tiles). Only `outputs` are read back (the
+    Combined pass alone needs just the colour). An adaptive frame (adaptive.passes) draws each
+    tile twice, with an apron for its mask."""
     import gpu
 
     width, height = frame.film.width, frame.film.height

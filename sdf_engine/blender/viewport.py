@@ -233,8 +233,8 @@ void main() {
 
 # The display colour (already colour-managed, scaled up from a preview) and the depth in one
 # pass: on llvmpipe each full-viewport pass costs about 6 ms at 1280x720, whatever its shader.
-# Both from the same texel (a preview shows its pixels as blocks, as Cycles' does): overlays
-# then sort against what is shown, and bilinear filtering of the colour cost 7 ms a frame.
+# Both from the same texel (a preview shows its pixels as blocks): overlays then sort against
+# what is shown, and bilinear filtering of the colour cost 7 ms a frame (measured).
 # Planar view depth -> depth buffer through the projection's z and w rows (camera.window_depth).
 _PRESENT = """
 void main() {
