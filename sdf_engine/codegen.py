@@ -260,7 +260,11 @@ class _Emitter:
         self.lines.append(f"float {d} = 1e30;")
         if inner:
             self.lines.append(f"SdfSurface {s} = {self.surface(material)};")
-        self.lines.append(f"for (int {copy} = 0; {copy} < {op.copies}; {copy}++) {{")
+        count = str(op.copies)
+        if op.copies_arg:  # the copies this node needs, at most op.copies
+            arg, slot = next((a, s) for a, s in self.layout[id(n)] if a.name == op.copies_arg)
+            count = f"min({_read(arg, slot, self.constants)}, {op.copies})"
+        self.lines.append(f"for (int {copy} = 0; {copy} < {count}; {copy}++) {{")
         self.lines.extend("    " + line for line in body)
         self.lines.append("}")
         return d, (("dynamic", s) if inner else material)

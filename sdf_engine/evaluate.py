@@ -66,7 +66,11 @@ def _evaluate(root: ir.Node, points: np.ndarray, with_material: bool, ctx: Frame
         elif op.kind is Kind.DOMAIN:
             if op.copies > 1:
                 d, s = np.full(count, np.inf), surface
-                for copy in range(op.copies):
+                needed = op.copies
+                if op.copies_arg:
+                    names = [a.name for a in op.arguments()]
+                    needed = min(int(args[names.index(op.copies_arg)]), op.copies)
+                for copy in range(needed):
                     q = op.fn(p, copy, *args)
                     alive.append(q)
                     dc, sc = ev(n.inputs[0], q, surface)

@@ -162,6 +162,10 @@ class Op:
     # looks at the neighbouring cells too). With copies > 1 the point function takes the copy
     # index: `vec3 opX(vec3 p, int copy, ...)`, numpy `fn(p, copy, ...)`.
     copies: int = 1
+    # With copies > 1: the GPU argument that holds how many of them this node needs, the copy
+    # loop's count (a repetition along fewer axes has fewer distinct neighbour cells; the
+    # viewport's program reads values from the block, so no compiler merges the duplicates).
+    copies_arg: str | None = None
     # COMBINE only: the function also takes the point after the distances (LOD, displacement).
     point_arg: bool = False
     # COMBINE with two inputs: the second child's share of the material, in [0, 1]: 0 or 1 for

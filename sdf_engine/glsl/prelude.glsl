@@ -62,6 +62,17 @@ float sdf_bound(vec3 p, vec4 lo, vec4 hi) {
     return lo.w * (length(max(q, 0.0)) + min(max(q.x, max(q.y, q.z)), 0.0));
 }
 
+// Copy `copy` of a repetition's neighbour cells, numbered over the repeating axes only (`on`:
+// 1.0 where an axis repeats): 0 or 1 cell along each. An axis that does not repeat has one
+// cell, so 2^(repeating axes) copies cover the neighbourhood (ops/_np.copy_bits is its twin).
+vec3 sdf_copy_bits(int copy, vec3 on) {
+    float x = on.x * float(copy & 1);
+    int k = copy >> int(on.x);
+    float y = on.y * float(k & 1);
+    k = k >> int(on.y);
+    return vec3(x, y, on.z * float(k & 1));
+}
+
 // Far enough that the bound may stand in: beyond the slack plus the margin (hi.w) that blends
 // above the subtree could pull its surface out; s.x converts to the root's units.
 bool sdf_far(float bound, vec4 hi, vec4 s) {

@@ -68,3 +68,45 @@ def test_every_op_is_lipschitz_with_its_declared_factor(op, data):
     fx, fy = evaluate.distance(root, x), evaluate.distance(root, y)
     bound = ir.lipschitz(root) * np.linalg.norm(x - y, axis=-1) + op.lipschitz_tolerance
     assert np.all(np.abs(fx - fy) <= bound + 1e-9)  # float64 round-off only
+
+
+def _all_neighbours(op_id, p, params):
+    """The points of all eight neighbour cells, each axis's bit set or not (the definition)."""
+    s = np.maximum(np.asarray(params["spacing"], dtype=np.float64), 1e-6)
+    for bits in np.ndindex(2, 2, 2):
+        if op_id == "repeat":
+            on = (np.asarray(params["spacing"]) >= 1e-6).astype(np.float64)
+            yield p - params["spacing"] * (np.floor(p / s) + bits) * on
+        else:
+            n = np.array([params["count_x"], params["count_y"], params["count_z"]], float)
+            half = 0.5 * (n - 1.0)
+            cell = np.clip(np.floor(p / s + half) + bits, 0.0, n - 1.0)
+            yield p - np.asarray(params["spacing"]) * (cell - half)
+
+
+@pytest.mark.parametrize(
+    "repeat",
+    [
+        node("repeat", node("sphere", radius=0.4), spacing=(1.5, 0.0, 0.0)),
+        node("repeat", node("sphere", radius=0.4), spacing=(1.5, 0.0, 1.2)),
+        node("repeat", node("sphere", radius=0.4), spacing=(1.5, 1.1, 1.2)),
+        node("repeat_limited", node("sphere", radius=0.4), count_x=3, count_y=1, count_z=2),
+    ],
+    ids=["one_axis", "two_axes", "three_axes", "limited"],
+)
+def test_a_repetition_needs_only_the_copies_of_its_repeating_axes(repeat):
+    # Numbered over the repeating axes, 2^k copies give the union all eight neighbours give.
+    op = repeat.definition
+    packed = op.packed(repeat.params)
+    needed = int(packed[op.copies_arg])
+    assert needed == 2 ** sum(1 for q in _all_neighbours_axes(repeat))
+    p = np.random.default_rng(5).uniform(-4.0, 4.0, size=(20_000, 3))
+    child = repeat.inputs[0]
+    full = [evaluate.distance(child, q) for q in _all_neighbours(repeat.op, p, repeat.params)]
+    np.testing.assert_allclose(evaluate.distance(repeat, p), np.min(full, axis=0), atol=1e-12)
+
+
+def _all_neighbours_axes(repeat):
+    if repeat.op == "repeat":
+        return [v for v in repeat.params["spacing"] if v >= 1e-6]
+    return [c for c in (repeat.params[f"count_{a}"] for a in "xyz") if c > 1]

@@ -6,8 +6,13 @@ field (Quilez, "domain repetition", on why the nearest cell alone is not enough)
 import numpy as np
 
 from ...bounds import unbounded_along
-from ...registry import VEC3, Kind, Param, op
-from .._np import vec
+from ...registry import VEC3, GpuArg, Kind, Param, op
+from .._np import copy_bits, vec
+
+
+def _pack(params, ctx):
+    on = [s >= 1e-6 for s in params["spacing"]]
+    return {"spacing": params["spacing"], "copies": 2 ** sum(on)}
 
 
 @op(
@@ -20,19 +25,21 @@ from .._np import vec
     inputs=("shape",),
     params=[Param("spacing", VEC3, (2.0, 2.0, 0.0), min=0.0, subtype='XYZ')],
     copies=8,
+    copies_arg="copies",  # 2 per repeating axis
+    pack=_pack,
+    gpu_args=(GpuArg("spacing", "vec3"), GpuArg("copies", "int")),
     test_ranges={"spacing": (0.8, 3.0)},
     glsl_name="opRepeat",
     glsl="""
-vec3 opRepeat(vec3 p, int copy, vec3 spacing) {
-    vec3 bits = vec3(float(copy & 1), float((copy >> 1) & 1), float((copy >> 2) & 1));
+vec3 opRepeat(vec3 p, int copy, vec3 spacing, int copies) {
     vec3 on = step(1e-6, spacing);
-    vec3 cell = (floor(p / max(spacing, 1e-6)) + bits) * on;
+    vec3 cell = (floor(p / max(spacing, 1e-6)) + sdf_copy_bits(copy, on)) * on;
     return p - spacing * cell;
 }""",
 )
-def op_repeat(p, copy, spacing):
+def op_repeat(p, copy, spacing, copies):
     s = vec(spacing)
-    bits = np.array([copy & 1, (copy >> 1) & 1, (copy >> 2) & 1], dtype=np.float64)
     on = (s >= 1e-6).astype(np.float64)
+    bits = copy_bits(copy, on)
     cell = (np.floor(p / np.maximum(s, 1e-6)) + bits) * on
     return p - s * cell
