@@ -89,10 +89,18 @@ def _walk(root: Node) -> Iterator[Node]:
                 stack.append((child, False))
 
 
-def topology(root: Node) -> list[tuple[str, tuple[int, ...]]]:
-    """The shape of the graph without values: (op id, child indices) per node in walk order."""
+def topology(root: Node) -> list[tuple]:
+    """The shape of the graph without values: (op id, child indices, menu choices) per node in
+    walk order. A menu (a Param with items, as a Material's pattern) is structure, as a node
+    type is: Blender's own shader editors recompile when one changes, and the program then
+    keeps only the chosen branch (codegen.menu_constants)."""
     index = {id(n): i for i, n in enumerate(walk(root))}
-    return [(n.op, tuple(index[id(c)] for c in n.inputs)) for n in walk(root)]
+    return [(n.op, tuple(index[id(c)] for c in n.inputs), menus(n)) for n in walk(root)]
+
+
+def menus(n: Node) -> tuple[int, ...]:
+    """The node's menu choices, in parameter order."""
+    return tuple(int(n.params[p.name]) for p in n.definition.params if p.items)
 
 
 def topology_key(root: Node) -> str:

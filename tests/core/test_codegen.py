@@ -80,10 +80,28 @@ def test_the_parameter_block_has_one_row_per_slot_the_source_reads():
     block = codegen.pack_params(BASE)
     assert block.shape == (program.n_slots, 4)
     read = {int(i) for i in re.findall(r"SDF_P\[(\d+)\]", program.source)}
-    # the tracer stages read the scene's box, the last rows, through SDF_SCENE_BOX
+    # the tracer stages read the scene's box, the last rows, through SDF_SCENE_BOX; menu
+    # choices are literals (part of the topology)
     box = int(re.search(r"#define SDF_SCENE_BOX (\d+)", program.source).group(1))
     assert box == program.n_slots - bounds.SLOTS
-    assert read | set(range(box, program.n_slots)) == set(range(program.n_slots))
+    menus = set(codegen.menu_constants(BASE))
+    assert read | menus | set(range(box, program.n_slots)) == set(range(program.n_slots))
+    assert not read & menus
+
+
+def test_a_menu_choice_is_topology_and_a_literal():
+    # A Material's pattern is a menu on the node: choosing another recompiles, as Blender's
+    # shader editors do, and the program keeps only the chosen pattern's code.
+    plain = node("material", node("sphere"), pattern=0)
+    noise = node("material", node("sphere"), pattern=3)
+    assert ir.topology_key(plain) != ir.topology_key(noise)
+    assert ir.topology_key(plain) == ir.topology_key(
+        node("material", node("sphere"), pattern=0, base_color=(0.1, 0.2, 0.3))
+    )
+    slot = next(iter(codegen.menu_constants(noise)))
+    source = codegen.generate(noise).source
+    assert f"SDF_P[{slot}]" not in source
+    assert re.search(r"opMaterial\(p, p, SDF_P\[\d+\]\.xyz, 3, ", source)
 
 
 def test_each_used_op_function_is_emitted_once():
