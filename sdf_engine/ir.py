@@ -1,7 +1,8 @@
 """The scene IR: an immutable tree (a DAG when subtrees are shared) of op applications.
 
-Topology (which ops, how they are linked) decides the generated GLSL; values only fill the
-parameter block. `topology_key()` is what the shader cache is keyed by. Pure Python.
+Topology (which ops, how they are linked, and their menu choices) decides the generated GLSL;
+values only fill the parameter block. `topology_key()` is what the shader cache is keyed by.
+Pure Python.
 """
 
 from __future__ import annotations

@@ -236,6 +236,7 @@ def op(**kwargs: Any) -> Callable[[Callable[..., np.ndarray]], Callable[..., np.
         defn = Op(fn=fn, **kwargs)
         if defn.id in _REGISTRY:
             raise ValueError(f"op id {defn.id!r} registered twice")
+        _check(defn)
         _REGISTRY[defn.id] = defn
         for alias in defn.aliases:
             _ALIASES[alias] = defn.id
@@ -243,6 +244,18 @@ def op(**kwargs: Any) -> Callable[[Callable[..., np.ndarray]], Callable[..., np.
         return fn
 
     return wrap
+
+
+def _check(defn: Op) -> None:
+    """What codegen relies on beyond the types: menus reach the GPU as they are (their slots
+    become literals, codegen.menu_constants), and a copy count is an int argument."""
+    for p in defn.params:
+        if p.items and (p.type is not INT or defn.pack is not None):
+            raise ValueError(f"{defn.id}: menu {p.name!r} must be an INT the op does not pack")
+    if defn.copies_arg is not None:
+        arg = next((a for a in defn.arguments() if a.name == defn.copies_arg), None)
+        if defn.copies < 2 or arg is None or arg.glsl != "int":
+            raise ValueError(f"{defn.id}: copies_arg {defn.copies_arg!r} is no int argument")
 
 
 _DISCOVERED: list[bool] = []

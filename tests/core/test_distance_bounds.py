@@ -90,9 +90,11 @@ def _all_neighbours(op_id, p, params):
         node("repeat", node("sphere", radius=0.4), spacing=(1.5, 0.0, 0.0)),
         node("repeat", node("sphere", radius=0.4), spacing=(1.5, 0.0, 1.2)),
         node("repeat", node("sphere", radius=0.4), spacing=(1.5, 1.1, 1.2)),
+        # float32's 1e-6 is just under float64's: the packed spacing and count must agree
+        node("repeat", node("sphere", radius=0.4), spacing=(float(np.float32(1e-6)), 2.0, 0.0)),
         node("repeat_limited", node("sphere", radius=0.4), count_x=3, count_y=1, count_z=2),
     ],
-    ids=["one_axis", "two_axes", "three_axes", "limited"],
+    ids=["one_axis", "two_axes", "three_axes", "tiny", "limited"],
 )
 def test_a_repetition_needs_only_the_copies_of_its_repeating_axes(repeat):
     # Numbered over the repeating axes, 2^k copies give the union all eight neighbours give.

@@ -59,3 +59,13 @@ def test_glsl_matches_numpy_on_a_grid(op, variant, tmp_path):
     assert error.max() <= TOLERANCE, f"max |GLSL - numpy| = {error.max():.2e}"
     assert material_agrees >= 0.99
     assert color_agrees >= 0.99  # the blended base colour, red channel
+
+
+def test_a_repetition_by_a_hair_agrees_on_which_axes_repeat(tmp_path):
+    # 1e-6 as float32 lies just under float64's 1e-6 and just over the shader's float32 1e-6:
+    # the packed copy count and the shader must still agree (else seams along y).
+    spacing = (float(np.float32(1e-6)), 1.1, 0.0)
+    root = node("repeat", node("sphere", radius=0.4), spacing=spacing)
+    field = probe_field(root, tmp_path, extent=EXTENT)
+    error = np.abs(field["gpu"]["distance"] - field["numpy"]["distance"])
+    assert error.max() <= TOLERANCE

@@ -11,8 +11,10 @@ from .._np import copy_bits, vec
 
 
 def _pack(params, ctx):
-    on = [s >= 1e-6 for s in params["spacing"]]
-    return {"spacing": params["spacing"], "copies": 2 ** sum(on)}
+    # why snapped: a spacing of 1e-6 stored as float32 is just under 1e-6 here and just over
+    # the shader's float32 1e-6; the count and the shader must agree on which axes repeat
+    spacing = tuple(s if s >= 1e-6 else 0.0 for s in params["spacing"])
+    return {"spacing": spacing, "copies": 2 ** sum(s > 0.0 for s in spacing)}
 
 
 @op(
