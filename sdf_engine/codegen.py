@@ -96,9 +96,9 @@ def menu_constants(root: ir.Node) -> dict[int, np.ndarray]:
     out = {}
     for n, args in slot_layout(root):
         choices = {p.name for p in n.definition.params if p.items}
-        for i, (arg, slot) in enumerate(args):
-            if arg.name in choices:
-                out[slot] = _node_rows(n, args, FrameContext())[i]
+        for arg, slot in args:
+            if arg.name in choices:  # an INT the op does not pack (registry._check)
+                out[slot] = np.array([n.params[arg.name], 0.0, 0.0, 0.0], dtype=np.float32)
     return out
 
 

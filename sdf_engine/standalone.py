@@ -49,6 +49,7 @@ class Runner:
         self.renderer = self.ctx.info["GL_RENDERER"]
         self.local_params = shader.is_software(self.renderer)
         self._vbo = self.ctx.buffer(np.array([-1, -1, 3, -1, -1, 3], dtype="f4").tobytes())
+        self._mask_vao = None  # the mask program's, compiled at the first adaptive frame
 
     def compile(self, program: Program, count_evals: bool = False) -> StandaloneShader:
         return self.compile_source(shader.assemble(program, count_evals, self.local_params))
@@ -135,7 +136,7 @@ class Runner:
     def _mask(self, first: dict[str, np.ndarray], threshold: float, width: int, height: int):
         """The mask texture (adaptive.MASK_FRAGMENT) of a first pass's images."""
         ctx = self.ctx
-        if not hasattr(self, "_mask_vao"):
+        if self._mask_vao is None:
             fragment = (
                 "#version 330\nuniform float threshold;\nuniform sampler2D color_tex;\n"
                 "uniform sampler2D aux_tex;\nlayout(location = 0) out vec4 out_mask;\n"

@@ -136,17 +136,17 @@ class Targets:
         return _read(self.textures[name], self.width, self.height)
 
 
-_MASK_SHADERS: dict[str, object] = {}  # the fixed mask program and a 1x1 "no mask", per process
+_MASK_RESOURCES: dict[str, object] = {}  # the mask program and a 1x1 "no mask", per process
 
 
 def _no_mask():
     """What the tracer's mask sampler reads outside the adaptive pass (nothing: unmasked)."""
     import gpu
 
-    if "none" not in _MASK_SHADERS:
+    if "none" not in _MASK_RESOURCES:
         zero = gpu.types.Buffer('FLOAT', 1, [0.0])
-        _MASK_SHADERS["none"] = gpu.types.GPUTexture((1, 1), format='R32F', data=zero)
-    return _MASK_SHADERS["none"]
+        _MASK_RESOURCES["none"] = gpu.types.GPUTexture((1, 1), format='R32F', data=zero)
+    return _MASK_RESOURCES["none"]
 
 
 def draw_tracer(
@@ -180,7 +180,7 @@ class Mask:
         import gpu
         from gpu_extras.batch import batch_for_shader
 
-        if "mask" not in _MASK_SHADERS:
+        if "mask" not in _MASK_RESOURCES:
             info = gpu.types.GPUShaderCreateInfo()
             info.vertex_in(0, 'VEC2', "pos")
             info.push_constant('FLOAT', "threshold")
@@ -191,8 +191,8 @@ class Mask:
             info.fragment_source(adaptive.MASK_FRAGMENT)
             program = gpu.shader.create_from_info(info)
             batch = batch_for_shader(program, 'TRIS', {"pos": [(-1, -1), (3, -1), (-1, 3)]})
-            _MASK_SHADERS["mask"] = (program, batch)
-        program, batch = _MASK_SHADERS["mask"]
+            _MASK_RESOURCES["mask"] = (program, batch)
+        program, batch = _MASK_RESOURCES["mask"]
         with self.framebuffer.bind():
             gpu.state.blend_set('NONE')
             program.bind()
