@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import bpy
 
-from ..sdf_engine import ir
+from ..sdf_engine import ir, trampoline
 from ..sdf_engine.registry import COLOR, IDENTITY, MATRIX
 from .nodes import SDFNodeOutput, node_idname
 from .tree import TREE_IDNAME
@@ -23,7 +23,7 @@ def build_tree(name: str, root: ir.Node):
     made: dict[int, bpy.types.Node] = {}
     rows = [0]
 
-    def make(n: ir.Node, depth: int):
+    def make(n: ir.Node, depth: int):  # a generator for trampoline.run: trees may be deep
         if id(n) in made:
             return made[id(n)]
         node = tree.nodes.new(node_idname(n.op))
@@ -39,12 +39,15 @@ def build_tree(name: str, root: ir.Node):
                     raise ValueError(f"{op.label}: link an Object Info node to set a matrix")
                 continue
             node.inputs[param.name].default_value = (*value, 1.0) if param.type is COLOR else value
-        for name, child in zip(op.inputs, n.inputs, strict=False):
-            tree.links.new(make(child, depth + 1).outputs["shape"], node.inputs[name])
+        # a variadic op's one socket takes every child, in order
+        names = op.inputs * len(n.inputs) if op.variadic else op.inputs
+        for name, child in zip(names, n.inputs, strict=False):
+            made_child = yield (child, depth + 1)
+            tree.links.new(made_child.outputs["shape"], node.inputs[name])
         if not n.inputs:
             rows[0] += 1
         node.location = (-COLUMN * depth, -ROW * rows[0])
         return node
 
-    tree.links.new(make(root, 1).outputs["shape"], output.inputs["shape"])
+    tree.links.new(trampoline.run(make, root, 1).outputs["shape"], output.inputs["shape"])
     return tree

@@ -75,7 +75,10 @@ def _init_shape_node(self, context):
     op = registry.get(self.sdf_op)
     for name in op.inputs:
         self.inputs.new(
-            sockets.SDFSocketShape.bl_idname, name.replace("_", " ").title(), identifier=name
+            sockets.SDFSocketShape.bl_idname,
+            name.replace("_", " ").title(),
+            identifier=name,
+            use_multi_input=op.variadic,  # any number of links, as Join Geometry's
         )
     for param in op.params:
         if param.items:  # a menu on the node (see _property), not a socket

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..sdf_engine import ir, registry
+from ..sdf_engine import ir, registry, trampoline
 from ..sdf_engine.registry import BOOL, COLOR, FLOAT, INT, MATRIX, VEC3, Kind, SceneContext
 from .nodes import BOUNDS, ERRORS, SDFNodeGroup, SDFNodeOutput
 from .tree import TREE_IDNAME
@@ -98,20 +98,30 @@ class _Frame:
 
 def _linked_from(socket):
     """The node and socket feeding a socket, skipping reroutes; (None, None) if unlinked."""
+    return _followed(socket.links[0]) if socket.is_linked else (None, None)
+
+
+def _all_linked_from(socket) -> list:
+    """(node, socket) per link into a multi-input socket, in the order the editor shows."""
+    links = sorted(socket.links, key=lambda link: getattr(link, "multi_input_sort_id", 0))
+    return [found for found in map(_followed, links) if found[0] is not None]
+
+
+def _followed(link):
+    """The node and socket a link comes from, skipping reroutes; (None, None) if muted."""
     seen = set()
-    while socket.is_linked:
-        link = socket.links[0]
+    while True:
         if link.is_muted or not link.is_valid:
             return None, None
         node = link.from_node
-        if node.bl_idname == "NodeReroute":
-            if node.name in seen:  # found by fuzzing: reroutes linked in a circle
-                raise TreeError("is part of a loop of links", node)
-            seen.add(node.name)
-            socket = node.inputs[0]
-            continue
-        return node, link.from_socket
-    return None, None
+        if node.bl_idname != "NodeReroute":
+            return node, link.from_socket
+        if node.name in seen:  # found by fuzzing: reroutes linked in a circle
+            raise TreeError("is part of a loop of links", node)
+        seen.add(node.name)
+        if not node.inputs[0].is_linked:
+            return None, None
+        link = node.inputs[0].links[0]
 
 
 def _value_type(socket) -> registry.ParamType:
@@ -144,22 +154,38 @@ class _Converter:
 
     # Shapes ----------------------------------------------------------------------------------
     def shape_input(self, frame: _Frame, node, identifier: str) -> ir.Node:
+        """The shape linked into an input socket. Without recursion (a tree may be thousands of
+        nodes deep): the walk runs on trampoline.run."""
+        return trampoline.run(self._shapes, frame, node, identifier, False)[0]
+
+    def _shapes(self, frame: _Frame, node, identifier: str, many: bool):
+        """-> the shapes linked into a socket: one, or with `many` (a multi-input socket) one
+        per link. A generator for trampoline.run: `yield` stands for a call of itself."""
         socket = node.inputs.get(identifier)
         if socket is None:
             raise TreeError(f"has no \"{identifier}\" input (a file from another version?)", node)
-        source, from_socket = _linked_from(socket)
-        if source is None:
-            raise TreeError(f"input \"{socket.name}\" is not connected", node)
-        if from_socket.bl_idname != SHAPE:
-            raise TreeError(f"input \"{socket.name}\" needs a Shape, not a value", node)
-        if source.bl_idname == GROUP_INPUT:
-            if frame.group_node is None:
-                raise TreeError("a Group Input outside a group has nothing to pass", source)
-            return self.shape_input(frame.parent, frame.group_node, from_socket.identifier)
-        if source.bl_idname == SDFNodeGroup.bl_idname:
-            inner, output = self._enter_group(frame, source)
-            return self.shape_input(inner, output, from_socket.identifier)
-        return self.node(frame, source)
+        sources = _all_linked_from(socket) if many else [_linked_from(socket)]
+        if not sources or sources[0][0] is None:
+            raise TreeError(
+                "has nothing linked into it"
+                if many
+                else f"input \"{socket.name}\" is not connected",
+                node,
+            )
+        out: list[ir.Node] = []
+        for source, from_socket in sources:
+            if from_socket.bl_idname != SHAPE:
+                raise TreeError(f"input \"{socket.name}\" needs a Shape, not a value", node)
+            if source.bl_idname == GROUP_INPUT:
+                if frame.group_node is None:
+                    raise TreeError("a Group Input outside a group has nothing to pass", source)
+                out += yield (frame.parent, frame.group_node, from_socket.identifier, False)
+            elif source.bl_idname == SDFNodeGroup.bl_idname:
+                inner, output = self._enter_group(frame, source)
+                out += yield (inner, output, from_socket.identifier, False)
+            else:
+                out.append((yield from self._node(frame, source)))
+        return out
 
     def _enter_group(self, frame: _Frame, group):
         tree = group.node_tree
@@ -175,7 +201,7 @@ class _Converter:
             raise TreeError(f"group \"{tree.name}\" has no Group Output node", group)
         return _Frame(tree, group, frame), outputs[0]
 
-    def node(self, frame: _Frame, node) -> ir.Node:
+    def _node(self, frame: _Frame, node):
         key = (frame.key, node.name)
         if key in self.done:
             return self.done[key]
@@ -190,13 +216,15 @@ class _Converter:
         if node.mute:
             if not op.inputs:
                 raise TreeError("is muted and has no shape input to pass through", node)
-            return self.shape_input(frame, node, op.inputs[0])
+            return (yield (frame, node, op.inputs[0], op.variadic))[0]
         self.visiting.add(key)
-        inputs = tuple(self.shape_input(frame, node, name) for name in op.inputs)
+        inputs: list[ir.Node] = []
+        for name in op.inputs:
+            inputs += yield (frame, node, name, op.variadic)
         params = {p.name: self.param(frame, node, p) for p in op.params}
         self.visiting.discard(key)
         try:
-            result = ir.Node(op.id, params, inputs)
+            result = ir.Node(op.id, params, tuple(inputs))
         except ValueError as error:
             raise TreeError(str(error), node) from None
         self.done[key] = result

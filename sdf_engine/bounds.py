@@ -245,15 +245,17 @@ def cost(root: ir.Node) -> dict[int, float]:
     return out
 
 
-def tested(root: ir.Node) -> list[ir.Node]:
+def tested(root: ir.Node, inside: frozenset[int] = frozenset()) -> list[ir.Node]:
     """Subtrees that skip themselves far from their box: the children of combinations with two
-    inputs (so the union tree becomes a bounding volume hierarchy) whose cost exceeds the test,
-    in walk order. The root's box clips the rays instead."""
+    inputs (so the union tree becomes a bounding volume hierarchy) and of Joins, whose cost
+    exceeds the test, in walk order; not those `inside` groups (joins.py: their grid does
+    this). The root's box clips the rays instead."""
     costs = cost(root)
     chosen: list[ir.Node] = []
-    seen: set[int] = set()
+    seen: set[int] = set(inside)
     for n in ir.walk(root):
-        if n.definition.kind is Kind.COMBINE and len(n.inputs) == 2:
+        d = n.definition
+        if d.kind is Kind.COMBINE and (len(n.inputs) == 2 or d.variadic) and id(n) not in inside:
             for c in n.inputs:
                 if id(c) not in seen and costs[id(c)] >= MIN_COST:
                     seen.add(id(c))
@@ -285,13 +287,13 @@ SKIP_BEYOND = 0.5  # of the box's half diagonal: nearer, a box is too loose to s
 SLOTS = 3  # vec4s per box in the parameter block: (lo, rate), (hi, margin), (scale, 0, 0, 0)
 
 
-def pack(root: ir.Node, ctx: FrameContext) -> np.ndarray:
+def pack(root: ir.Node, ctx: FrameContext, inside: frozenset[int] = frozenset()) -> np.ndarray:
     """(SLOTS * (len(tested) + 1), 4) float32: per tested subtree, then the root. The margin
     and scale are in the root's distance units (see glsl/march.glsl, sdf_far)."""
     bounds = all_bounds(root, ctx)
     to_root = _to_root(root, bounds)
     rows = []
-    for n in tested(root) + [root]:
+    for n in tested(root, inside) + [root]:
         b = bounds[id(n)]
         margin, scale = to_root[id(n)]
         # why only finite boxes skip: a box open along an axis (a floor's slab) is far looser

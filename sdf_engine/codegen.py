@@ -6,7 +6,11 @@ llvmpipe), at the price of a compile whenever one of them changes.
 
 The generated part is two functions over the same tree (the seed's "two algebras"):
 `float sdf_map(vec3 p)` for the distance and `SdfSurface sdf_surface(vec3 p)` for the material
-at a surface point, blended where smooth operations meet.
+at a surface point, blended where smooth operations meet. Before either, each group of a Join
+(joins.py) gets its body once, as functions that read the instance's values from the data
+texture, and a search over the grid's candidates.
+
+Everything here walks trees without recursion (trampoline.py): a tree may be 10,000 deep.
 """
 
 from __future__ import annotations
@@ -18,12 +22,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import bounds, ir
+from . import bounds, ir, joins, trampoline
 from .registry import FrameContext, GpuArg, Kind, Op
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
-SLOTS_ATTR = "SDF_P"  # the parameter block's vec4s (glsl/prelude.glsl: the block P or a copy)
 DEFAULT_SURFACE = ("static", 0, "p")  # bodies under no Material node
+# In a group's body: the surface of the Join's context, which the caller fills in (id -1).
+INHERITED_SURFACE = ("static", -1, "q")
+# why 4096: 64 KiB of vec4s, the uniform block size llvmpipe and desktop GPUs give; a larger
+# block is read from the data texture instead (SDF_PARAMS_IN_DATA), so no tree fails to link
+MAX_UNIFORM_SLOTS = 4096
+DATA_WIDTH = 1 << 10  # texels per row of the data texture (glsl/prelude.glsl, SDF_DATA_SHIFT)
+MAX_DATA_ROWS = 16384  # texture rows every OpenGL 4.3 driver here takes (16 M vec4s)
+MAX_NESTING = 24  # nested box tests in one function: deeper, a subtree is evaluated plainly
 
 
 @dataclass(frozen=True)
@@ -32,19 +43,31 @@ class Program:
 
     key: str  # topology hash (and folded values' hash): the shader cache key
     functions: str  # the op library functions this tree uses, each once, in a stable order
-    scene: str  # sdf_map and sdf_surface
+    scene: str  # the groups' functions, sdf_map and sdf_surface
     n_slots: int  # vec4 slots in the parameter block
+    # The block exceeds MAX_UNIFORM_SLOTS: the program reads it from the data texture.
+    params_in_data: bool = False
 
     @property
     def source(self) -> str:
         return self.functions + "\n" + self.scene
 
 
+def prepared(root: ir.Node) -> tuple[ir.Node, joins.Plan]:
+    """The tree every pass reads: unions flattened into Joins, and the Joins' groups."""
+    flat = joins.flatten(root)
+    return flat, joins.plan(flat)
+
+
 def slot_layout(root: ir.Node) -> Iterator[tuple[ir.Node, list[tuple[GpuArg, int]]]]:
-    """Per node in walk order, its GPU arguments and their slots. One vec4 per argument: the
-    block stays simple to pack and to read, and 4096 slots (64 KiB) is far more than trees use."""
+    """Per node of the prepared tree in walk order (but those only groups use: their values
+    are rows of the data texture), its GPU arguments and their slots. One vec4 per argument:
+    the block stays simple to pack and to read."""
+    flat, plan = prepared(root)
     slot = 0
-    for n in ir.walk(root):
+    for n in ir.walk(flat):
+        if id(n) in plan.inside:
+            continue
         args = []
         for arg in n.definition.arguments():
             args.append((arg, slot))
@@ -56,20 +79,64 @@ def op_slot_count(root: ir.Node) -> int:
     return sum(len(args) for _, args in slot_layout(root))
 
 
+def group_slot(root: ir.Node, group: joins.Group) -> int:
+    """The first of a group's header slots: after the ops' slots."""
+    return op_slot_count(root) + joins.GROUP_SLOTS * group.index
+
+
+def n_slots(root: ir.Node) -> int:
+    """The parameter block's size: ops, group headers, boxes (bounds.pack), the scene's box."""
+    flat, plan = prepared(root)
+    tested = len(bounds.tested(flat, plan.inside))
+    return op_slot_count(root) + joins.GROUP_SLOTS * len(plan.groups) + bounds.SLOTS * (tested + 1)
+
+
 def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
-    """(n_slots, 4) float32: the parameter block for this tree's values in this frame: the ops'
-    arguments, then the bounding boxes (bounds.pack)."""
+    """(n_slots + data rows, 4) float32: the parameter block for this tree's values in this
+    frame (the ops' arguments, the groups' headers, the bounding boxes of bounds.pack), then
+    the rest of the data texture (the groups' grids and instance rows, joins.pack_group). The
+    GPU runtime uploads the first n_slots rows as the block and all of them as the texture."""
     ctx = ctx or FrameContext()
-    rows: list[np.ndarray] = []
-    for n, args in slot_layout(root):
-        own = None if n.definition.reads_frame else _ROWS.get(n)
-        if own is None:
-            own = _node_rows(n, args, ctx)
-            if not n.definition.reads_frame:
-                _ROWS[n] = own
-        rows.append(own)
-    ops = np.concatenate(rows) if rows else np.zeros((0, 4), dtype=np.float32)
-    return np.concatenate([ops, bounds.pack(root, ctx)])
+    flat, plan = prepared(root)
+    rows: list[np.ndarray] = [_rows(n, ctx) for n, _ in slot_layout(root)]
+    boxes = bounds.pack(flat, ctx, plan.inside)
+    size = sum(len(r) for r in rows) + joins.GROUP_SLOTS * len(plan.groups) + len(boxes)
+    headers, data = [], []
+    if plan.groups:
+        all_bounds = bounds.all_bounds(flat, ctx)
+        material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(flat))}
+        row = size
+        for group in plan.groups:
+            grid = joins.pack_group(group, all_bounds, material_index, lambda n: _rows(n, ctx), row)
+            headers.append(grid.header)
+            data.append(grid.rows)
+            row += len(grid.rows)
+    parts = rows + headers + [boxes] + data
+    return np.concatenate(parts) if parts else np.zeros((0, 4), dtype=np.float32)
+
+
+def data_texture(packed: np.ndarray) -> np.ndarray:
+    """(H, DATA_WIDTH, 4) float32: pack_params' rows laid out as the data texture's texels.
+    Raises ValueError (saying how much) for a scene beyond what a texture holds."""
+    height = max(-(-len(packed) // DATA_WIDTH), 1)
+    if height > MAX_DATA_ROWS:
+        raise ValueError(
+            f"the scene needs {len(packed):,} rows of values and grids, more than the "
+            f"{MAX_DATA_ROWS * DATA_WIDTH:,} a GPU texture holds; use fewer instances"
+        )
+    texels = np.zeros((height * DATA_WIDTH, 4), dtype=np.float32)
+    texels[: len(packed)] = packed
+    return texels.reshape(height, DATA_WIDTH, 4)
+
+
+def _rows(n: ir.Node, ctx: FrameContext) -> np.ndarray:
+    """A node's packed argument rows, cached where they read no frame context."""
+    own = None if n.definition.reads_frame else _ROWS.get(n)
+    if own is None:
+        own = _node_rows(n, n.definition.arguments(), ctx)
+        if not n.definition.reads_frame:
+            _ROWS[n] = own
+    return own
 
 
 # A node's packed rows where they read no frame context: nodes are immutable, and the viewport
@@ -77,10 +144,10 @@ def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
 _ROWS: weakref.WeakKeyDictionary[ir.Node, np.ndarray] = weakref.WeakKeyDictionary()
 
 
-def _node_rows(n: ir.Node, args, ctx: FrameContext) -> np.ndarray:
+def _node_rows(n: ir.Node, args: list[GpuArg], ctx: FrameContext) -> np.ndarray:
     packed = n.definition.packed(n.params, ctx)
     rows = np.zeros((len(args), 4), dtype=np.float32)
-    for i, (arg, _) in enumerate(args):
+    for i, arg in enumerate(args):
         value = np.atleast_1d(np.asarray(packed[arg.name], dtype=np.float64))
         # why: extreme values (a location near the float limit over a tiny scale) would
         # overflow float32 into inf; the largest float keeps the body as far, and finite
@@ -122,9 +189,10 @@ def _literal(x: float) -> str:
     return text if any(c in text for c in ".e") else text + ".0"
 
 
-def _read(arg: GpuArg, slot: int, constants: dict[int, np.ndarray] | None = None) -> str:
-    if constants is not None and slot in constants:
-        v = constants[slot]
+def _read(arg: GpuArg, source: str, literal: np.ndarray | None = None) -> str:
+    """A GPU argument from its vec4 `source` (a block slot or a data row), or as a literal."""
+    if literal is not None:
+        v = literal
         return {
             "float": lambda: _literal(v[0]),
             "int": lambda: str(int(v[0])),
@@ -132,14 +200,20 @@ def _read(arg: GpuArg, slot: int, constants: dict[int, np.ndarray] | None = None
             "vec3": lambda: f"vec3({', '.join(_literal(x) for x in v[:3])})",
             "vec4": lambda: f"vec4({', '.join(_literal(x) for x in v)})",
         }[arg.glsl]()
-    base = f"{SLOTS_ATTR}[{slot}]"
     return {
-        "float": f"{base}.x",
-        "int": f"int({base}.x)",
-        "bool": f"({base}.x != 0.0)",
-        "vec3": f"{base}.xyz",
-        "vec4": base,
+        "float": f"{source}.x",
+        "int": f"int({source}.x)",
+        "bool": f"({source}.x != 0.0)",
+        "vec3": f"{source}.xyz",
+        "vec4": source,
     }[arg.glsl]
+
+
+def _menu_literal(n: ir.Node, arg: GpuArg) -> np.ndarray | None:
+    """A menu choice is topology (ir.menus): always a literal."""
+    if any(p.items and p.name == arg.name for p in n.definition.params):
+        return np.array([n.params[arg.name], 0.0, 0.0, 0.0], dtype=np.float32)
+    return None
 
 
 class _Emitter:
@@ -147,68 +221,97 @@ class _Emitter:
     material context): a shared subtree under the same point and material is computed once.
 
     With materials, each value also carries its surface: either ("static", k, q), the k-th
-    Material node (0: the default) evaluated at point variable q, known at compile time, or
-    ("dynamic", var), an SdfSurface variable where children with different surfaces meet."""
+    Material node (0: the default, -1: inherited from the caller) evaluated at point variable
+    q, known at compile time, or ("dynamic", var), an SdfSurface variable where children with
+    different surfaces meet.
+
+    `args[id(node)]` is the node's GPU arguments as GLSL expressions, and `material_ids[k]`
+    the k-th Material node's index as one: for the scene function literals and block slots,
+    for a group's body reads of the instance's row."""
 
     def __init__(
         self,
-        root: ir.Node,
         with_material: bool,
-        bound_slot: dict[int, int],
-        constants: dict[int, np.ndarray] | None,
+        args: dict[int, list[str]],
+        materials: list[ir.Node],
+        material_ids: list[str],
+        plan: joins.Plan | None = None,
+        bound_slot: dict[int, int] | None = None,
+        group_slot: dict[int, int] | None = None,
     ):
         self.lines: list[str] = []
         self.counter = 0
         self.with_material = with_material
-        self.layout = {id(n): args for n, args in slot_layout(root)}
-        self.material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(root))}
-        self.material_nodes = {i + 1: m for i, m in enumerate(ir.materials(root))}
+        self.argument_text = args
+        self.material_index = {id(m): i + 1 for i, m in enumerate(materials)}
+        self.material_nodes = {i + 1: m for i, m in enumerate(materials)}
+        self.material_ids = material_ids
         self.memo: dict[tuple, tuple[str, tuple]] = {}
+        self.plan = plan
         # Subtrees that skip themselves far from their box (bounds.py), by id -> first slot.
-        self.bound_slot = bound_slot
-        self.constants = constants
+        self.bound_slot = bound_slot or {}
+        self.group_slot = group_slot or {}  # Group index -> its first header slot
+        self.depth = 0  # nested box tests and copy loops around the current line
 
     def fresh(self, prefix: str) -> str:
         self.counter += 1
         return f"{prefix}{self.counter}"
 
-    def emit(self, n: ir.Node, p: str, material: tuple = DEFAULT_SURFACE) -> tuple[str, tuple]:
+    def emit(self, n: ir.Node, p: str, material: tuple) -> tuple[str, tuple]:
         """-> (distance variable, surface) of node n evaluated at point p."""
+        return trampoline.run(self._visit, n, p, material)
+
+    def _visit(self, n: ir.Node, p: str, material: tuple):
         key = (id(n), p, material if self.with_material else None)
         if key not in self.memo:
-            if id(n) in self.bound_slot:
-                self.memo[key] = self._emit_bounded(n, p, material)
+            if id(n) in self.bound_slot and self.depth < MAX_NESTING:
+                self.memo[key] = yield from self._emit_bounded(n, p, material)
             else:
-                self.memo[key] = self._emit(n, n.definition, p, material)
+                self.memo[key] = yield from self._emit(n, n.definition, p, material)
         return self.memo[key]
 
-    def _emit_bounded(self, n: ir.Node, p: str, material: tuple) -> tuple[str, tuple]:
+    def _scoped(self, body):
+        """Runs the generator `body` with its lines and memo entries kept apart: -> (its result,
+        its lines). Values computed inside a branch or loop are scoped to it."""
+        outer_lines, outer_memo = self.lines, dict(self.memo)
+        self.lines = []
+        self.depth += 1
+        result = yield from body
+        self.depth -= 1
+        inner, self.lines, self.memo = self.lines, outer_lines, outer_memo
+        return result, inner
+
+    def _emit_bounded(self, n: ir.Node, p: str, material: tuple):
         """Far from the subtree's box its bound stands in for it; near, it is evaluated. Values
         computed inside the branch are scoped to it, as in a copy loop."""
         slot = self.bound_slot[id(n)]
         d, b = self.fresh("d"), self.fresh("b")
-        lo, hi, scale = (f"{SLOTS_ATTR}[{slot + i}]" for i in range(bounds.SLOTS))
+        lo, hi, scale = (f"SDF_P({slot + i})" for i in range(bounds.SLOTS))
         self.lines.append(f"float {b} = sdf_bound({p}, {lo}, {hi});")
         self.lines.append(f"float {d} = {b};")
-        outer_lines, outer_memo = self.lines, dict(self.memo)
-        self.lines = []
-        child, surface = self._emit(n, n.definition, p, material)
-        self.lines.append(f"{d} = {child};")
-        if self.with_material and surface != material:
-            # The branch's surface is copied out; where it is skipped, its weight in the
-            # combination above is 0 (the bound exceeds the blends' margins), so any will do.
-            s = self.fresh("s")
-            outer_lines.append(f"SdfSurface {s} = SdfSurface(sdf_default_material(), 0);")
-            self.lines.append(f"{s} = {self.surface(surface)};")
-            surface = ("dynamic", s)
-        body, self.lines, self.memo = self.lines, outer_lines, outer_memo
+        copied: list[str] = []
+
+        def body():
+            child, surface = yield from self._emit(n, n.definition, p, material)
+            self.lines.append(f"{d} = {child};")
+            if self.with_material and surface != material:
+                # The branch's surface is copied out; where it is skipped, its weight in the
+                # combination above is 0 (the bound exceeds the blends' margins), so any will.
+                s = self.fresh("s")
+                copied.append(f"SdfSurface {s} = {self.surface(DEFAULT_SURFACE)};")
+                self.lines.append(f"{s} = {self.surface(surface)};")
+                surface = ("dynamic", s)
+            return surface
+
+        surface, inner = yield from self._scoped(body())
+        self.lines.extend(copied)
         self.lines.append(f"if (!sdf_far({b}, {hi}, {scale})) {{")
-        self.lines.extend("    " + line for line in body)
+        self.lines.extend("    " + line for line in inner)
         self.lines.append("}")
         return d, surface
 
     def args(self, node: ir.Node) -> str:
-        return ", ".join(_read(a, s, self.constants) for a, s in self.layout[id(node)])
+        return ", ".join(self.argument_text[id(node)])
 
     def _call(self, name: str, *first: str, node: ir.Node) -> str:
         extra = self.args(node)
@@ -219,31 +322,36 @@ class _Emitter:
         if surface[0] == "dynamic":
             return surface[1]
         _, k, q = surface
-        if k == 0:
-            return "SdfSurface(sdf_default_material(), 0)"
+        if k <= 0:
+            return f"SdfSurface(sdf_default_material(), {k})"
         node = self.material_nodes[k]
-        return f"SdfSurface({self._call(node.definition.glsl_name, 'p', q, node=node)}, {k})"
+        call = self._call(node.definition.glsl_name, 'p', q, node=node)
+        return f"SdfSurface({call}, {self.material_ids[k - 1]})"
 
-    def _emit(self, n: ir.Node, op: Op, p: str, material: tuple) -> tuple[str, tuple]:
+    def _emit(self, n: ir.Node, op: Op, p: str, material: tuple):
         d = self.fresh("d")
         if op.kind is Kind.PRIMITIVE:
             self.lines.append(f"float {d} = {self._call(op.glsl_name, p, node=n)};")
             return d, material
         if op.kind is Kind.DOMAIN:
             if op.copies > 1:
-                child, surface = self._emit_copies(n, op, p, material)
+                child, surface = yield from self._emit_copies(n, op, p, material)
             else:
                 q = self.fresh("p")
                 self.lines.append(f"vec3 {q} = {self._call(op.glsl_name, p, node=n)};")
-                child, surface = self.emit(n.inputs[0], q, material)
+                child, surface = yield (n.inputs[0], q, material)
             if op.post_glsl_name:
                 self.lines.append(f"float {d} = {self._call(op.post_glsl_name, child, node=n)};")
                 return d, surface
             return child, surface
         if op.kind is Kind.MATERIAL:
-            return self.emit(n.inputs[0], p, ("static", self.material_index[id(n)], p))
+            return (yield (n.inputs[0], p, ("static", self.material_index[id(n)], p)))
         # Kind.COMBINE
-        children = [self.emit(c, p, material) for c in n.inputs]
+        if op.variadic:
+            return (yield from self._emit_join(n, op, p, material))
+        children = []
+        for c in n.inputs:
+            children.append((yield (c, p, material)))
         dists = [c[0] for c in children]
         point = (p,) if op.point_arg else ()
         self.lines.append(f"float {d} = {self._call(op.glsl_name, *dists, *point, node=n)};")
@@ -255,47 +363,182 @@ class _Emitter:
         self.lines.append(f"SdfSurface {s} = sdf_mix_surface({a}, {b}, {weight});")
         return d, ("dynamic", s)
 
-    def _emit_copies(self, n: ir.Node, op: Op, p: str, material: tuple) -> tuple[str, tuple]:
+    def _emit_join(self, n: ir.Node, op: Op, p: str, material: tuple):
+        """The two nearest of the Join's members (ops/combine/join.py): inline inputs one by
+        one, groups through their grid search (they return their own two nearest). With
+        materials, which member (and instance) they are, and only theirs are evaluated."""
+        members = self.plan.members[id(n)]
+        smooth = n.params["mode"] == 1
+        m = self.fresh("m")
+        self.lines.append(f"vec2 {m} = vec2(1e30);")
+        first, second = self.fresh("a"), self.fresh("b")
+        if self.with_material:
+            self.lines.append(f"ivec2 {first} = ivec2(-1);")
+            self.lines.append(f"ivec2 {second} = ivec2(-1);")
+        surfaces: dict[int, tuple] = {}
+        for j, member in enumerate(members):
+            if isinstance(member, joins.Group):
+                w, g = self.fresh("w"), self.fresh("g")
+                self.lines.append(f"ivec2 {w};")
+                self.lines.append(f"vec2 {g} = sdf_group{member.index}({p}, {w});")
+                pushes = [(f"{g}.x", f"ivec2({j}, {w}.x)")]
+                if smooth:
+                    pushes.append((f"{g}.y", f"ivec2({j}, {w}.y)"))
+            else:
+                dj, surfaces[j] = yield (member, p, material)
+                pushes = [(dj, f"ivec2({j}, 0)")]
+            for value, who in pushes:
+                if self.with_material:
+                    keep = f" else if ({value} < {m}.y) {{ {second} = {who}; }}" if smooth else ""
+                    self.lines.append(
+                        f"if ({value} < {m}.x) {{ {second} = {first}; {first} = {who}; }}{keep}"
+                    )
+                self.lines.append(f"{m} = opJoinPush({m}, {value});")
+        d = self.fresh("d")
+        self.lines.append(f"float {d} = {self._call(op.glsl_name, m, node=n)};")
+        if not self.with_material:
+            return d, material
+        one = set(surfaces.values())
+        if len(one) == 1 and len(surfaces) == len(members):
+            return d, one.pop()  # every member has the same surface: nothing to choose
+        picks = 2 if smooth else 1
+        out, q, who, s = (self.fresh(x) for x in ("s", "q", "who", "s"))
+        context = self.surface(material)
+        self.lines.append(f"SdfSurface {out}[2] = SdfSurface[2]({context}, {context});")
+        body = [f"ivec2 {who} = {q} == 0 ? {first} : {second};", f"SdfSurface {s} = {context};"]
+        branch = "if"
+        for j, member in enumerate(members):
+            if isinstance(member, joins.Group):
+                body.append(f"{branch} ({who}.x == {j} && {who}.y >= 0) {{")
+                h = f"SDF_P({self.group_slot[member.index] + 2})"  # (.., .., values row, stride)
+                row = f"int({h}.z) + {who}.y * int({h}.w)"
+                body.append(f"    {s} = sdf_group{member.index}_surface(p, {p}, {row});")
+                body.append(f"    {s} = {s}.id < 0 ? {context} : {s};")
+            else:
+                body.append(f"{branch} ({who}.x == {j}) {{")
+                body.append(f"    {s} = {self.surface(surfaces[j])};")
+            body.append("}")
+            branch = "else if"
+        body.append(f"{out}[{q}] = {s};")
+        self.lines.append(f"for (int {q} = 0; {q} < {picks}; {q}++) {{")
+        self.lines.extend("    " + line for line in body)
+        self.lines.append("}")
+        if not smooth:
+            return d, ("dynamic", f"{out}[0]")
+        mixed = self.fresh("s")
+        weight = self._call(op.glsl_name + "Weight", m, node=n)
+        self.lines.append(f"SdfSurface {mixed} = sdf_mix_surface({out}[0], {out}[1], {weight});")
+        return d, ("dynamic", mixed)
+
+    def _emit_copies(self, n: ir.Node, op: Op, p: str, material: tuple):
         """The union of `op.copies` evaluations of the child, in a loop over the copy index.
         Values computed inside the loop body are scoped to it, so the memo is restored after,
         and a surface that depends on the loop is copied out where the copy is nearer."""
         d, s, copy, q = self.fresh("d"), self.fresh("s"), self.fresh("copy"), self.fresh("p")
-        outer_lines, outer_memo = self.lines, dict(self.memo)
-        self.lines = [f"vec3 {q} = {self._call(op.glsl_name, p, copy, node=n)};"]
-        child, surface = self.emit(n.inputs[0], q, material)
-        inner = surface != material and self.with_material
-        if inner:
-            self.lines.append(
-                f"if ({child} < {d}) {{ {d} = {child}; {s} = {self.surface(surface)}; }}"
-            )
-        else:
-            self.lines.append(f"{d} = min({d}, {child});")
-        body, self.lines, self.memo = self.lines, outer_lines, outer_memo
+
+        def body():
+            self.lines.append(f"vec3 {q} = {self._call(op.glsl_name, p, copy, node=n)};")
+            child, surface = yield (n.inputs[0], q, material)
+            inner = surface != material and self.with_material
+            if inner:
+                self.lines.append(
+                    f"if ({child} < {d}) {{ {d} = {child}; {s} = {self.surface(surface)}; }}"
+                )
+            else:
+                self.lines.append(f"{d} = min({d}, {child});")
+            return inner
+
+        inner, lines = yield from self._scoped(body())
         self.lines.append(f"float {d} = 1e30;")
         if inner:
             self.lines.append(f"SdfSurface {s} = {self.surface(material)};")
         count = str(op.copies)
         if op.copies_arg:  # the copies this node needs, at most op.copies
-            arg, slot = next((a, s) for a, s in self.layout[id(n)] if a.name == op.copies_arg)
-            count = f"min({_read(arg, slot, self.constants)}, {op.copies})"
+            names = [a.name for a in op.arguments()]
+            count = f"min({self.argument_text[id(n)][names.index(op.copies_arg)]}, {op.copies})"
         self.lines.append(f"for (int {copy} = 0; {copy} < {count}; {copy}++) {{")
-        self.lines.extend("    " + line for line in body)
+        self.lines.extend("    " + line for line in lines)
         self.lines.append("}")
         return d, (("dynamic", s) if inner else material)
 
 
-def _function(
-    root: ir.Node,
-    with_material: bool,
-    bound_slot: dict[int, int],
-    constants: dict[int, np.ndarray] | None,
-) -> str:
-    e = _Emitter(root, with_material, bound_slot, constants)
-    d, surface = e.emit(root, "p")
+def _function(signature: str, e: _Emitter, root: ir.Node, material: tuple, point: str = "p") -> str:
+    d, surface = e.emit(root, point, material)
     body = "\n".join("    " + line for line in e.lines)
-    if with_material:
-        return f"SdfSurface sdf_surface(vec3 p) {{\n{body}\n    return {e.surface(surface)};\n}}\n"
-    return f"float sdf_map(vec3 p) {{\n{body}\n    return {d};\n}}\n"
+    value = e.surface(surface) if e.with_material else d
+    return f"{signature} {{\n{body}\n    return {value};\n}}\n"
+
+
+def _scene_emitter(root, plan, with_material, literal, bound_slot, group_slot) -> _Emitter:
+    args = {}
+    for n, slots in slot_layout(root):
+        args[id(n)] = [_read(a, f"SDF_P({slot})", literal.get(slot)) for a, slot in slots]
+    materials = ir.materials(prepared(root)[0])
+    ids = [str(i + 1) for i in range(len(materials))]
+    return _Emitter(with_material, args, materials, ids, plan, bound_slot, group_slot)
+
+
+def _group_functions(group: joins.Group, header: int) -> str:
+    """A group's body at the instance whose values start at `row`: `float sdf_group<i>_at(vec3
+    p, int row)` and `SdfSurface sdf_group<i>_surface(vec3 p, vec3 q, int row)`; and the grid
+    search `vec2 sdf_group<i>(vec3 p, out ivec2 who)`: the two nearest candidates' distances
+    (the fallback c R where there are fewer, joins.py) and their instance indices (-1: none)."""
+    g = group.index
+    layout, material_row, _ = joins.template_layout(group.template)
+    args = {
+        id(n): [_read(a, f"sdf_data(row + {off})", _menu_literal(n, a)) for a, off in slots]
+        for n, slots in layout
+    }
+    materials = [n for n, _ in layout if n.definition.kind is Kind.MATERIAL]
+    ids = [
+        f"int(sdf_data(row + {material_row + i // 4}).{'xyzw'[i % 4]})"
+        for i in range(len(materials))
+    ]
+    distance = _function(
+        f"float sdf_group{g}_at(vec3 p, int row)",
+        _Emitter(False, args, materials, ids),
+        group.template,
+        INHERITED_SURFACE,
+    )
+    # p: the world point (a Material's world-space pattern reads it), q: the Join's point
+    surface = _function(
+        f"SdfSurface sdf_group{g}_surface(vec3 p, vec3 q, int row)",
+        _Emitter(True, args, materials, ids),
+        group.template,
+        INHERITED_SURFACE,
+        point="q",
+    )
+    cut = "m.y" if group.join.params["mode"] == 1 else "m.x"
+    keep = "else if (d < m.y) { who.y = i; m.y = d; }" if cut == "m.y" else ""
+    h = [f"SDF_P({header + i})" for i in range(joins.GROUP_SLOTS)]
+    search = f"""vec2 sdf_group{g}(vec3 p, out ivec2 who) {{
+    vec4 h0 = {h[0]}, h1 = {h[1]}, h2 = {h[2]}, h3 = {h[3]}, h4 = {h[4]};
+    vec3 q = max(h3.xyz - p, p - h4.xyz);
+    vec2 m = vec2(h3.w * max(length(max(q, 0.0)), h1.w));
+    vec3 cell = floor((p - h0.xyz) / h0.w);
+    int always = int(h4.w);
+    int count = always;
+    int start = 0;
+    if (all(greaterThanEqual(cell, vec3(0.0))) && all(lessThan(cell, h1.xyz))) {{
+        vec4 e = sdf_data(int(h2.x) + int(cell.x + h1.x * (cell.y + h1.y * cell.z)));
+        start = int(e.x) - always;
+        count += int(e.y);
+    }}
+    who = ivec2(-1);
+    for (int j = 0; j < count; j++) {{
+        int e = j < always ? j : start + j;
+        int i = int(sdf_data(int(h2.y) + (e >> 2))[e & 3]);
+        int row = int(h2.z) + i * int(h2.w);
+        if (sdf_bound(p, sdf_data(row), sdf_data(row + 1)) >= max({cut}, 0.0)) {{
+            continue;  // its box is no nearer than what it would have to beat
+        }}
+        float d = sdf_group{g}_at(p, row);
+        if (d < m.x) {{ who = ivec2(i, who.x); m = vec2(d, m.x); }} {keep}
+    }}
+    return m;
+}}
+"""
+    return distance + "\n" + surface + "\n" + search
 
 
 def generate(
@@ -306,26 +549,42 @@ def generate(
     the debug program that draws field slices (glsl/probe.glsl) instead of a picture; a
     program of its own, since the compiler inlines the field once more for it (measured: 0.7 s
     of the demo's 2.4 s compile on llvmpipe)."""
+    flat, plan = prepared(root)
     used: dict[str, Op] = {}
-    for n in ir.walk(root):
+    for n in ir.walk(flat):
         used.setdefault(n.op, n.definition)
     functions = "\n".join(used[k].glsl.strip() + "\n" for k in sorted(used))
-    # The boxes follow the ops' slots, in bounds.tested() order, the root's last (bounds.pack).
-    # The material pass tests them too: at a surface point the other bodies are far.
+    # The boxes follow the ops' slots and the groups' headers, in bounds.tested() order, the
+    # root's last (bounds.pack). The material pass tests them too: at a surface point the
+    # other bodies are far.
     literal = {**menu_constants(root), **(constants or {})}
     first = op_slot_count(root)
-    tested = bounds.tested(root)
+    headers = {g.index: first + joins.GROUP_SLOTS * g.index for g in plan.groups}
+    first += joins.GROUP_SLOTS * len(plan.groups)
+    tested = bounds.tested(flat, plan.inside)
     bound_slot = {id(n): first + bounds.SLOTS * i for i, n in enumerate(tested)}
     scene_box = first + bounds.SLOTS * len(tested)
+    n_block = scene_box + bounds.SLOTS
     scene = (
         ("#define SDF_PROBE\n" if probe else "")
         + f"#define SDF_SCENE_BOX {scene_box}\n"
-        + _function(root, False, bound_slot, literal)
+        + "".join(_group_functions(g, headers[g.index]) + "\n" for g in plan.groups)
+        + _function(
+            "float sdf_map(vec3 p)",
+            _scene_emitter(root, plan, False, literal, bound_slot, headers),
+            flat,
+            DEFAULT_SURFACE,
+        )
         + "\n"
-        + _function(root, True, bound_slot, literal)
+        + _function(
+            "SdfSurface sdf_surface(vec3 p)",
+            _scene_emitter(root, plan, True, literal, bound_slot, headers),
+            flat,
+            DEFAULT_SURFACE,
+        )
     )
-    key = ir.topology_key(root) + ("-probe" if probe else "")
+    key = ir.topology_key(flat) + ("-probe" if probe else "")
     if constants:
         folded = b"".join(np.int32(i).tobytes() + v.tobytes() for i, v in sorted(constants.items()))
         key += "-" + hashlib.sha1(folded).hexdigest()[:12]
-    return Program(key, functions, scene, scene_box + bounds.SLOTS)
+    return Program(key, functions, scene, n_block, n_block > MAX_UNIFORM_SLOTS)

@@ -46,14 +46,35 @@ def _mix(a: Surface, b: Surface, w: np.ndarray) -> Surface:
     return out
 
 
-def _evaluate(root: ir.Node, points: np.ndarray, with_material: bool, ctx: FrameContext | None):
-    """-> (distances (N,), Surface or None)."""
+def _pick(surfaces: list[Surface], which: np.ndarray) -> Surface:
+    """Per point the surface of child which[point]."""
+    out = {}
+    for key in surfaces[0]:
+        stacked = np.stack([s[key] for s in surfaces])
+        index = which.reshape((1, -1) + (1,) * (stacked.ndim - 2))
+        out[key] = np.take_along_axis(stacked, index, axis=0)[0]
+    return out
+
+
+def _evaluate(
+    root: ir.Node,
+    points: np.ndarray,
+    with_material: bool,
+    ctx: FrameContext | None,
+    accelerated: bool = False,
+):
+    """-> (distances (N,), Surface or None). `accelerated`: groups of Joins through their grid,
+    as the GPU evaluates them (joins.py), distances only; else every input (brute force)."""
+    from . import codegen, joins, trampoline
+
+    flat, plan = codegen.prepared(root)
     p0 = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     count = len(p0)
-    material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(root))}
+    material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(flat))}
     memo: dict[tuple, tuple[np.ndarray, Surface | None]] = {}
     alive: list[np.ndarray] = [p0]  # why: keeps transformed points alive, so id() keys stay unique
     default = _default_surface(count) if with_material else None
+    packed = codegen.pack_params(root, ctx) if accelerated and plan.groups else None
 
     def ev(n: ir.Node, p: np.ndarray, surface: Surface | None):
         key = (id(n), id(p), id(surface))
@@ -65,7 +86,7 @@ def _evaluate(root: ir.Node, points: np.ndarray, with_material: bool, ctx: Frame
             out = (op.fn(p, *args), surface)
         elif op.kind is Kind.DOMAIN:
             if op.copies > 1:
-                d, s = np.full(count, np.inf), surface
+                d, s = np.full(len(p), np.inf), surface
                 needed = op.copies
                 if op.copies_arg:
                     names = [a.name for a in op.arguments()]
@@ -73,7 +94,7 @@ def _evaluate(root: ir.Node, points: np.ndarray, with_material: bool, ctx: Frame
                 for copy in range(needed):
                     q = op.fn(p, copy, *args)
                     alive.append(q)
-                    dc, sc = ev(n.inputs[0], q, surface)
+                    dc, sc = yield (n.inputs[0], q, surface)
                     nearer = dc < d
                     d = np.where(nearer, dc, d)
                     if with_material:
@@ -81,7 +102,7 @@ def _evaluate(root: ir.Node, points: np.ndarray, with_material: bool, ctx: Frame
             else:
                 q = op.fn(p, *args)
                 alive.append(q)
-                d, s = ev(n.inputs[0], q, surface)
+                d, s = yield (n.inputs[0], q, surface)
             out = (op.post_fn(d, *args) if op.post_fn else d, s)
         elif op.kind is Kind.MATERIAL:
             own = None
@@ -89,25 +110,65 @@ def _evaluate(root: ir.Node, points: np.ndarray, with_material: bool, ctx: Frame
                 own = {k: np.asarray(v, dtype=np.float64) for k, v in op.fn(p0, p, *args).items()}
                 own["id"] = np.full(count, material_index[id(n)], dtype=np.int64)
                 alive.append(own)  # type: ignore[arg-type]
-            out = ev(n.inputs[0], p, own)
+            out = yield (n.inputs[0], p, own)
+        elif op.variadic and packed is not None:
+            out = ((yield from grid_join(n, p, args)), None)
         else:
-            kids = [ev(c, p, surface) for c in n.inputs]
+            kids = []
+            for c in n.inputs:
+                kids.append((yield (c, p, surface)))
             dists = [k[0] for k in kids]
-            d = op.fn(*dists, *((p,) if op.point_arg else ()), *args)
             s = kids[0][1]
-            if with_material and len(kids) == 2:
-                s = _mix(kids[0][1], kids[1][1], np.asarray(op.weight_fn(*dists, *args)))
+            if op.variadic:
+                stacked = np.stack(dists)
+                d = op.fn(stacked, *args)
+                if with_material:
+                    order = np.argsort(stacked, axis=0, kind="stable")
+                    surfaces = [k[1] for k in kids]
+                    first = _pick(surfaces, order[0])
+                    second = _pick(surfaces, order[min(1, len(kids) - 1)])
+                    s = _mix(first, second, np.asarray(op.weight_fn(stacked, *args)))
+            else:
+                d = op.fn(*dists, *((p,) if op.point_arg else ()), *args)
+                if with_material and len(kids) == 2:
+                    s = _mix(kids[0][1], kids[1][1], np.asarray(op.weight_fn(*dists, *args)))
             out = (d, s)
         memo[key] = out
         return out
 
-    d, s = ev(root, p0, default)
+    def grid_join(n: ir.Node, p: np.ndarray, args):
+        """The GPU's way: inline members, then per group its two nearest candidates (or the
+        fallback), reduced by the Join's function."""
+        rows = []
+        for member in plan.members[id(n)]:
+            if isinstance(member, ir.Node):
+                rows.append((yield (member, p, None))[0])
+                continue
+            slot = codegen.group_slot(root, member)
+            header = packed[slot : slot + joins.GROUP_SLOTS]
+            pts, inst, fallback = joins.candidates(header, packed, p)
+            best = np.stack([fallback, fallback])
+            for i in np.unique(inst):
+                at = pts[inst == i]
+                q = np.ascontiguousarray(p[at])
+                alive.append(q)
+                d = (yield (member.instances[i], q, None))[0]
+                stacked = np.stack([best[0, at], best[1, at], d])
+                best[:, at] = np.sort(stacked, axis=0)[:2]
+            rows.extend(best)
+        return n.definition.fn(np.stack(rows), *args)
+
+    d, s = trampoline.run(ev, flat, p0, default)
     return np.asarray(d, dtype=np.float64), s
 
 
-def distance(root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None) -> np.ndarray:
-    """(N, 3) world-space points -> (N,) float64 signed distances (bounds where ops are bounds)."""
-    return _evaluate(root, points, False, ctx)[0]
+def distance(
+    root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None, accelerated: bool = False
+) -> np.ndarray:
+    """(N, 3) world-space points -> (N,) float64 signed distances (bounds where ops are bounds).
+    `accelerated`: as the GPU evaluates Joins' groups, through their grids (joins.py): equal
+    to the brute-force field near surfaces, a smaller bound farther out."""
+    return _evaluate(root, points, False, ctx, accelerated)[0]
 
 
 def surface(root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None) -> Surface:

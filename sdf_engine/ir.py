@@ -34,7 +34,10 @@ class Node:
         definition = registry.get(self.op)
         if definition.kind is Kind.INPUT:
             raise ValueError(f"{definition.label} is a value input, not a shape")
-        if len(self.inputs) != len(definition.inputs):
+        if definition.variadic:
+            if not self.inputs:
+                raise ValueError(f"{definition.label} has nothing linked into it")
+        elif len(self.inputs) != len(definition.inputs):
             raise ValueError(
                 f"{definition.label} takes {len(definition.inputs)} shape inputs, "
                 f"got {len(self.inputs)}"

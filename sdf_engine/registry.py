@@ -142,6 +142,12 @@ class Op:
     fn: Callable[..., np.ndarray]  # numpy twin of glsl_name, same argument order
     params: tuple[Param, ...] = ()
     inputs: tuple[str, ...] = ()  # names of the shape inputs (children)
+    # COMBINE only: its one input takes any number of shapes (a multi-input socket, as
+    # Geometry Nodes' Join Geometry); the GLSL reduces them two at a time (joins.py).
+    variadic: bool = False
+    # COMBINE only: this op is the Join node in that mode over its inputs (Union: min is
+    # associative), so a tree of it flattens into one Join (joins.flatten).
+    join_mode: int | None = None
     exact: bool = False  # distance is the Euclidean distance (not only a bound)
     lipschitz: Number = 1.0  # bound on |grad| of this op w.r.t. its input distance/point
     # An op steeper than 1 that divides its own distance by its factor (twist, bend, displace):
@@ -252,6 +258,8 @@ def _check(defn: Op) -> None:
     for p in defn.params:
         if p.items and (p.type is not INT or defn.pack is not None):
             raise ValueError(f"{defn.id}: menu {p.name!r} must be an INT the op does not pack")
+    if defn.variadic and (defn.kind is not Kind.COMBINE or len(defn.inputs) != 1):
+        raise ValueError(f"{defn.id}: a variadic op is a COMBINE with one (multi-)input")
     if defn.copies_arg is not None:
         arg = next((a for a in defn.arguments() if a.name == defn.copies_arg), None)
         if defn.copies < 2 or arg is None or arg.glsl != "int":

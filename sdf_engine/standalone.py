@@ -12,7 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import adaptive, frame, shader
-from .codegen import Program
+from .codegen import Program, data_texture
+
+DATA_UNIT = 4  # the data texture's unit (the mask program uses 0 to 2)
 
 
 def fragment_source(src: shader.ShaderSource) -> str:
@@ -26,6 +28,7 @@ def fragment_source(src: shader.ShaderSource) -> str:
         + "layout(std140) uniform SdfParamsBlock { SdfParams P; };\n"
         + "uniform vec2 tile_offset;\n"
         + "uniform sampler2D sdf_mask;\n"
+        + "uniform sampler2D sdf_data_tex;\n"
         + outputs
         + src.fragment
     )
@@ -72,12 +75,18 @@ class Runner:
         outputs: tuple[str, ...] = ("color",),
     ) -> tuple[dict[str, np.ndarray], float]:
         """-> ({output: (h, w, 4) float32, rows bottom-up}, milliseconds until the GPU is
-        done). All five outputs are drawn; `outputs` are the ones read back."""
+        done). All five outputs are drawn; `outputs` are the ones read back. `params`: all of
+        codegen.pack_params, the block and the data texture's rows."""
         ctx = self.ctx
         textures = [ctx.texture((width, height), 4, dtype="f4") for _ in shader.OUTPUTS]
         fbo = ctx.framebuffer(color_attachments=textures)
         frame_buf = ctx.buffer(_padded(frame_block, frame.n_vec4()).tobytes())
-        param_buf = ctx.buffer(_padded(params, compiled.n_param_slots).tobytes())
+        block = params[: compiled.n_param_slots]
+        param_buf = ctx.buffer(_padded(block, compiled.n_param_slots).tobytes())
+        texels = data_texture(params)
+        data = ctx.texture(texels.shape[1::-1], 4, texels.tobytes(), dtype="f4")
+        data.filter = (ctx.NEAREST, ctx.NEAREST)
+        data.use(location=DATA_UNIT)
         prog = compiled.program
         prog["SdfFrameBlock"].binding = 0
         prog["SdfParamsBlock"].binding = 1
@@ -85,6 +94,8 @@ class Runner:
             prog["tile_offset"].value = (0.0, 0.0)
         if "sdf_mask" in prog:
             prog["sdf_mask"].value = 0  # texture unit 0: render_frame's mask, when it masks
+        if "sdf_data_tex" in prog:
+            prog["sdf_data_tex"].value = DATA_UNIT
         frame_buf.bind_to_uniform_block(0)
         param_buf.bind_to_uniform_block(1)
         fbo.use()
@@ -100,7 +111,7 @@ class Runner:
             .copy()
             for name in outputs
         }
-        for resource in (*textures, fbo, frame_buf, param_buf):
+        for resource in (*textures, fbo, frame_buf, param_buf, data):
             resource.release()
         return images, ms
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import adaptive, shader
-from ..codegen import Program
+from ..codegen import Program, data_texture
 from ..frame import Frame, pack
 
 TARGETS = shader.OUTPUTS  # the fragment outputs, in slot order
@@ -48,6 +48,7 @@ class CompiledShader:
         info.uniform_buf(1, "SdfParams", "P")
         info.push_constant('VEC2', "tile_offset")
         info.sampler(0, 'FLOAT_2D', "sdf_mask")  # the adaptive pass's (adaptive.py)
+        info.sampler(1, 'FLOAT_2D', "sdf_data_tex")  # groups, grids, a large block (joins.py)
         info.vertex_in(0, 'VEC2', "pos")
         for slot, name in enumerate(TARGETS):
             info.fragment_out(slot, 'VEC4', f"out_{name}")
@@ -100,12 +101,40 @@ class ShaderCache:
         self._shaders.clear()
 
 
+def _buffer(values: np.ndarray):
+    import gpu
+
+    flat = np.ascontiguousarray(values, dtype=np.float32).ravel()
+    try:  # why: a list of a million floats takes seconds; newer bpy reads the array directly
+        return gpu.types.Buffer('FLOAT', flat.size, flat)
+    except TypeError:
+        return gpu.types.Buffer('FLOAT', flat.size, flat.tolist())
+
+
 def _uniform_buffer(block: np.ndarray, n_vec4: int):
     import gpu
 
     data = np.zeros((n_vec4, 4), dtype=np.float32)
-    data[: len(block)] = block
-    return gpu.types.GPUUniformBuf(gpu.types.Buffer('FLOAT', data.size, data.ravel().tolist()))
+    data[: len(block)] = block[:n_vec4]
+    return gpu.types.GPUUniformBuf(_buffer(data))
+
+
+@dataclass(frozen=True)
+class Params:
+    """A tree's values on the GPU: the parameter block and the data texture (codegen)."""
+
+    block: object  # GPUUniformBuf
+    data: object  # GPUTexture, RGBA32F
+
+
+def upload_params(params: np.ndarray, n_slots: int) -> Params:
+    """All of codegen.pack_params: its first n_slots rows as the block, all as the texture."""
+    import gpu
+
+    texels = data_texture(params)
+    height, width = texels.shape[:2]
+    texture = gpu.types.GPUTexture((width, height), format='RGBA32F', data=_buffer(texels))
+    return Params(_uniform_buffer(params, n_slots), texture)
 
 
 def _read(texture, width: int, height: int) -> np.ndarray:
@@ -150,14 +179,15 @@ def _no_mask():
 
 
 def draw_tracer(
-    compiled: CompiledShader, frame_ubo, param_ubo, offset=(0.0, 0.0), mask=None
+    compiled: CompiledShader, frame_ubo, params: Params, offset=(0.0, 0.0), mask=None
 ) -> None:
     """One draw of the tracer over the bound framebuffer (or its scissor rectangle); `offset` is
     the framebuffer's origin in the film, in pixels; `mask` the adaptive pass's texture.
     Blend and depth state are the caller's."""
     compiled.shader.bind()
     compiled.shader.uniform_block("F", frame_ubo)
-    compiled.shader.uniform_block("P", param_ubo)
+    compiled.shader.uniform_block("P", params.block)
+    compiled.shader.uniform_sampler("sdf_data_tex", params.data)
     compiled.shader.uniform_float("tile_offset", (float(offset[0]), float(offset[1])))
     compiled.shader.uniform_sampler("sdf_mask", mask if mask is not None else _no_mask())
     compiled.batch.draw(compiled.shader)
@@ -225,7 +255,7 @@ def draw_tiles(
     pair = adaptive.passes(frame)
     blocks = [pack(f) for f in (pair or (frame,))]
     frame_ubos = [_uniform_buffer(block, len(block)) for block in blocks]
-    param_ubo = _uniform_buffer(params, compiled.n_param_slots)
+    param_ubo = upload_params(params, compiled.n_param_slots)
     # What each pass writes to: the outputs read back, and the first pass's colour and aux
     # for its mask (why not all five: the targets at a tile size of 8192 are 5 GB).
     names = {

@@ -483,7 +483,7 @@ class ViewportSession:
         params = codegen.pack_params(data.root, frame_context(cam, film, settings))
         return (
             gpu_runtime._uniform_buffer(block, len(block)),
-            gpu_runtime._uniform_buffer(params, self.shown.compiled.n_param_slots),
+            gpu_runtime.upload_params(params, self.shown.compiled.n_param_slots),
         )
 
     def _draw_preview(self, view: View) -> float:

@@ -26,7 +26,7 @@ float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
         float reach = max(eps, soft ? tan_half * t : 0.0);  // where the penumbra darkens
         if (t > t_out) {
             vec3 q = ro + rd * t;
-            if (sdf_bound(q, SDF_P[SDF_SCENE_BOX], SDF_P[SDF_SCENE_BOX + 1]) * F.march.w > reach) {
+            if (sdf_bound(q, SDF_P(SDF_SCENE_BOX), SDF_P(SDF_SCENE_BOX + 1)) * F.march.w > reach) {
                 break;
             }
         }

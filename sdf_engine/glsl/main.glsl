@@ -121,7 +121,7 @@ void main() {
     if (masked && texelFetch(sdf_mask, ivec2(gl_FragCoord.xy), 0).x < 0.5) {
         discard;
     }
-#ifdef SDF_LOCAL_PARAMS
+#if defined(SDF_LOCAL_PARAMS) && !defined(SDF_PARAMS_IN_DATA)
     sdf_p = P.v;
 #endif
     vec2 pixel = gl_FragCoord.xy + tile_offset;

@@ -36,8 +36,8 @@ float sdf_map_within(vec3 p, float slack) {
 // never divides to NaN). False when the ray misses the box. `pad` widens the box: a hit is
 // declared up to that far outside the surface.
 bool sdf_clip(vec3 ro, vec3 rd, float pad, inout float t0, inout float t1) {
-    vec4 lo = SDF_P[SDF_SCENE_BOX];
-    vec4 hi = SDF_P[SDF_SCENE_BOX + 1];
+    vec4 lo = SDF_P(SDF_SCENE_BOX);
+    vec4 hi = SDF_P(SDF_SCENE_BOX + 1);
     vec3 grow = vec3(pad / max(lo.w * F.march.w, 1e-6));  // f < pad / w there: c dist < that
     vec3 inv = 1.0 / mix(vec3(1e-30), rd, greaterThan(abs(rd), vec3(1e-30)));
     vec3 a = (lo.xyz - grow - ro) * inv;

@@ -40,14 +40,24 @@ struct SdfHit {
     bool hit;
 };
 
-// The parameter block's slots, as SDF_P[i]. On a CPU rasterizer (llvmpipe) main() first copies
+// The data texture (joins.py): rows of vec4, 1 << SDF_DATA_SHIFT to a texel row. It holds the groups'
+// grids, candidate lists and instance values, and the parameter block's rows too (first), so a
+// block too large for a uniform buffer is read from here instead (SDF_PARAMS_IN_DATA).
+#define SDF_DATA_SHIFT 10  // codegen.DATA_WIDTH = 1 << this
+vec4 sdf_data(int i) {
+    return texelFetch(sdf_data_tex, ivec2(i & ((1 << SDF_DATA_SHIFT) - 1), i >> SDF_DATA_SHIFT), 0);
+}
+
+// The parameter block's slots, as SDF_P(i). On a CPU rasterizer (llvmpipe) main() first copies
 // the block into a private array: reading the block inside the tracing loops made the demo
 // scene three times slower there (measured), where a GPU reads its constant cache as fast.
-#ifdef SDF_LOCAL_PARAMS
+#if defined(SDF_PARAMS_IN_DATA)
+#define SDF_P(i) sdf_data(i)
+#elif defined(SDF_LOCAL_PARAMS)
 vec4 sdf_p[SDF_N_SLOTS];
-#define SDF_P sdf_p
+#define SDF_P(i) sdf_p[i]
 #else
-#define SDF_P P.v
+#define SDF_P(i) P.v[i]
 #endif
 
 // Bounding boxes (bounds.py). The slack is how close to the true field a caller needs values

@@ -79,7 +79,7 @@ def test_the_parameter_block_has_one_row_per_slot_the_source_reads():
     program = codegen.generate(BASE)
     block = codegen.pack_params(BASE)
     assert block.shape == (program.n_slots, 4)
-    read = {int(i) for i in re.findall(r"SDF_P\[(\d+)\]", program.source)}
+    read = {int(i) for i in re.findall(r"SDF_P\((\d+)\)", program.source)}
     # the tracer stages read the scene's box, the last rows, through SDF_SCENE_BOX; menu
     # choices are literals (part of the topology)
     box = int(re.search(r"#define SDF_SCENE_BOX (\d+)", program.source).group(1))
@@ -100,15 +100,17 @@ def test_a_menu_choice_is_topology_and_a_literal():
     )
     slot = next(iter(codegen.menu_constants(noise)))
     source = codegen.generate(noise).source
-    assert f"SDF_P[{slot}]" not in source
-    assert re.search(r"opMaterial\(p, p, SDF_P\[\d+\]\.xyz, 3, ", source)
+    assert f"SDF_P({slot})" not in source
+    assert re.search(r"opMaterial\(p, p, SDF_P\(\d+\)\.xyz, 3, ", source)
 
 
 def test_each_used_op_function_is_emitted_once():
-    tree = node("union", node("sphere"), node("union", node("sphere"), node("sphere")))
+    tree = node(
+        "intersection", node("sphere"), node("intersection", node("sphere"), node("sphere"))
+    )
     source = codegen.generate(tree).source
     assert source.count("float sdSphere(") == 1
-    assert source.count("float opUnion(") == 1
+    assert source.count("float opIntersection(") == 1
 
 
 def test_a_shared_subtree_is_evaluated_once_per_point():
@@ -138,7 +140,7 @@ def test_folding_writes_the_frame_independent_values_as_literals():
     # the LOD operator's viewer and p follow the camera: they stay in the parameter block
     assert len(constants) == n_ops - 2
     folded = codegen.generate(root, constants)
-    read = {int(i) for i in re.findall(r"SDF_P\[(\d+)\]", folded.scene)}
+    read = {int(i) for i in re.findall(r"SDF_P\((\d+)\)", folded.scene)}
     assert {i for i in read if i < n_ops} == set(range(n_ops)) - set(constants)
     assert re.search(r"sdMenger\(p\d+, 1\.0, 4\)", folded.scene)  # a loop of known length
     generic = codegen.generate(root)

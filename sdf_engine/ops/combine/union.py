@@ -14,6 +14,7 @@ from ...registry import Kind, op
     bound=lambda q, ch, ctx: hull(ch),
     icon='SELECT_EXTEND',
     inputs=("a", "b"),
+    join_mode=0,  # a tree of unions is one Join (joins.flatten): min is associative
     weight_fn=lambda a, b, *_: (b < a).astype(float),
     glsl_name="opUnion",
     glsl="""
