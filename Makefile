@@ -30,8 +30,9 @@ test: $(STAMP)  ## the whole suite, on bpy 5.0
 test-lts: $(LTS_STAMP)  ## the whole suite, on bpy 4.5 LTS
 	$(LTS_VENV)/bin/python -m pytest tests -p no:cacheprovider
 
-bench: $(STAMP)  ## speed (scenes, baselines) and viewport benchmarks: bench/results.json
+bench: $(STAMP)  ## speed, scale and viewport benchmarks: bench/results.json
 	$(PY) bench/speed.py
+	$(PY) bench/scale.py
 	$(PY) bench/run.py
 
 lint: $(STAMP)

@@ -4,9 +4,10 @@ tests, pipelines). The inverse of to_ir.convert, with a tidy left-to-right layou
 from __future__ import annotations
 
 import bpy
+import numpy as np
 
 from ..sdf_engine import ir, trampoline
-from ..sdf_engine.registry import COLOR, IDENTITY, MATRIX
+from ..sdf_engine.registry import COLOR, IDENTITY, MATRIX, POINTS
 from .nodes import SDFNodeOutput, node_idname
 from .tree import TREE_IDNAME
 from .version_update import DATA_VERSION
@@ -34,6 +35,9 @@ def build_tree(name: str, root: ir.Node):
             if param.items:
                 setattr(node, param.name, param.items[value][0])
                 continue
+            if param.type is POINTS:  # read from an object: one holding these points
+                setattr(node, param.name, _points_object(f"{op.label} Points", value))
+                continue
             if param.type is MATRIX:  # matrices come from Object Info nodes, not from sockets
                 if tuple(value) != IDENTITY:
                     raise ValueError(f"{op.label}: link an Object Info node to set a matrix")
@@ -51,3 +55,17 @@ def build_tree(name: str, root: ir.Node):
 
     tree.links.new(trampoline.run(make, root, 1).outputs["shape"], output.inputs["shape"])
     return tree
+
+
+def _points_object(name: str, points):
+    """A mesh object in the current scene whose vertices are these points (Instance on
+    Points reads them back). Only moved points can be vertices: rotated or scaled ones need
+    an instancer the caller makes."""
+    linear = points.matrices[:, :3, :3]
+    if not np.allclose(linear, np.eye(3)):
+        raise ValueError(f"{name}: only points that are moved, not rotated or scaled, build")
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata([tuple(m[:3, 3]) for m in points.matrices], [], [])
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj

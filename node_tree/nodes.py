@@ -14,6 +14,7 @@ from ..sdf_engine.registry import (
     INT,
     MATRIX,
     OBJECT,
+    POINTS,
     VEC3,
     Kind,
 )
@@ -35,7 +36,7 @@ class SDFNodeBase:
     def draw_buttons(self, context, layout):
         op = registry.get(self.sdf_op) if self.sdf_op else None
         for param in op.params if op is not None else ():
-            if op.kind is Kind.INPUT or param.items:
+            if _on_node(op, param):
                 layout.prop(self, param.name, text="" if param.items else param.ui_label)
         if op is not None and op.kind is not Kind.INPUT and (op.step_factor or op.lipschitz != 1.0):
             _draw_lipschitz(self, op, layout)
@@ -71,6 +72,12 @@ def node_idname(op_id: str) -> str:
     return f"SDFNode{_camel(op_id)}"
 
 
+def _on_node(op: registry.Op, param: registry.Param) -> bool:
+    """Drawn on the node as a property (an Input node's values, menus, the object whose points
+    a node uses) rather than as an input socket."""
+    return op.kind is Kind.INPUT or bool(param.items) or param.type is POINTS
+
+
 def _init_shape_node(self, context):
     op = registry.get(self.sdf_op)
     for name in op.inputs:
@@ -81,7 +88,7 @@ def _init_shape_node(self, context):
             use_multi_input=op.variadic,  # any number of links, as Join Geometry's
         )
     for param in op.params:
-        if param.items:  # a menu on the node (see _property), not a socket
+        if _on_node(op, param):  # a menu or an object on the node (see _property)
             continue
         socket = self.inputs.new(
             sockets.value_socket_idname(param), param.ui_label, identifier=param.name
@@ -107,7 +114,7 @@ def _property(param: registry.Param):
     if param.items:
         items = [(ident, label, desc, i) for i, (ident, label, desc) in enumerate(param.items)]
         return bpy.props.EnumProperty(items=items, default=param.items[param.default][0], **common)
-    if param.type is OBJECT:
+    if param.type in (OBJECT, POINTS):  # points: read from the object (to_ir)
         return bpy.props.PointerProperty(type=bpy.types.Object, **common)
     if param.type is BLEND_MATERIAL:
         return bpy.props.PointerProperty(type=bpy.types.Material, **common)
@@ -141,7 +148,7 @@ def _make_node_class(op: registry.Op) -> type:
         "sdf_op": op.id,
         "init": _init_input_node if is_input else _init_shape_node,
     }
-    on_node = [p for p in op.params if is_input or p.items]  # drawn on the node, not sockets
+    on_node = [p for p in op.params if _on_node(op, p)]  # drawn on the node, not sockets
     if on_node:
         namespace["__annotations__"] = {p.name: _property(p) for p in on_node}
     return type(node_idname(op.id), (SDFNodeBase, bpy.types.Node), namespace)
@@ -209,9 +216,10 @@ def _interface_sockets(tree):
 
 
 def sync_groups_using(tree) -> None:
-    """After a group's interface changed: every group node that uses it follows."""
+    """After a group's interface changed: every group node that uses it follows. (A tree
+    never holds itself: skipping it keeps building a tree of thousands of nodes linear.)"""
     for other in bpy.data.node_groups:
-        if other.bl_idname == TREE_IDNAME:
+        if other.bl_idname == TREE_IDNAME and other != tree:
             for node in other.nodes:
                 if node.bl_idname == SDFNodeGroup.bl_idname and node.node_tree == tree:
                     node.sync_sockets()

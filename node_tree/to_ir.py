@@ -9,7 +9,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..sdf_engine import ir, registry, trampoline
-from ..sdf_engine.registry import BOOL, COLOR, FLOAT, INT, MATRIX, VEC3, Kind, SceneContext
+from ..sdf_engine.registry import (
+    BOOL,
+    COLOR,
+    FLOAT,
+    INT,
+    MATRIX,
+    POINTS,
+    VEC3,
+    Kind,
+    SceneContext,
+)
 from .nodes import BOUNDS, ERRORS, SDFNodeGroup, SDFNodeOutput
 from .tree import TREE_IDNAME
 
@@ -234,6 +244,8 @@ class _Converter:
     def param(self, frame: _Frame, node, param: registry.Param):
         if param.items:  # a menu on the node
             return [item[0] for item in param.items].index(getattr(node, param.name))
+        if param.type is POINTS:
+            return self.points(node, param)
         socket = node.inputs.get(param.name)
         if socket is None:  # a node from a newer or damaged file: keep rendering with defaults
             self.warnings.append(
@@ -250,6 +262,23 @@ class _Converter:
             limits = f"{param.min:g} to {param.max:g}"
             self.warnings.append(f"node \"{node.name}\": {param.ui_label} was clamped to {limits}")
         return value
+
+    def points(self, node, param: registry.Param):
+        """The points of the object chosen on the node, read from the evaluated scene."""
+        obj = getattr(node, param.name)
+        if obj is None:
+            raise TreeError(f"choose the {param.ui_label.lower()} whose points it uses", node)
+        if self.scene.object_points is None:
+            raise TreeError("points can only be read while rendering a scene", node)
+        try:
+            points, notes = self.scene.object_points(obj)
+        except (TypeError, ValueError) as error:
+            raise TreeError(str(error), node) from None
+        for note in notes:
+            self.warnings.append(f"node \"{node.name}\": {note}")
+        if len(points) == 0:
+            self.warnings.append(f"node \"{node.name}\": \"{obj.name}\" has no points")
+        return points
 
     def socket_value(self, frame: _Frame, node, socket, wanted: registry.ParamType):
         """-> (value, its type) of an input socket: its own value, or what is linked into it."""

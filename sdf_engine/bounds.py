@@ -264,7 +264,7 @@ def tested(root: ir.Node, inside: frozenset[int] = frozenset()) -> list[ir.Node]
     return sorted(chosen, key=lambda n: order[id(n)])
 
 
-def _to_root(root: ir.Node, bounds: Mapping[int, Bound]) -> dict[int, tuple[float, float]]:
+def to_root(root: ir.Node, bounds: Mapping[int, Bound]) -> dict[int, tuple[float, float]]:
     """Top-down: per node, (margin, scale) in the root's distance units: the reach of every op
     above it and the product of their distance scales. A node shared by several parents takes
     the larger margin and the smaller scale (both only make skipping rarer)."""
@@ -291,11 +291,11 @@ def pack(root: ir.Node, ctx: FrameContext, inside: frozenset[int] = frozenset())
     """(SLOTS * (len(tested) + 1), 4) float32: per tested subtree, then the root. The margin
     and scale are in the root's distance units (see glsl/march.glsl, sdf_far)."""
     bounds = all_bounds(root, ctx)
-    to_root = _to_root(root, bounds)
+    to_root_of = to_root(root, bounds)
     rows = []
     for n in tested(root, inside) + [root]:
         b = bounds[id(n)]
-        margin, scale = to_root[id(n)]
+        margin, scale = to_root_of[id(n)]
         # why only finite boxes skip: a box open along an axis (a floor's slab) is far looser
         # than the field it stands for (over a floor at height 2 its slab's top may be 0.5
         # away), so rays above it would creep; measured on the demo: 1.6x the evaluations.

@@ -98,21 +98,39 @@ def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
     GPU runtime uploads the first n_slots rows as the block and all of them as the texture."""
     ctx = ctx or FrameContext()
     flat, plan = prepared(root)
+    frame_free = _PACKED.get(flat)
+    if frame_free is not None:
+        return frame_free
     rows: list[np.ndarray] = [_rows(n, ctx) for n, _ in slot_layout(root)]
     boxes = bounds.pack(flat, ctx, plan.inside)
     size = sum(len(r) for r in rows) + joins.GROUP_SLOTS * len(plan.groups) + len(boxes)
     headers, data = [], []
     if plan.groups:
         all_bounds = bounds.all_bounds(flat, ctx)
+        to_root = bounds.to_root(flat, all_bounds)
         material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(flat))}
         row = size
         for group in plan.groups:
-            grid = joins.pack_group(group, all_bounds, material_index, lambda n: _rows(n, ctx), row)
+            if group.points is None:
+                rows_of = lambda n: _rows(n, ctx)  # noqa: E731
+                instances = joins.node_instances(group, all_bounds, material_index, rows_of)
+            else:
+                instances = joins.point_instances(group, all_bounds)
+            grid = joins.pack_group(group, instances, row, to_root[id(group.join)])
             headers.append(grid.header)
             data.append(grid.rows)
             row += len(grid.rows)
     parts = rows + headers + [boxes] + data
-    return np.concatenate(parts) if parts else np.zeros((0, 4), dtype=np.float32)
+    packed = np.concatenate(parts) if parts else np.zeros((0, 4), dtype=np.float32)
+    if not any(n.definition.reads_frame for n in ir.walk(flat)):
+        packed.setflags(write=False)  # why: shared by every frame of this tree
+        _PACKED[flat] = packed
+    return packed
+
+
+# The whole packing of trees that read no frame context (no LOD node), by flattened root: the
+# viewport packs the same tree every frame, and 100,000 instances take half a second.
+_PACKED: weakref.WeakKeyDictionary[ir.Node, np.ndarray] = weakref.WeakKeyDictionary()
 
 
 def data_texture(packed: np.ndarray) -> np.ndarray:
@@ -347,7 +365,7 @@ class _Emitter:
         if op.kind is Kind.MATERIAL:
             return (yield (n.inputs[0], p, ("static", self.material_index[id(n)], p)))
         # Kind.COMBINE
-        if op.variadic:
+        if self.plan is not None and id(n) in self.plan.members:  # a Join, Instance on Points
             return (yield from self._emit_join(n, op, p, material))
         children = []
         for c in n.inputs:
@@ -368,7 +386,7 @@ class _Emitter:
         one, groups through their grid search (they return their own two nearest). With
         materials, which member (and instance) they are, and only theirs are evaluated."""
         members = self.plan.members[id(n)]
-        smooth = n.params["mode"] == 1
+        smooth = n.params["mode"] == 1  # the Join's and Instance on Points' menu
         m = self.fresh("m")
         self.lines.append(f"vec2 {m} = vec2(1e30);")
         first, second = self.fresh("a"), self.fresh("b")
@@ -410,10 +428,14 @@ class _Emitter:
         for j, member in enumerate(members):
             if isinstance(member, joins.Group):
                 body.append(f"{branch} ({who}.x == {j} && {who}.y >= 0) {{")
-                h = f"SDF_P({self.group_slot[member.index] + 2})"  # (.., .., values row, stride)
-                row = f"int({h}.z) + {who}.y * int({h}.w)"
-                body.append(f"    {s} = sdf_group{member.index}_surface(p, {p}, {row});")
+                h = self.group_slot[member.index]  # values row: h0.w, stride: h3.x
+                row = f"int(SDF_P({h}).w) + {who}.y * int(SDF_P({h + 3}).x)"
+                body.append(f"    int row = {row};")
+                body.append(f"    {s} = sdf_group{member.index}_surface(p, {p}, row);")
                 body.append(f"    {s} = {s}.id < 0 ? {context} : {s};")
+                if joins.colored(member):
+                    colour = f"sdf_data(row + {joins.template_layout(member)[1]}).xyz"
+                    body.append(f"    {s}.material.base_color *= {colour};")
             else:
                 body.append(f"{branch} ({who}.x == {j}) {{")
                 body.append(f"    {s} = {self.surface(surfaces[j])};")
@@ -469,66 +491,90 @@ def _function(signature: str, e: _Emitter, root: ir.Node, material: tuple, point
     return f"{signature} {{\n{body}\n    return {value};\n}}\n"
 
 
-def _scene_emitter(root, plan, with_material, literal, bound_slot, group_slot) -> _Emitter:
-    args = {}
-    for n, slots in slot_layout(root):
-        args[id(n)] = [_read(a, f"SDF_P({slot})", literal.get(slot)) for a, slot in slots]
-    materials = ir.materials(prepared(root)[0])
-    ids = [str(i + 1) for i in range(len(materials))]
-    return _Emitter(with_material, args, materials, ids, plan, bound_slot, group_slot)
+def _scene_args(root: ir.Node, literal: dict[int, np.ndarray]) -> dict[int, list[str]]:
+    """The GPU arguments of the nodes with block slots, as GLSL (literals where folded)."""
+    return {
+        id(n): [_read(a, f"SDF_P({slot})", literal.get(slot)) for a, slot in slots]
+        for n, slots in slot_layout(root)
+    }
 
 
-def _group_functions(group: joins.Group, header: int) -> str:
+def _group_functions(
+    group: joins.Group,
+    headers: dict[int, int],
+    scene_args: dict,
+    scene_materials: list[ir.Node],
+    plan: joins.Plan,
+) -> str:
     """A group's body at the instance whose values start at `row`: `float sdf_group<i>_at(vec3
     p, int row)` and `SdfSurface sdf_group<i>_surface(vec3 p, vec3 q, int row)`; and the grid
     search `vec2 sdf_group<i>(vec3 p, out ivec2 who)`: the two nearest candidates' distances
     (the fallback c R where there are fewer, joins.py) and their instance indices (-1: none)."""
-    g = group.index
-    layout, material_row, _ = joins.template_layout(group.template)
+    g, header = group.index, headers[group.index]
+    layout, material_row, _ = joins.template_layout(group)
+    nested: tuple = ()  # a Join's instances hold none (joins._groupable)
     args = {
         id(n): [_read(a, f"sdf_data(row + {off})", _menu_literal(n, a)) for a, off in slots]
         for n, slots in layout
     }
-    materials = [n for n, _ in layout if n.definition.kind is Kind.MATERIAL]
-    ids = [
-        f"int(sdf_data(row + {material_row + i // 4}).{'xyzw'[i % 4]})"
-        for i in range(len(materials))
-    ]
+    if group.points is None:  # the instances' Material nodes: their indices are values
+        materials = [n for n, _ in layout if n.definition.kind is Kind.MATERIAL]
+        ids = [
+            f"int(sdf_data(row + {material_row + i // 4}).{'xyzw'[i % 4]})"
+            for i in range(len(materials))
+        ]
+    else:  # one input at every point: it reads its own slots, its materials are the scene's,
+        # and Joins in it are the scene's (no box tests: their units differ per point)
+        args = {**scene_args, **args}
+        materials = scene_materials
+        ids = [str(i + 1) for i in range(len(materials))]
+        nested = (plan, None, headers)
     distance = _function(
         f"float sdf_group{g}_at(vec3 p, int row)",
-        _Emitter(False, args, materials, ids),
+        _Emitter(False, args, materials, ids, *nested),
         group.template,
         INHERITED_SURFACE,
     )
     # p: the world point (a Material's world-space pattern reads it), q: the Join's point
     surface = _function(
         f"SdfSurface sdf_group{g}_surface(vec3 p, vec3 q, int row)",
-        _Emitter(True, args, materials, ids),
+        _Emitter(True, args, materials, ids, *nested),
         group.template,
         INHERITED_SURFACE,
         point="q",
     )
-    cut = "m.y" if group.join.params["mode"] == 1 else "m.x"
+    cut = "m.y" if group.smooth else "m.x"
     keep = "else if (d < m.y) { who.y = i; m.y = d; }" if cut == "m.y" else ""
     h = [f"SDF_P({header + i})" for i in range(joins.GROUP_SLOTS)]
     search = f"""vec2 sdf_group{g}(vec3 p, out ivec2 who) {{
-    vec4 h0 = {h[0]}, h1 = {h[1]}, h2 = {h[2]}, h3 = {h[3]}, h4 = {h[4]};
-    vec3 q = max(h3.xyz - p, p - h4.xyz);
-    vec2 m = vec2(h3.w * max(length(max(q, 0.0)), h1.w));
-    vec3 cell = floor((p - h0.xyz) / h0.w);
-    int always = int(h4.w);
+    vec4 h0 = {h[0]}, h1 = {h[1]}, h2 = {h[2]}, h3 = {h[3]};
+    // the first level exact beyond the caller's slack, in the Join's units, or the coarsest
+    // grid; all instances for plain tracing (joins.level_of)
+    int levels = int(h0.y);
+    float need = (sdf_slack + h3.y) / max(h3.z, 1e-30) / h0.z;
+    int level = levels - 1;
+    if (sdf_slack < {joins.EVERYTHING:g}) {{
+        level = min(max(int(ceil(log2(max(need, 1.0)))), 0), max(levels - 2, 0));
+    }}
+    int at = int(h0.x) + {joins.LEVEL_ROWS} * level;
+    vec4 l0 = sdf_data(at), l1 = sdf_data(at + 1), l2 = sdf_data(at + 2), l3 = sdf_data(at + 3);
+    vec3 q = max(h1.xyz - p, p - h2.xyz);
+    vec2 m = vec2(h1.w * max(length(max(q, 0.0)), l0.w));
+    vec3 cell = floor((p - l0.xyz) / l1.xyz);
+    int always = int(h2.w);
     int count = always;
     int start = 0;
-    if (all(greaterThanEqual(cell, vec3(0.0))) && all(lessThan(cell, h1.xyz))) {{
-        vec4 e = sdf_data(int(h2.x) + int(cell.x + h1.x * (cell.y + h1.y * cell.z)));
+    if (all(greaterThanEqual(cell, vec3(0.0))) && all(lessThan(cell, l2.xyz))) {{
+        vec4 e = sdf_data(int(l3.x) + int(cell.x + l2.x * (cell.y + l2.y * cell.z)));
         start = int(e.x) - always;
         count += int(e.y);
     }}
     who = ivec2(-1);
+    int lists = int(l3.y), values = int(h0.w), stride = int(h3.x);
     for (int j = 0; j < count; j++) {{
         int e = j < always ? j : start + j;
-        int i = int(sdf_data(int(h2.y) + (e >> 2))[e & 3]);
-        int row = int(h2.z) + i * int(h2.w);
+        int i = int(sdf_data(lists + (e >> 2))[e & 3]);
+        int row = values + i * stride;
         if (sdf_bound(p, sdf_data(row), sdf_data(row + 1)) >= max({cut}, 0.0)) {{
             continue;  // its box is no nearer than what it would have to beat
         }}
@@ -551,7 +597,7 @@ def generate(
     of the demo's 2.4 s compile on llvmpipe)."""
     flat, plan = prepared(root)
     used: dict[str, Op] = {}
-    for n in ir.walk(flat):
+    for n in [*ir.walk(flat), *(g.template for g in plan.groups)]:
         used.setdefault(n.op, n.definition)
     functions = "\n".join(used[k].glsl.strip() + "\n" for k in sorted(used))
     # The boxes follow the ops' slots and the groups' headers, in bounds.tested() order, the
@@ -565,23 +611,23 @@ def generate(
     bound_slot = {id(n): first + bounds.SLOTS * i for i, n in enumerate(tested)}
     scene_box = first + bounds.SLOTS * len(tested)
     n_block = scene_box + bounds.SLOTS
+    scene_args = _scene_args(root, literal)
+    materials = ir.materials(flat)
+
+    def emitter(with_material: bool) -> _Emitter:
+        ids = [str(i + 1) for i in range(len(materials))]
+        args = scene_args
+        return _Emitter(with_material, args, materials, ids, plan, bound_slot, headers)
+
     scene = (
         ("#define SDF_PROBE\n" if probe else "")
         + f"#define SDF_SCENE_BOX {scene_box}\n"
-        + "".join(_group_functions(g, headers[g.index]) + "\n" for g in plan.groups)
-        + _function(
-            "float sdf_map(vec3 p)",
-            _scene_emitter(root, plan, False, literal, bound_slot, headers),
-            flat,
-            DEFAULT_SURFACE,
+        + "".join(  # in walk order: a group in another one's input comes first
+            _group_functions(g, headers, scene_args, materials, plan) + "\n" for g in plan.groups
         )
+        + _function("float sdf_map(vec3 p)", emitter(False), flat, DEFAULT_SURFACE)
         + "\n"
-        + _function(
-            "SdfSurface sdf_surface(vec3 p)",
-            _scene_emitter(root, plan, True, literal, bound_slot, headers),
-            flat,
-            DEFAULT_SURFACE,
-        )
+        + _function("SdfSurface sdf_surface(vec3 p)", emitter(True), flat, DEFAULT_SURFACE)
     )
     key = ir.topology_key(flat) + ("-probe" if probe else "")
     if constants:

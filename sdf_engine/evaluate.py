@@ -46,6 +46,12 @@ def _mix(a: Surface, b: Surface, w: np.ndarray) -> Surface:
     return out
 
 
+def _transform(p: np.ndarray, r0, r1, r2) -> np.ndarray:
+    """The Transform op's point map from its packed rows (ops/domain/transform.py)."""
+    m = np.array([r0, r1, r2], dtype=np.float64)
+    return p @ m[:, :3].T + m[:, 3]
+
+
 def _pick(surfaces: list[Surface], which: np.ndarray) -> Surface:
     """Per point the surface of child which[point]."""
     out = {}
@@ -62,10 +68,13 @@ def _evaluate(
     with_material: bool,
     ctx: FrameContext | None,
     accelerated: bool = False,
+    slack: float = 0.0,
 ):
-    """-> (distances (N,), Surface or None). `accelerated`: groups of Joins through their grid,
-    as the GPU evaluates them (joins.py), distances only; else every input (brute force)."""
+    """-> (distances (N,), Surface or None). `accelerated`: groups of Joins through their grid
+    exact up to `slack`, as the GPU evaluates them (joins.py), distances only; else every
+    input (brute force)."""
     from . import codegen, joins, trampoline
+    from . import points as points_
 
     flat, plan = codegen.prepared(root)
     p0 = np.asarray(points, dtype=np.float64).reshape(-1, 3)
@@ -111,8 +120,10 @@ def _evaluate(
                 own["id"] = np.full(count, material_index[id(n)], dtype=np.int64)
                 alive.append(own)  # type: ignore[arg-type]
             out = yield (n.inputs[0], p, own)
-        elif op.variadic and packed is not None:
+        elif id(n) in plan.members and packed is not None:
             out = ((yield from grid_join(n, p, args)), None)
+        elif joins.points_of(n) is not None:
+            out = yield from placed(n, p, surface, args)
         else:
             kids = []
             for c in n.inputs:
@@ -136,6 +147,43 @@ def _evaluate(
         memo[key] = out
         return out
 
+    def at_point(group, i: int, p: np.ndarray, surface):
+        """The group's i-th instance: a Join input, or the input at the i-th point."""
+        if group.points is None:
+            return (yield (group.instances[i], p, surface))
+        rows = point_rows(group)
+        q = _transform(p, rows["r0"][i], rows["r1"][i], rows["r2"][i])
+        alive.append(q)
+        d, s = yield (group.instances[0], q, surface)
+        if s is not None and joins.colored(group) and group.points.colors is not None:
+            s = {**s, "base_color": s["base_color"] * group.points.colors[i]}
+        return d * rows["s"][i], s
+
+    rows_cache: dict[int, dict] = {}
+
+    def point_rows(group) -> dict:
+        if group.index not in rows_cache:
+            rows_cache[group.index] = points_.instance_rows(group.points)
+        return rows_cache[group.index]
+
+    def placed(n: ir.Node, p: np.ndarray, surface, args):
+        """Instance on Points by brute force: every point's instance, the Join's reduction."""
+        (group,) = plan.members[id(n)]
+        if group.count == 0:
+            return np.full(len(p), 1e30), surface
+        kids = []
+        for i in range(group.count):
+            kids.append((yield from at_point(group, i, p, surface)))
+        stacked = np.stack([k[0] for k in kids])
+        s = surface
+        if with_material:
+            order = np.argsort(stacked, axis=0, kind="stable")
+            surfaces = [k[1] for k in kids]
+            first = _pick(surfaces, order[0])
+            second = _pick(surfaces, order[min(1, len(kids) - 1)])
+            s = _mix(first, second, np.asarray(n.definition.weight_fn(stacked, *args)))
+        return n.definition.fn(stacked, *args), s
+
     def grid_join(n: ir.Node, p: np.ndarray, args):
         """The GPU's way: inline members, then per group its two nearest candidates (or the
         fallback), reduced by the Join's function."""
@@ -146,13 +194,13 @@ def _evaluate(
                 continue
             slot = codegen.group_slot(root, member)
             header = packed[slot : slot + joins.GROUP_SLOTS]
-            pts, inst, fallback = joins.candidates(header, packed, p)
+            pts, inst, fallback = joins.candidates(header, packed, p, slack)
             best = np.stack([fallback, fallback])
             for i in np.unique(inst):
                 at = pts[inst == i]
                 q = np.ascontiguousarray(p[at])
                 alive.append(q)
-                d = (yield (member.instances[i], q, None))[0]
+                d = (yield from at_point(member, i, q, None))[0]
                 stacked = np.stack([best[0, at], best[1, at], d])
                 best[:, at] = np.sort(stacked, axis=0)[:2]
             rows.extend(best)
@@ -163,12 +211,17 @@ def _evaluate(
 
 
 def distance(
-    root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None, accelerated: bool = False
+    root: ir.Node,
+    points: np.ndarray,
+    ctx: FrameContext | None = None,
+    accelerated: bool = False,
+    slack: float = 0.0,
 ) -> np.ndarray:
     """(N, 3) world-space points -> (N,) float64 signed distances (bounds where ops are bounds).
     `accelerated`: as the GPU evaluates Joins' groups, through their grids (joins.py): equal
-    to the brute-force field near surfaces, a smaller bound farther out."""
-    return _evaluate(root, points, False, ctx, accelerated)[0]
+    to the brute-force field where that is below `slack` (or near surfaces), a smaller bound
+    farther out."""
+    return _evaluate(root, points, False, ctx, accelerated, slack)[0]
 
 
 def surface(root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None) -> Surface:

@@ -27,7 +27,7 @@ FIELDS = (                 # name, vec4 count
     ("sampling", 1),       # samples per pixel, soft shadows (0/1), AO distance, sample index
     ("world", 1),          # background (horizon) radiance rgb, ambient occlusion strength
     ("sky", 1),            # zenith radiance rgb, sky gradient (0/1)
-    ("probe", 2),          # field probe: (min xyz, unused), (max xyz, slices); see probe.glsl
+    ("probe", 2),          # field probe: (min xyz, slack), (max xyz, slices); see probe.glsl
     ("light", MAX_LIGHTS * 4),
 )
 # fmt: on
@@ -68,6 +68,9 @@ class Settings:
     probe_slices: int = 0  # 0 = off; else the image holds this many Z slices stacked in Y
     probe_min: tuple[float, float, float] = (-1.0, -1.0, -1.0)
     probe_max: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    # How close to the true field the probe needs values (glsl/prelude.glsl, sdf_slack): the
+    # default evaluates everything; 0 shows what a camera ray's step sees (grids, boxes).
+    probe_slack: float = 1e30
 
 
 @dataclass(frozen=True)
@@ -133,7 +136,7 @@ def pack(frame: Frame) -> np.ndarray:
         "sampling": (s.samples, float(s.soft_shadows), s.ao_distance, frame.sample_index),
         "world": (*frame.world_color, s.ao_strength),
         "sky": (*(frame.zenith_color or frame.world_color), float(frame.zenith_color is not None)),
-        "probe": ((*s.probe_min, 0.0), (*s.probe_max, s.probe_slices)),
+        "probe": ((*s.probe_min, s.probe_slack), (*s.probe_max, s.probe_slices)),
         "light": light_rows,
     }
     rows = [np.asarray(parts[name], dtype=np.float64).reshape(count, 4) for name, count in FIELDS]

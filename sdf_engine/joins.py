@@ -26,9 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import bounds, ir
-from .registry import Kind
+from . import points as points_
+from .registry import POINTS, Kind
 
 JOIN = "join"  # the op all of this is about (ops/combine/join.py)
+PLACE = "transform"  # a point's map is what a Transform node packs: rows r0..r2 and s
 MIN_GROUP = 2  # instances of one topology that make a group
 GROUP_SLOTS = 5  # vec4 header rows of a group in the parameter block (see pack_group)
 HEAD_ROWS = 2  # rows before an instance's values: its box (lo, rate) and (hi, 0)
@@ -36,6 +38,10 @@ LIST_WIDTH = 4  # instance indices per row of a candidate list
 MAX_CELLS = 1 << 20  # grid cells of one group (16 MiB of rows at most)
 MAX_PAIRS = 1 << 24  # (cell, instance) entries of one group's lists
 CELLS_PER_INSTANCE = 2.0
+# Grids of one group, each coarser by 2: level l is exact up to c edge_0 2^l / 2. Past the
+# coarsest, a caller that needs more (a long soft shadow) sees far instances by their bound,
+# which only darkens a little; the list of every instance is for plain tracing (slack 1e30).
+MAX_GRID_LEVELS = 3
 
 
 def is_union_join(n: ir.Node) -> bool:
@@ -80,17 +86,45 @@ def _flatten(root: ir.Node) -> ir.Node:
     return done[id(root)]
 
 
+def points_of(n: ir.Node):
+    """The points of an op that places its input at points (Instance on Points), else None."""
+    for p in n.definition.params:
+        if p.type is POINTS:
+            return n.params[p.name]
+    return None
+
+
 @dataclass(frozen=True, eq=False)
 class Group:
-    """Inputs of one Join that share a topology. `instances[0]` is the template: the code."""
+    """Inputs of one Join that share a topology (`instances[0]`'s code serves them all), or an
+    Instance on Points node's input at each of its `points` (then `instances` is the input
+    alone, and the code is a Transform over it whose values are each point's)."""
 
     join: ir.Node
     instances: tuple[ir.Node, ...]
     index: int  # in Plan.groups: names its GLSL functions and its header slots
+    points: points_.Points | None = None
+
+    def __post_init__(self) -> None:
+        placed = None if self.points is None else ir.Node(PLACE, {}, self.instances[:1])
+        object.__setattr__(self, "_template", placed or self.instances[0])
 
     @property
     def template(self) -> ir.Node:
-        return self.instances[0]
+        return self._template  # type: ignore[attr-defined]
+
+    @property
+    def count(self) -> int:
+        return len(self.instances) if self.points is None else len(self.points)
+
+    @property
+    def smooth(self) -> bool:
+        return self.join.params["mode"] == 1
+
+
+def colored(group: Group) -> bool:
+    """Instance on Points with Point Color: the points' colours multiply the base colour."""
+    return group.points is not None and group.join.params.get("color") == 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,15 +149,19 @@ def plan(root: ir.Node) -> Plan:
 
 
 def _groupable(n: ir.Node) -> bool:
-    """A subtree whose values can live in rows: none of its nodes is itself a Join (a group
-    inside a group would need rows of rows)."""
-    return all(m.op != JOIN for m in ir.walk(n))
+    """A subtree whose values can live in rows: none of its nodes is itself a Join or places
+    points (a group inside a group would need rows of rows)."""
+    return all(m.op != JOIN and points_of(m) is None for m in ir.walk(n))
 
 
 def _plan(root: ir.Node) -> Plan:
     members: dict[int, tuple] = {}
     groups: list[Group] = []
     for n in ir.walk(root):
+        placed = points_of(n)
+        if placed is not None:
+            groups.append(Group(n, n.inputs, len(groups), placed))
+            members[id(n)] = (groups[-1],)
         if n.op != JOIN:
             continue
         by_shape: dict[tuple, list[ir.Node]] = {}
@@ -161,118 +199,35 @@ def _plan(root: ir.Node) -> Plan:
 
 
 # Rows of one instance ----------------------------------------------------------------------
-def template_layout(template: ir.Node) -> tuple[list[tuple[ir.Node, list[tuple]]], int, int]:
-    """Per node of the template in walk order its (arg, row offset) pairs, the offset of the
-    material index row(s) and the stride (rows per instance, HEAD_ROWS included)."""
+def template_layout(group: Group) -> tuple[list[tuple[ir.Node, list[tuple]]], int, int]:
+    """Per node of the template whose values are the instance's, in walk order, its (arg, row
+    offset) pairs; the offset of the material index row(s) (for points: the colour row); the
+    stride (rows per instance, HEAD_ROWS included). A points group's input keeps its slots."""
     offset = HEAD_ROWS
     layout = []
-    for n in ir.walk(template):
+    nodes = [group.template] if group.points is not None else list(ir.walk(group.template))
+    for n in nodes:
         args = []
         for arg in n.definition.arguments():
             args.append((arg, offset))
             offset += 1
         layout.append((n, args))
-    n_materials = sum(1 for n in ir.walk(template) if n.definition.kind is Kind.MATERIAL)
+    if group.points is not None:
+        return layout, offset, offset + 1
+    n_materials = sum(1 for n in nodes if n.definition.kind is Kind.MATERIAL)
     return layout, offset, offset + math.ceil(n_materials / 4)
 
 
-@dataclass(frozen=True)
-class Grid:
-    """A group's acceleration data, as packed: see pack_group."""
-
-    header: np.ndarray  # (GROUP_SLOTS, 4)
-    rows: np.ndarray  # (n, 4): cells, then lists, then instances (header rows point here)
-
-
-def build_grid(lo: np.ndarray, hi: np.ndarray, rate: np.ndarray, k: float):
-    """Candidate lists for K boxes (K, 3) lo and hi with rates (K,) and a blend radius k.
-    -> (origin (3,), cell edge, dims (3,) int, reach R, always (A,) int, cell start (C,),
-    cell count (C,), entries (E,) int): a cell's candidates are entries[start:start + count];
-    `always` lists the instances without a finite box, candidates everywhere."""
-    finite = np.all(np.abs(lo) < bounds.BIG, axis=1) & np.all(np.abs(hi) < bounds.BIG, axis=1)
-    finite &= rate > 0.0
-    always = np.flatnonzero(~finite)
-    inst = np.flatnonzero(finite)
-    if len(inst) == 0:
-        empty = np.zeros(0, dtype=np.int64)
-        return (
-            np.zeros(3),
-            1.0,
-            np.ones(3, dtype=np.int64),
-            0.0,
-            always,
-            np.zeros(1),
-            np.zeros(1),
-            empty,
-        )
-    flo, fhi = lo[inst], hi[inst]
-    c = float(np.min(rate[inst]))
-    h_lo, h_hi = flo.min(axis=0), fhi.max(axis=0)
-    sizes = np.max(fhi - flo, axis=1)
-    extent = np.maximum(h_hi - h_lo, 1e-6)
-    # Cells about as wide as the instances and about CELLS_PER_INSTANCE of them each.
-    edge = max(
-        float(np.cbrt(np.prod(extent) / (CELLS_PER_INSTANCE * len(inst)))),
-        0.5 * float(np.median(sizes)),
-        1e-6,
-    )
-    while True:
-        reach = 0.5 * edge + k / c  # R: the non-listed are c R away, beyond the blend
-        origin = h_lo - reach
-        dims = np.maximum(np.ceil((extent + 2.0 * reach) / edge).astype(np.int64), 1)
-        first = np.clip(np.floor((flo - reach - origin) / edge).astype(np.int64), 0, dims - 1)
-        last = np.clip(np.floor((fhi + reach - origin) / edge).astype(np.int64), 0, dims - 1)
-        span = last - first + 1
-        counts = np.prod(span, axis=1)
-        if np.prod(dims) <= MAX_CELLS and counts.sum() <= MAX_PAIRS:
-            break
-        edge *= 1.5  # why: a coarser grid has fewer cells and fewer entries per instance
-    total = int(counts.sum())
-    owner = np.repeat(np.arange(len(inst)), counts)
-    local = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
-    sx, sy = span[owner, 0], span[owner, 1]
-    ix = first[owner, 0] + local % sx
-    iy = first[owner, 1] + (local // sx) % sy
-    iz = first[owner, 2] + local // (sx * sy)
-    cell = ix + dims[0] * (iy + dims[1] * iz)
-    order = np.argsort(cell, kind="stable")  # stable: each list in instance order
-    n_cells = int(np.prod(dims))
-    count = np.bincount(cell, minlength=n_cells)
-    start = np.cumsum(count) - count
-    return origin, edge, dims, reach, always, start, count, inst[owner[order]]
-
-
-def pack_group(
-    group: Group,
-    bounds_of: dict[int, bounds.Bound],
-    material_index: dict[int, int],
-    rows_of,
-    first_row: int,
-) -> Grid:
-    """The group's header (parameter block) and data rows, which start at `first_row` of the
-    data texture. `rows_of(node)` gives a node's packed argument rows (codegen).
-
-    header: (grid origin, cell edge), (dims, R), (cells row, lists row, instances row,
-    stride), (hull lo, c), (hull hi, number of `always` entries). Data: one row per cell
-    (list start, count), the lists (LIST_WIDTH indices a row, `always` first), then per
-    instance its box rows and its values."""
-    k = group.join.params["k"] if group.join.params["mode"] == 1 else 0.0
+def node_instances(group: Group, bounds_of, material_index: dict[int, int], rows_of):
+    """A group of Join inputs: per instance its box (bounds.all_bounds) and its values (its
+    nodes' rows, then the indices of its Material nodes). -> (lo, hi, rate, values (K, stride,
+    4))."""
     boxes = [bounds_of[id(i)] for i in group.instances]
     lo = np.array([b.lo for b in boxes], dtype=np.float64)
     hi = np.array([b.hi for b in boxes], dtype=np.float64)
     rate = np.array([b.rate for b in boxes], dtype=np.float64)
-    origin, edge, dims, reach, always, start, count, entries = build_grid(lo, hi, rate, k)
-    n_cells = len(start)
-    cells = np.zeros((n_cells, 4), dtype=np.float32)
-    cells[:, 0] = start + len(always)
-    cells[:, 1] = count
-    listed = np.concatenate([always, entries]).astype(np.float32)
-    lists = np.zeros((math.ceil(max(len(listed), 1) / LIST_WIDTH), LIST_WIDTH), dtype=np.float32)
-    lists.ravel()[: len(listed)] = listed
-    layout, material_row, stride = template_layout(group.template)
-    values = np.zeros((len(group.instances), stride, 4), dtype=np.float32)
-    values[:, 0, :3], values[:, 0, 3] = np.clip(lo, -bounds.BIG, bounds.BIG), rate
-    values[:, 1, :3] = np.clip(hi, -bounds.BIG, bounds.BIG)
+    _, material_row, stride = template_layout(group)
+    values = np.zeros((group.count, stride, 4), dtype=np.float32)
     for i, instance in enumerate(group.instances):
         walked = list(ir.walk(instance))
         rows = [rows_of(n) for n in walked]
@@ -280,40 +235,211 @@ def pack_group(
             values[i, HEAD_ROWS:material_row] = np.concatenate(rows)
         ids = [material_index[id(n)] for n in walked if n.definition.kind is Kind.MATERIAL]
         values[i, material_row:].ravel()[: len(ids)] = ids
-    finite = np.setdiff1d(np.arange(len(boxes)), always)
-    if len(finite):
-        h_lo, h_hi, c = lo[finite].min(axis=0), hi[finite].max(axis=0), float(rate[finite].min())
-    else:  # nothing to bound: the fallback is never below a real value
-        h_lo, h_hi, c, reach = np.zeros(3), np.zeros(3), 1.0, bounds.BIG
-    cells_row = first_row
-    lists_row = cells_row + n_cells
-    values_row = lists_row + len(lists)
+    return lo, hi, rate, values
+
+
+def point_instances(group: Group, bounds_of):
+    """An Instance on Points group, vectorised over its points: per point the input's box at
+    the point (points.boxes) and its values: the inverse map r0..r2, s (a Transform's), and
+    the colour. -> (lo, hi, rate, values (N, stride, 4))."""
+    child = bounds_of[id(group.instances[0])]
+    placed = group.points
+    lo, hi, rate = points_.boxes(placed, child.lo, child.hi, child.rate)
+    rows = points_.instance_rows(placed)
+    values = np.zeros((len(placed), HEAD_ROWS + 5, 4), dtype=np.float32)
+    for i, name in enumerate(("r0", "r1", "r2")):
+        values[:, HEAD_ROWS + i] = rows[name]
+    values[:, HEAD_ROWS + 3, 0] = rows["s"]
+    values[:, HEAD_ROWS + 4, :3] = 1.0 if placed.colors is None else placed.colors
+    return lo, hi, rate, values
+
+
+@dataclass(frozen=True)
+class Level:
+    """One grid of a group: cells of `size` (3,) from `origin`, `dims` of them; a cell lists
+    the instances whose box lies within `reach` of it (entries[start:start + count]). Cells
+    are `edge` wide, but one cell spans an axis the whole group fits in (a layer of bodies on
+    a floor is a grid of columns: its instances are listed once, not once per layer)."""
+
+    origin: np.ndarray  # (3,)
+    edge: float
+    size: np.ndarray  # (3,)
+    dims: np.ndarray  # (3,) int
+    reach: float
+    start: np.ndarray  # (cells,) int
+    count: np.ndarray  # (cells,) int
+    entries: np.ndarray  # (E,) int, instance indices
+
+
+LEVEL_ROWS = 4  # (origin, reach), (size, 0), (dims, 0), (cells row, lists row, 0, 0)
+THIN = 3.0  # an axis the grown hull spans in at most this many edges gets one cell
+
+
+def _level(lo, hi, inst, edge: float, reach: float, h_lo, extent) -> Level | None:
+    """The grid of cells `edge` wide over the hull grown by `reach`, or None when it would
+    exceed MAX_CELLS or MAX_PAIRS."""
+    origin = h_lo - reach
+    span = extent + 2.0 * reach
+    thin = span <= THIN * edge
+    size = np.where(thin, span * (1.0 + 1e-6), edge)  # why the hair: the far face is inside
+    dims = np.where(thin, 1, np.maximum(np.ceil(span / edge), 1)).astype(np.int64)
+    # why int32: MAX_CELLS and MAX_PAIRS fit, and the sort below is twice as fast
+    first = np.clip(np.floor((lo - reach - origin) / size), 0, dims - 1).astype(np.int32)
+    last = np.clip(np.floor((hi + reach - origin) / size), 0, dims - 1).astype(np.int32)
+    spans = last - first + 1
+    counts = np.prod(spans, axis=1, dtype=np.int64)
+    if np.prod(dims) > MAX_CELLS or counts.sum() > MAX_PAIRS:
+        return None
+    total = int(counts.sum())
+    owner = np.repeat(np.arange(len(inst), dtype=np.int32), counts)
+    local = np.arange(total, dtype=np.int32) - np.repeat(
+        (np.cumsum(counts) - counts).astype(np.int32), counts
+    )
+    sx, sy = spans[owner, 0], spans[owner, 1]
+    ix = first[owner, 0] + local % sx
+    iy = first[owner, 1] + (local // sx) % sy
+    iz = first[owner, 2] + local // (sx * sy)
+    cell = ix + np.int32(dims[0]) * (iy + np.int32(dims[1]) * iz)
+    # why not stable: any order is exact (the search keeps the two nearest), and the default
+    # sort is deterministic and twice as fast on a million entries
+    order = np.argsort(cell)
+    count = np.bincount(cell, minlength=int(np.prod(dims)))
+    start = np.cumsum(count) - count
+    return Level(origin, edge, size, dims, reach, start, count, inst[owner[order]])
+
+
+def build_levels(lo: np.ndarray, hi: np.ndarray, rate: np.ndarray, k: float):
+    """The grids of K boxes (K, 3) lo and hi with rates (K,), for a blend radius k: level l
+    has cells edge0 2^l wide and reach R_l = edge_l / 2 + k / c, so it is exact for field
+    values below c R_l - k = c edge_l / 2 (joins' docstring); the last level lists every
+    instance in one cell that covers all space, exact for any value. A caller that needs the
+    field exact up to a slack S (a soft shadow's penumbra, the AO reach) takes the first level
+    exact beyond S, or the coarsest grid (MAX_GRID_LEVELS). -> (levels, always (A,) int:
+    instances without a finite box, which every cell lists, c: the smallest rate, hull lo,
+    hull hi)."""
+    finite = np.all(np.abs(lo) < bounds.BIG, axis=1) & np.all(np.abs(hi) < bounds.BIG, axis=1)
+    finite &= rate > 0.0
+    always, inst = np.flatnonzero(~finite), np.flatnonzero(finite)
+    everything = Level(
+        np.full(3, -bounds.BIG), 2.0 * bounds.BIG, np.full(3, 2.0 * bounds.BIG),
+        np.ones(3, dtype=np.int64), bounds.BIG, np.zeros(1, dtype=np.int64),
+        np.array([len(inst)]), inst,
+    )  # fmt: skip
+    if len(inst) == 0:
+        return [everything], always, 1.0, np.zeros(3), np.zeros(3)
+    flo, fhi = lo[inst], hi[inst]
+    c = float(np.min(rate[inst]))
+    h_lo, h_hi = flo.min(axis=0), fhi.max(axis=0)
+    extent = np.maximum(h_hi - h_lo, 1e-6)
+    # Cells at least as wide as the instances and the blend, about CELLS_PER_INSTANCE of them
+    # each: an instance is then listed by about 8 cells of a level.
+    edge = max(
+        float(np.cbrt(np.prod(extent) / (CELLS_PER_INSTANCE * len(inst)))),
+        float(np.median(np.max(fhi - flo, axis=1))),
+        2.0 * k / c,
+        1e-6,
+    )
+    levels: list[Level] = []
+    while len(levels) < MAX_GRID_LEVELS:
+        level = _level(flo, fhi, inst, edge, 0.5 * edge + k / c, h_lo, extent)
+        if level is not None:
+            levels.append(level)
+            if np.prod(level.dims) <= 8:  # why: coarser than this is the list of all
+                break
+        edge *= 2.0
+    return levels + [everything], always, c, h_lo, h_hi
+
+
+@dataclass(frozen=True)
+class Packed:
+    """A group's acceleration data, as packed: see pack_group."""
+
+    header: np.ndarray  # (GROUP_SLOTS, 4)
+    rows: np.ndarray  # (n, 4), from the row the header names
+
+
+def pack_group(
+    group: Group,
+    instances: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    first_row: int,
+    to_root: tuple[float, float] = (0.0, 1.0),
+) -> Packed:
+    """The group's header (parameter block) and data rows, which start at `first_row` of the
+    data texture. `instances`: (lo, hi, rate, values) from node_instances or point_instances;
+    `to_root` the Join's (margin, scale) in the root's distance units (bounds.to_root), which
+    convert the caller's slack into the Join's units.
+
+    header: (levels row, level count, exactness unit c edge0 / 2, values row), (hull lo, c),
+    (hull hi, number of `always` instances), (stride, margin, scale, 0), unused.
+    Data: per level LEVEL_ROWS rows; per level one row per cell (list start, count) and its
+    lists (LIST_WIDTH indices a row, the `always` ones first); then per instance its box rows
+    and its values."""
+    k = group.join.params["k"] if group.smooth else 0.0
+    lo, hi, rate, values = instances
+    levels, always, c, h_lo, h_hi = build_levels(lo, hi, rate, k)
+    table = np.zeros((LEVEL_ROWS * len(levels), 4), dtype=np.float32)
+    chunks: list[np.ndarray] = []
+    row = first_row + len(table)
+    for i, level in enumerate(levels):
+        cells = np.zeros((len(level.start), 4), dtype=np.float32)
+        cells[:, 0] = level.start + len(always)
+        cells[:, 1] = level.count
+        listed = np.concatenate([always, level.entries]).astype(np.float32)
+        lists = np.zeros((max(-(-len(listed) // LIST_WIDTH), 1), LIST_WIDTH), dtype=np.float32)
+        lists.ravel()[: len(listed)] = listed
+        at = LEVEL_ROWS * i
+        table[at] = (*level.origin, level.reach)
+        table[at + 1, :3] = level.size
+        table[at + 2, :3] = level.dims
+        table[at + 3] = (row, row + len(cells), 0.0, 0.0)
+        chunks += [cells, lists]
+        row += len(cells) + len(lists)
+    stride = values.shape[1]
+    values[:, 0, :3], values[:, 0, 3] = np.clip(lo, -bounds.BIG, bounds.BIG), rate
+    values[:, 1, :3] = np.clip(hi, -bounds.BIG, bounds.BIG)
+    unit = 0.5 * c * levels[0].edge if len(levels) > 1 else bounds.BIG
     header = np.array(
         [
-            (*origin, edge),
-            (*dims, reach),
-            (cells_row, lists_row, values_row, stride),
+            (first_row, len(levels), unit, row),
             (*h_lo, c),
             (*h_hi, len(always)),
+            (stride, min(to_root[0], bounds.BIG), to_root[1], 0.0),
+            (0.0, 0.0, 0.0, 0.0),
         ],
         dtype=np.float32,
     )
-    return Grid(header, np.concatenate([cells, lists, values.reshape(-1, 4)]))
+    return Packed(header, np.concatenate([table, *chunks, values.reshape(-1, 4)]))
+
+
+EVERYTHING = 1e29  # a slack from this on evaluates every instance (plain tracing: 1e30)
+
+
+def level_of(header: np.ndarray, slack: float) -> int:
+    """The first level exact beyond the caller's slack (root units), or the coarsest grid;
+    the list of all instances for plain tracing. The GLSL's twin."""
+    unit, count = float(header[0, 2]), int(header[0, 1])
+    margin, scale = float(header[3, 1]), float(header[3, 2])
+    if not slack < EVERYTHING:
+        return count - 1
+    need = (slack + margin) / max(scale, 1e-30) / unit
+    return min(max(int(np.ceil(np.log2(max(need, 1.0)))), 0), max(count - 2, 0))
 
 
 def candidates(
-    header: np.ndarray, data: np.ndarray, points: np.ndarray
+    header: np.ndarray, data: np.ndarray, points: np.ndarray, slack: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The numpy twin of the GLSL search (codegen's sdf_group<i>): per point its candidate
     instances and the fallback value, from a group's header and the whole packed array (its
     rows are absolute). -> (point index (P,), instance (P,), fallback (N,)) over the pairs."""
     h = header.astype(np.float64)
-    origin, edge, dims, reach = h[0, :3], h[0, 3], h[1, :3].astype(np.int64), h[1, 3]
-    cells_row, lists_row = int(h[2, 0]), int(h[2, 1])
-    q = np.maximum(h[3, :3] - points, points - h[4, :3])
-    fallback = h[3, 3] * np.maximum(np.linalg.norm(np.maximum(q, 0.0), axis=1), reach)
-    n_always = int(h[4, 3])
-    cellf = np.floor((points - origin) / edge)
+    at = int(h[0, 0]) + LEVEL_ROWS * level_of(header, slack)
+    origin, reach = data[at, :3].astype(np.float64), float(data[at, 3])
+    size, dims = data[at + 1, :3].astype(np.float64), data[at + 2, :3].astype(np.int64)
+    cells_row, lists_row = int(data[at + 3, 0]), int(data[at + 3, 1])
+    q = np.maximum(h[1, :3] - points, points - h[2, :3])
+    fallback = h[1, 3] * np.maximum(np.linalg.norm(np.maximum(q, 0.0), axis=1), reach)
+    n_always = int(h[2, 3])
+    cellf = np.floor((points - origin) / size)
     inside = np.all((cellf >= 0) & (cellf < dims), axis=1)
     ci = np.where(inside[:, None], cellf, 0).astype(np.int64)
     cell = ci[:, 0] + dims[0] * (ci[:, 1] + dims[1] * ci[:, 2])

@@ -37,13 +37,15 @@ class ParamType(enum.Enum):
     MATRIX = ("matrix", "mat4", 16)  # row-major 4x4, e.g. an object's world matrix; CPU only
     OBJECT = ("object", "", 0)  # a Blender object chosen on an Input node; never in the IR
     BLEND_MATERIAL = ("blend_material", "", 0)  # a Blender material, likewise
+    # points.Points read from a Blender object (Instance on Points): data rows, never slots
+    POINTS = ("points", "", 0)
 
     def __init__(self, _name: str, glsl: str, width: int):
         self.glsl = glsl
         self.width = width
 
 
-FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT, BLEND_MATERIAL = (
+FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT, BLEND_MATERIAL, POINTS = (
     ParamType.FLOAT,
     ParamType.INT,
     ParamType.BOOL,
@@ -52,6 +54,7 @@ FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT, BLEND_MATERIAL = (
     ParamType.MATRIX,
     ParamType.OBJECT,
     ParamType.BLEND_MATERIAL,
+    ParamType.POINTS,
 )
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
@@ -82,6 +85,12 @@ class Param:
             return bool(value)
         if self.type in (OBJECT, BLEND_MATERIAL):
             return value
+        if self.type is POINTS:
+            from .points import EMPTY, Points
+
+            if value is not None and not isinstance(value, Points):
+                raise ValueError(f"{self.ui_label} needs points, got {type(value).__name__}")
+            return value or EMPTY
         if self.type.width > 1:
             values = tuple(np.asarray(value, dtype=np.float64).ravel())
             if len(values) < self.type.width:
@@ -129,6 +138,8 @@ class SceneContext:
     frame: float = 1.0  # current frame, subframe included
     fps: float = 24.0
     object_matrix: Callable[[Any], tuple[float, ...]] | None = None  # bpy object -> 16 floats
+    # bpy object -> (points.Points, notes on what was left out): Instance on Points' points
+    object_points: Callable[[Any], tuple[Any, list[str]]] | None = None
 
 
 @dataclass(frozen=True)

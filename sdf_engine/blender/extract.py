@@ -6,6 +6,9 @@ from __future__ import annotations
 import math
 from warnings import catch_warnings, simplefilter
 
+import numpy as np
+
+from .. import points
 from ..camera import Camera, Film
 from ..frame import MAX_LIGHTS, Light
 from ..registry import SceneContext
@@ -24,7 +27,137 @@ def scene_context_of(depsgraph) -> SceneContext:
         evaluated = obj.evaluated_get(depsgraph)
         return tuple(v for row in evaluated.matrix_world for v in row)
 
-    return SceneContext(scene.frame_current + scene.frame_subframe, fps, object_matrix)
+    return SceneContext(
+        scene.frame_current + scene.frame_subframe,
+        fps,
+        object_matrix,
+        lambda obj: points_of(obj, depsgraph),
+    )
+
+
+def points_of(obj, depsgraph):
+    """The points of an evaluated object, in world space, for Instance on Points: the
+    instances its Geometry Nodes (or instancing) make, else its particles (alive ones), else
+    its mesh's vertices or its point cloud's points, with their "rotation" (quaternion or
+    Euler) and "scale" attributes and the colour attribute. -> (points.Points, notes)."""
+    evaluated = obj.evaluated_get(depsgraph)
+    world = np.array(evaluated.matrix_world, dtype=np.float64)
+    original = obj.original
+    instances = [
+        np.array(i.matrix_world, dtype=np.float64)
+        for i in depsgraph.object_instances
+        if i.is_instance and i.parent is not None and i.parent.original == original
+    ]
+    # why: a curve or text object is drawn as one instance of its own geometry, where it is
+    if obj.type not in {'MESH', 'POINTCLOUD'} and len(instances) == 1:
+        if np.allclose(instances[0], world):
+            instances = []
+    if instances:
+        return points.cleaned(np.array(instances))
+    for system in getattr(evaluated, "particle_systems", ()):
+        particles = system.particles
+        n = len(particles)
+        if n == 0:
+            continue
+        location, rotation = np.zeros(3 * n), np.zeros(4 * n)
+        size, state = np.zeros(n), np.zeros(n, dtype=np.int32)
+        particles.foreach_get("location", location)
+        particles.foreach_get("rotation", rotation)
+        particles.foreach_get("size", size)
+        particles.foreach_get("alive_state", state)
+        alive = state == 3  # 'ALIVE'; the unborn and the dead are not shown
+        matrices = _compose(
+            location.reshape(-1, 3), _quaternion(rotation.reshape(-1, 4)), size[:, None]
+        )
+        return points.cleaned(matrices[alive])  # particles live in world space
+    data = evaluated.data
+    attributes = getattr(data, "attributes", None)
+    if obj.type not in {'MESH', 'POINTCLOUD'} or attributes is None:
+        raise ValueError(f"\"{obj.name}\" has no points: use a mesh, a point cloud, an instancer "
+                         "or a particle system")  # fmt: skip
+    n = len(data.vertices) if obj.type == 'MESH' else len(data.points)
+    if n == 0 or attributes.get("position") is None:
+        return points.EMPTY, []
+    position = _attribute(attributes, "position", n, 3)
+    rotation = np.tile(np.eye(3), (n, 1, 1))
+    found = attributes.get("rotation")
+    if found is not None and found.domain == 'POINT':
+        if found.data_type == 'QUATERNION':
+            rotation = _quaternion(_attribute(attributes, "rotation", n, 4))
+        elif found.data_type == 'FLOAT_VECTOR':
+            rotation = _euler(_attribute(attributes, "rotation", n, 3))
+    scale = np.ones((n, 3))
+    found = attributes.get("scale")
+    if found is not None and found.domain == 'POINT':
+        width = 3 if found.data_type == 'FLOAT_VECTOR' else 1
+        if found.data_type in {'FLOAT', 'FLOAT_VECTOR'}:
+            scale = np.broadcast_to(_attribute(attributes, "scale", n, width), (n, 3))
+    local = _compose(position, rotation, scale)
+    return points.cleaned(world[None] @ local, _colors(data, n))
+
+
+def _attribute(attributes, name: str, n: int, width: int) -> np.ndarray:
+    attribute = attributes[name]
+    key = {1: "value", 3: "vector", 4: "value"}[width]
+    if attribute.data_type in {'FLOAT_COLOR', 'BYTE_COLOR'}:
+        key = "color"
+    buffer = np.zeros(n * width, dtype=np.float32)
+    attribute.data.foreach_get(key, buffer)
+    return buffer.reshape(n, width).astype(np.float64)
+
+
+def _colors(data, n: int):
+    """The point-domain colour attribute: the active one, else one named "color"."""
+    candidates = []
+    active = getattr(getattr(data, "color_attributes", None), "active_color", None)
+    if active is not None:
+        candidates.append(active.name)
+    candidates.append("color")
+    for name in candidates:
+        found = data.attributes.get(name)
+        if found is not None and found.domain == 'POINT':
+            if found.data_type in {'FLOAT_COLOR', 'BYTE_COLOR'}:
+                return _attribute(data.attributes, name, n, 4)[:, :3]
+            if found.data_type == 'FLOAT_VECTOR':
+                return _attribute(data.attributes, name, n, 3)
+    return None
+
+
+def _compose(location, rotation, scale) -> np.ndarray:
+    """(N, 4, 4) from (N, 3) locations, (N, 3, 3) rotations and (N, 3) or (N, 1) scales."""
+    m = np.zeros((len(location), 4, 4))
+    m[:, :3, :3] = rotation * np.asarray(scale)[:, None, :]
+    m[:, :3, 3] = location
+    m[:, 3, 3] = 1.0
+    return m
+
+
+def _quaternion(q: np.ndarray) -> np.ndarray:
+    """(N, 4) quaternions w, x, y, z (Blender's order) -> (N, 3, 3) rotations."""
+    q = q / np.maximum(np.linalg.norm(q, axis=1, keepdims=True), 1e-30)
+    w, x, y, z = q.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], 1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], 1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], 1),
+        ],
+        axis=1,
+    )
+
+
+def _euler(e: np.ndarray) -> np.ndarray:
+    """(N, 3) XYZ Euler angles -> (N, 3, 3) rotations, R = Rz Ry Rx (Blender's default)."""
+    cx, cy, cz = np.cos(e).T
+    sx, sy, sz = np.sin(e).T
+    return np.stack(
+        [
+            np.stack([cy * cz, sx * sy * cz - cx * sz, cx * sy * cz + sx * sz], 1),
+            np.stack([cy * sz, sx * sy * sz + cx * cz, cx * sy * sz - sx * cz], 1),
+            np.stack([-sy, sx * cy, cx * cy], 1),
+        ],
+        axis=1,
+    )
 
 
 def film_of(scene) -> Film:

@@ -360,6 +360,7 @@ class ViewportSession:
         self._batches: dict = {}
         self._drawn = None  # (view, version) of the accumulation
         self._camera = None  # (view, its Camera)
+        self._uploaded = None  # (packed values, block slots, their gpu_runtime.Params)
         self._bpy_scene = None  # for the display space shader
         self._first_draw = False  # this frame's time is not typical: no rate measurement
         self._sync_s = 0.0  # spent in sync() since the last frame
@@ -481,10 +482,13 @@ class ViewportSession:
         )
         block = pack(frame)
         params = codegen.pack_params(data.root, frame_context(cam, film, settings))
-        return (
-            gpu_runtime._uniform_buffer(block, len(block)),
-            gpu_runtime.upload_params(params, self.shown.compiled.n_param_slots),
-        )
+        slots = self.shown.compiled.n_param_slots
+        # why: a tree that reads no frame context packs the very same (read-only) array every
+        # frame (codegen._PACKED); 100,000 instances are 24 MB to upload
+        kept = self._uploaded
+        if kept is None or kept[0] is not params or kept[1] != slots or params.flags.writeable:
+            kept = self._uploaded = (params, slots, gpu_runtime.upload_params(params, slots))
+        return gpu_runtime._uniform_buffer(block, len(block)), kept[2]
 
     def _draw_preview(self, view: View) -> float:
         """Traces the whole view at the rate controller's scale; -> the trace's seconds."""

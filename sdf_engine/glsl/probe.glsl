@@ -10,6 +10,7 @@ vec4 sdf_probe(vec2 pixel) {
     float band = min(floor(row / ny), slices - 1.0);
     vec3 q = vec3(pixel.x / F.film.x, (mod(row, ny) + 0.5) / ny, (band + 0.5) / slices);
     vec3 p = lo + q * (hi - lo);
+    sdf_slack = F.probe[0].w;
     SdfSurface surface = sdf_surface(p);
     return vec4(sdf_map(p), float(surface.id), surface.material.base_color.r, 1.0);
 }

@@ -65,7 +65,10 @@ def test_the_node_editor_offers_the_tree_type_and_a_node_per_op():
             assert [s.identifier for s in node.outputs] == [name for name, _ in op.outputs]
             assert all(hasattr(node, p.name) for p in op.params)
             continue
-        sockets = [p.name for p in op.params if not p.items]  # menus sit on the node
+        # menus and the object whose points a node uses sit on the node
+        on_node = [p for p in op.params if p.items or p.type is registry.POINTS]
+        assert all(hasattr(node, p.name) for p in on_node)
+        sockets = [p.name for p in op.params if p not in on_node]
         assert [s.identifier for s in node.inputs] == list(op.inputs) + sockets
         assert node.outputs[0].identifier == "shape"
     assert tree.nodes.new("SDFNodeOutput").inputs[0].bl_idname == "SDFSocketShape"

@@ -30,6 +30,13 @@ def _assert_rendered(passes):
 @pytest.mark.parametrize("op", SHAPE_OPS, ids=lambda o: o.id)
 def test_every_shape_node_renders(op, tmp_path):
     scene = new_scene(_smoke_tree(op), size=(32, 18), **VIEW)
+    for param in (p for p in op.params if p.type is registry.POINTS):  # a few vertices
+        mesh = bpy.data.meshes.new("Spots")
+        mesh.from_pydata([(-0.8, 0.0, 0.0), (0.8, 0.0, 0.3)], [], [])
+        spots = bpy.data.objects.new("Spots", mesh)
+        scene.collection.objects.link(spots)
+        shape = next(n for n in scene.sdf.node_tree.nodes if n.bl_idname == node_idname(op.id))
+        setattr(shape, param.name, spots)
     _assert_rendered(render_passes(scene, tmp_path / "smoke.exr"))
 
 

@@ -1,0 +1,221 @@
+"""Scale (joins.py): union trees flatten into Joins, a Join's inputs of one topology become one
+loop over rows culled by a grid, and none of it recurses on the tree's depth."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from spheretracer.sdf_engine import bounds, codegen, evaluate, ir, joins
+from spheretracer.sdf_engine.ir import node
+from spheretracer.sdf_engine.ops.combine.join import op_join
+from spheretracer.sdf_engine.ops.combine.smooth_union import op_smooth_union
+
+
+def body(location, radius=0.3, color=(0.8, 0.2, 0.2)):
+    sphere = node("sphere", radius=radius)
+    return node("transform", node("material", sphere, base_color=color), location=location)
+
+
+def scattered(n, seed=0, spread=2.0, radius=(0.1, 0.4)):
+    rng = np.random.default_rng(seed)
+    return [
+        body(tuple(rng.uniform(-spread, spread, 3)), float(rng.uniform(*radius)), tuple(c))
+        for c in rng.uniform(0.0, 1.0, (n, 3))
+    ]
+
+
+def chained(shapes, op="union"):
+    root = shapes[0]
+    for s in shapes[1:]:
+        root = node(op, root, s)
+    return root
+
+
+def balanced(shapes):
+    while len(shapes) > 1:
+        shapes = [
+            node("union", *shapes[i : i + 2]) if i + 1 < len(shapes) else shapes[i]
+            for i in range(0, len(shapes), 2)
+        ]
+    return shapes[0]
+
+
+def test_a_chain_of_unions_flattens_into_one_join_in_link_order():
+    shapes = scattered(5)
+    flat = joins.flatten(node("union", chained(shapes[:3]), chained(shapes[3:])))
+    assert flat.op == "join" and flat.params["mode"] == 0
+    assert list(flat.inputs) == shapes
+    assert ir.materials(flat) == [s.inputs[0] for s in shapes]  # material indices kept
+
+
+def test_a_single_union_and_other_combinations_stay_as_they_are():
+    pair = node("union", node("sphere"), node("box"))
+    assert joins.flatten(pair) is pair
+    smooth = node("smooth_union", pair, node("torus"))
+    assert joins.flatten(smooth) is smooth
+
+
+def test_inputs_of_one_topology_form_one_group_and_others_stay_inline():
+    shapes = scattered(6) + [node("box"), node("torus")]
+    flat = joins.flatten(chained(shapes))
+    plan = joins.plan(flat)
+    (group,) = plan.groups
+    assert group.instances == tuple(shapes[:6])
+    assert plan.members[id(flat)] == (group, shapes[6], shapes[7])
+    inside = {id(n) for s in shapes[:6] for n in ir.walk(s)}
+    assert plan.inside == inside  # the group's nodes get no block slots
+
+
+@pytest.mark.parametrize("count", [10, 1000])
+def test_the_generated_code_does_not_grow_with_the_number_of_bodies(count):
+    small = codegen.generate(chained(scattered(10)))
+    big = codegen.generate(chained(scattered(count, seed=3)))
+    assert big.source == small.source
+    assert big.n_slots == small.n_slots  # the instances' values are data rows, not slots
+
+
+@pytest.mark.parametrize("shape", ["chained", "balanced"])
+def test_ten_thousand_bodies_convert_pack_and_generate_without_recursion(shape):
+    shapes = scattered(10_000, spread=30.0)
+    root = chained(shapes) if shape == "chained" else balanced(shapes)
+    assert len(list(ir.walk(root))) > 10_000 * 3
+    program = codegen.generate(root)
+    assert program.scene.count("sdSphere(") == 2  # one body: its distance and its surface
+    packed = codegen.pack_params(root)
+    assert np.isfinite(packed).all()
+    codegen.data_texture(packed)  # fits a texture
+    ir.from_dict(ir.to_dict(root))
+    ir.lipschitz(root)
+
+
+def test_a_deep_chain_that_cannot_flatten_reads_its_block_from_the_data_texture():
+    # smooth unions are not associative: 2,000 of them stay a chain 2,000 nodes deep
+    root = chained(scattered(2000, spread=20.0), op="smooth_union")
+    program = codegen.generate(root)
+    assert program.params_in_data and program.n_slots > codegen.MAX_UNIFORM_SLOTS
+    packed = codegen.pack_params(root)
+    assert len(packed) >= program.n_slots
+    points = np.random.default_rng(1).uniform(-20, 20, (50, 3))
+    assert np.isfinite(evaluate.distance(root, points)).all()
+
+
+def test_too_much_data_for_a_texture_is_a_clear_error():
+    with pytest.raises(ValueError, match="more than the .* a GPU texture holds"):
+        codegen.data_texture(np.zeros((codegen.MAX_DATA_ROWS * codegen.DATA_WIDTH + 1, 4)))
+
+
+def _probe_points(root, rng, n=4000):
+    """Random points, points on cell borders and points near the surfaces and blend regions."""
+    flat = joins.flatten(root)
+    box = bounds.all_bounds(flat, ir_ctx())[id(flat)]
+    lo, hi = np.asarray(box.lo) - 0.5, np.asarray(box.hi) + 0.5
+    points = rng.uniform(lo, hi, (n, 3))
+    packed = codegen.pack_params(root)
+    for group in joins.plan(flat).groups:
+        at = int(packed[codegen.group_slot(root, group), 0])  # the finest grid's rows
+        origin, size, dims = packed[at, :3], packed[at + 1, :3], packed[at + 2, :3]
+        cells = rng.integers(0, np.maximum(dims, 1).astype(int), (n // 4, 3))
+        border = origin + cells * size  # exactly on cell corners and faces
+        border[:, 0] += rng.uniform(0, size[0], n // 4)
+        points = np.concatenate([points, border])
+    near = rng.uniform(lo, hi, (n * 4, 3))
+    d = evaluate.distance(root, near)
+    return np.concatenate([points, near[np.abs(d) < 0.2]])
+
+
+def ir_ctx():
+    from spheretracer.sdf_engine.registry import FrameContext
+
+    return FrameContext()
+
+
+@pytest.mark.parametrize("slack", [0.0, 0.3, 1e30])
+@pytest.mark.parametrize("mode", [0, 1])
+def test_the_grid_field_equals_brute_force_within_the_slack_and_never_exceeds_it(mode, slack):
+    rng = np.random.default_rng(7 + mode)
+    shapes = scattered(300, seed=mode, spread=3.0, radius=(0.05, 0.3))
+    root = ir.Node("join", {"mode": mode, "k": 0.2}, (node("box"), *shapes))
+    points = _probe_points(root, rng)
+    brute = evaluate.distance(root, points)
+    fast = evaluate.distance(root, points, accelerated=True, slack=slack)
+    # float64 on both sides; the bound only ever stands in below the true field
+    assert np.all(fast <= brute + 1e-12)
+    packed = codegen.pack_params(root)
+    group = joins.plan(joins.flatten(root)).groups[0]
+    header = packed[codegen.group_slot(root, group) :][: joins.GROUP_SLOTS]
+    level = joins.level_of(header, slack)
+    exact_below = header[0, 2] * 2.0**level  # c edge_l / 2 = c R_l - k
+    if level == header[0, 1] - 1:  # the list of every instance: exact everywhere
+        exact_below = np.inf
+    assert exact_below >= slack
+    near = brute < exact_below
+    assert near.mean() > 0.3  # the test looks where it matters
+    np.testing.assert_allclose(fast[near], brute[near], rtol=0, atol=1e-12)
+
+
+def test_every_cell_of_every_level_lists_every_instance_within_its_reach():
+    rng = np.random.default_rng(3)
+    centre = rng.uniform(-5, 5, (200, 3))
+    half = rng.uniform(0.01, 0.5, (200, 3))
+    lo, hi, rate = centre - half, centre + half, np.ones(200)
+    levels, always, c, _, _ = joins.build_levels(lo, hi, rate, 0.1)
+    assert len(always) == 0 and len(levels) > 2
+    assert [level.edge for level in levels[1:-1]] == [2 * level.edge for level in levels[:-2]]
+    assert set(levels[-1].entries) == set(range(200))  # the last lists every instance
+    for level in levels[:-1]:
+        dims = level.dims
+        for cell in rng.integers(0, dims, (100, 3)):
+            i = cell[0] + dims[0] * (cell[1] + dims[1] * cell[2])
+            listed = set(level.entries[level.start[i] : level.start[i] + level.count[i]])
+            cell_lo = level.origin + cell * level.size
+            gap = np.maximum(np.maximum(cell_lo - hi, lo - (cell_lo + level.size)), 0.0)
+            assert set(np.flatnonzero(np.linalg.norm(gap, axis=1) <= level.reach)) <= listed
+
+
+def test_instances_without_a_finite_box_are_candidates_everywhere():
+    floors = [node("transform", node("plane"), location=(0, 0, z)) for z in (-1.0, -2.0)]
+    root = ir.Node("join", {"mode": 0}, (*floors, *scattered(20)))
+    points = np.random.default_rng(2).uniform(-6, 6, (500, 3))
+    brute = evaluate.distance(root, points)
+    fast = evaluate.distance(root, points, accelerated=True)
+    near = brute < 0.3
+    np.testing.assert_allclose(fast[near], brute[near], atol=1e-12)
+
+
+distances = st.lists(st.floats(-2, 2), min_size=2, max_size=2)
+
+
+@settings(max_examples=200, deadline=None)
+@given(distances, st.floats(0.0, 1.0))
+def test_a_smooth_join_of_two_is_the_smooth_union_node(pair, k):
+    a, b = (np.array([v]) for v in pair)
+    np.testing.assert_allclose(op_join(np.stack([a, b]), 1, k), op_smooth_union(a, b, k))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-2, 2), min_size=1, max_size=8), st.floats(0.0, 1.0), st.randoms())
+def test_a_join_ignores_link_order_and_bodies_beyond_the_blend(values, k, random):
+    d = np.array(values)[:, None]
+    order = list(range(len(d)))
+    random.shuffle(order)  # why not the array: shuffling a 2-D array in place copies rows
+    shuffled = d[order]
+    for mode in (0, 1):
+        assert op_join(d, mode, k) == op_join(shuffled, mode, k)
+        far = np.concatenate([d, [[d.min() + k + 1e-9]]])
+        assert op_join(far, mode, k) == op_join(d, mode, k)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(2, 6), st.floats(0.01, 1.0), st.integers(0, 10_000))
+def test_a_smooth_join_stays_one_lipschitz_however_many_bodies_meet(n, k, seed):
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform(-0.5, 0.5, (n, 3))
+    radii = rng.uniform(0.1, 0.5, n)
+    x, y = rng.uniform(-1, 1, (2, 200, 3))
+
+    def field(p):
+        d = np.linalg.norm(p[None] - centres[:, None], axis=-1) - radii[:, None]
+        return op_join(d, 1, k)
+
+    slope = np.abs(field(x) - field(y)) / np.linalg.norm(x - y, axis=1)
+    assert slope.max() <= 1.0 + 1e-9
