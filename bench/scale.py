@@ -3,18 +3,21 @@ drawn by the viewport's program (every value in the data, 1 sample, 640x360) thr
 standalone runner (moderngl, EGL: llvmpipe here, the GPU on a device machine):
 
 - bodies: N separate bodies (Transform > Material > Sphere) under Union nodes, chained as an
-  artist links them and balanced, on a floor;
+  artist links them and balanced, on a floor (below joins.MIN_GROUP they are inline code;
+  "8_grouped" forces the 8 into a group, for the group path's own growth);
 - instances: Instance on Points of a sphere, smooth-unioned (k = 0.1), on a floor seen from
   above, with the CPU build of the grids (codegen.pack_params) timed apart.
 
 Both lay the bodies on a square grid of spacing 1 and scale the camera with the square, so
-every N has the same framing. Per N: GLSL lines, compile plus first draw (Mesa's shader cache
-off), the median frame, evaluations per pixel (a counting build). Writes the "scale" section
-of bench/results.json. Usage: scale.py [--frames N] [--only bodies|instances] [--max N]"""
+every N has the same framing. Per N: GLSL lines, compile plus first draw less a frame (Mesa's
+shader cache off; llvmpipe compiles at the first draw), the median frame, evaluations per
+pixel (a counting build). Writes the "scale" section of bench/results.json.
+Usage: scale.py [--frames N] [--only bodies|instances] [--max N]"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import statistics
 import sys
@@ -39,7 +42,7 @@ from bench.machine import cpu_model, store  # noqa: E402
 from bench.scenes import WORLD, look_at, sun  # noqa: E402
 
 SIZE = (640, 360)
-BODIES = (8, 64, 256, 1024)
+BODIES = (8, 16, 64, 256, 1024)
 INSTANCES = (10, 100, 1_000, 10_000, 100_000)
 RADIUS = 0.35  # of the spacing, 1
 
@@ -49,6 +52,10 @@ TARGETS = {
     "compile of 256 bodies <= 2x of 8": lambda r: _ratio(r, "bodies", "256", "8", "compile_ms")
     <= 2,
     "frame of 1,024 bodies <= 2x of 8": lambda r: _ratio(r, "bodies", "1024", "8", "frame_ms") <= 2,
+    "frame of 1,024 bodies <= 2x of 8 grouped": lambda r: _ratio(
+        r, "bodies", "1024", "8_grouped", "frame_ms"
+    )
+    <= 2,
     "frame of 10,000 instances <= 2x of 10": lambda r: _ratio(
         r, "instances", "10000", "10", "frame_ms"
     )
@@ -112,7 +119,7 @@ def view(n: int, above: bool) -> Frame:
     return Frame(
         look_at(eye, (0.0, 0.0, 0.0)),
         Film(*SIZE),
-        Settings(samples=1),
+        Settings(samples=1, max_distance=8.0 * half + 20.0),  # the far corners in reach
         (sun((0.7, 0.1, -0.6)),),
         WORLD,
     )
@@ -130,6 +137,8 @@ def measure(runner, root: ir.Node, f: Frame, frames: int) -> dict:
     runner.render(compiled, frame.pack(f), params, *SIZE)
     compile_ms = 1e3 * (time.perf_counter() - started)
     times = [runner.render(compiled, frame.pack(f), params, *SIZE)[1] for _ in range(frames)]
+    # why less a frame: the first draw traces a frame too (and llvmpipe compiles at it)
+    compile_ms -= statistics.median(times)
     counting = runner.compile(program, count_evals=True)
     images, _ = runner.render(counting, frame.pack(f), params, *SIZE, ("emission", "aux"))
     return {
@@ -170,6 +179,13 @@ def main(argv: list[str]) -> int:
                 row = measure(runner, bodies(n, shape == "balanced"), view(n, False), args.frames)
                 result["bodies"][shape][str(n)] = row
                 print(f"bodies {shape} {n}: {_line(row)}", file=sys.stderr)
+            # the group path's own growth: the fewest bodies forced into a group
+            few = min(BODIES)
+            with _grouped_from(2):
+                root = bodies(few, shape == "balanced")
+                row = measure(runner, root, view(few, False), args.frames)
+            result["bodies"][shape][f"{few}_grouped"] = row
+            print(f"bodies {shape} {few} grouped: {_line(row)}", file=sys.stderr)
     if args.only in (None, "instances"):
         result["instances"] = {}
         for n in filter(keep, INSTANCES):
@@ -187,6 +203,18 @@ def main(argv: list[str]) -> int:
     for label, ok in met.items():
         print(f"  {'met ' if ok else 'MISS'} {label}")
     return 0
+
+
+@contextlib.contextmanager
+def _grouped_from(count: int):
+    """Groups from `count` instances on (joins.MIN_GROUP) while inside."""
+    from spheretracer.sdf_engine import joins
+
+    kept, joins.MIN_GROUP = joins.MIN_GROUP, count
+    try:
+        yield
+    finally:
+        joins.MIN_GROUP = kept
 
 
 def _line(row: dict) -> str:

@@ -545,7 +545,12 @@ def _group_functions(
     )
     cut = "m.y" if group.smooth else "m.x"
     keep = "else if (d < m.y) { who.y = i; m.y = d; }" if cut == "m.y" else ""
-    h = [f"SDF_P({header + i})" for i in range(joins.GROUP_SLOTS)]
+    h = [f"SDF_P({header + i})" for i in range(joins.HEAD_SLOTS)]
+    test = """
+        vec4 ball = sdf_data(row);
+        if (h1.w * (length(p - ball.xyz) - ball.w) >= max(CUT, 0.0)) {
+            continue;  // its bound is no nearer than what it would have to beat
+        }""".replace("CUT", cut)
     search = f"""vec2 sdf_group{g}(vec3 p, out ivec2 who) {{
     vec4 h0 = {h[0]}, h1 = {h[1]}, h2 = {h[2]}, h3 = {h[3]};
     // the first level exact beyond the caller's slack, in the Join's units, or the coarsest
@@ -556,8 +561,8 @@ def _group_functions(
     if (sdf_slack < {joins.EVERYTHING:g}) {{
         level = min(max(int(ceil(log2(max(need, 1.0)))), 0), max(levels - 2, 0));
     }}
-    int at = int(h0.x) + {joins.LEVEL_ROWS} * level;
-    vec4 l0 = sdf_data(at), l1 = sdf_data(at + 1), l2 = sdf_data(at + 2), l3 = sdf_data(at + 3);
+    int at = {header + joins.HEAD_SLOTS} + {joins.LEVEL_ROWS} * level;
+    vec4 l0 = SDF_P(at), l1 = SDF_P(at + 1), l2 = SDF_P(at + 2), l3 = SDF_P(at + 3);
     vec3 q = max(h1.xyz - p, p - h2.xyz);
     vec2 m = vec2(h1.w * max(length(max(q, 0.0)), l0.w));
     vec3 cell = floor((p - l0.xyz) / l1.xyz);
@@ -571,13 +576,14 @@ def _group_functions(
     }}
     who = ivec2(-1);
     int lists = int(l3.y), values = int(h0.w), stride = int(h3.x);
+    vec4 listed = vec4(0.0);  // LIST_WIDTH indices a row: one fetch for four candidates
     for (int j = 0; j < count; j++) {{
         int e = j < always ? j : start + j;
-        int i = int(sdf_data(lists + (e >> 2))[e & 3]);
-        int row = values + i * stride;
-        if (sdf_bound(p, sdf_data(row), sdf_data(row + 1)) >= max({cut}, 0.0)) {{
-            continue;  // its box is no nearer than what it would have to beat
+        if (j == 0 || j == always || (e & 3) == 0) {{
+            listed = sdf_data(lists + (e >> 2));
         }}
+        int i = int(listed[e & 3]);
+        int row = values + i * stride;{test if joins.culled(group) else ""}
         float d = sdf_group{g}_at(p, row);
         if (d < m.x) {{ who = ivec2(i, who.x); m = vec2(d, m.x); }} {keep}
     }}

@@ -31,9 +31,16 @@ from .registry import POINTS, Kind
 
 JOIN = "join"  # the op all of this is about (ops/combine/join.py)
 PLACE = "transform"  # a point's map is what a Transform node packs: rows r0..r2 and s
-MIN_GROUP = 2  # instances of one topology that make a group
-GROUP_SLOTS = 5  # vec4 header rows of a group in the parameter block (see pack_group)
-HEAD_ROWS = 2  # rows before an instance's values: its box (lo, rate) and (hi, 0)
+# Instances of one topology that make a group. Measured on llvmpipe (bench/scale.py, 640x360):
+# 8 spheres inline draw in 145 ms and compile in 2.0 s, grouped 560 ms and 2.6 s (each
+# candidate's values are divergent fetches); 64 inline 770 ms but 18 s to compile, grouped
+# 910 ms and 3.1 s. Below this count a body's code is cheaper than its loop.
+MIN_GROUP = 16
+HEAD_SLOTS = 4  # a group's header rows before its level table (see pack_group)
+# Rows before an instance's values: the ball around its box (centre, radius), so the search
+# culls a candidate with one fetch (on llvmpipe each divergent fetch costs; measured: the
+# fetches of a small body's values are two thirds of its group's time)
+HEAD_ROWS = 1
 LIST_WIDTH = 4  # instance indices per row of a candidate list
 MAX_CELLS = 1 << 20  # grid cells of one group (16 MiB of rows at most)
 MAX_PAIRS = 1 << 24  # (cell, instance) entries of one group's lists
@@ -42,6 +49,10 @@ CELLS_PER_INSTANCE = 2.0
 # coarsest, a caller that needs more (a long soft shadow) sees far instances by their bound,
 # which only darkens a little; the list of every instance is for plain tracing (slack 1e30).
 MAX_GRID_LEVELS = 3
+LEVEL_ROWS = 4  # (origin, reach), (size, 0), (dims, 0), (cells row, lists row, 0, 0)
+# why the level table sits in the parameter block: llvmpipe reads it from the private copy,
+# several times faster than texel fetches
+GROUP_SLOTS = HEAD_SLOTS + LEVEL_ROWS * (MAX_GRID_LEVELS + 1)
 
 
 def is_union_join(n: ir.Node) -> bool:
@@ -120,6 +131,13 @@ class Group:
     @property
     def smooth(self) -> bool:
         return self.join.params["mode"] == 1
+
+
+def culled(group: Group) -> bool:
+    """Whether the search tests an instance's ball before its body: only where the body costs
+    more than the test (bounds.MIN_COST). Measured on 8 spheres under Transforms: the test
+    made the frame 24% slower, the body being a few fetches itself."""
+    return bounds.cost(group.template)[id(group.template)] >= bounds.MIN_COST
 
 
 def colored(group: Group) -> bool:
@@ -271,7 +289,6 @@ class Level:
     entries: np.ndarray  # (E,) int, instance indices
 
 
-LEVEL_ROWS = 4  # (origin, reach), (size, 0), (dims, 0), (cells row, lists row, 0, 0)
 THIN = 3.0  # an axis the grown hull spans in at most this many edges gets one cell
 
 
@@ -369,17 +386,16 @@ def pack_group(
     `to_root` the Join's (margin, scale) in the root's distance units (bounds.to_root), which
     convert the caller's slack into the Join's units.
 
-    header: (levels row, level count, exactness unit c edge0 / 2, values row), (hull lo, c),
-    (hull hi, number of `always` instances), (stride, margin, scale, 0), unused.
-    Data: per level LEVEL_ROWS rows; per level one row per cell (list start, count) and its
-    lists (LIST_WIDTH indices a row, the `always` ones first); then per instance its box rows
-    and its values."""
+    header: (0, level count, exactness unit c edge0 / 2, values row), (hull lo, c), (hull hi,
+    number of `always` instances), (stride, margin, scale, 0), then LEVEL_ROWS per level.
+    Data: per level one row per cell (list start, count) and its lists (LIST_WIDTH indices a
+    row, the `always` ones first); then per instance its box rows and its values."""
     k = group.join.params["k"] if group.smooth else 0.0
     lo, hi, rate, values = instances
     levels, always, c, h_lo, h_hi = build_levels(lo, hi, rate, k)
-    table = np.zeros((LEVEL_ROWS * len(levels), 4), dtype=np.float32)
+    table = np.zeros((LEVEL_ROWS * (MAX_GRID_LEVELS + 1), 4), dtype=np.float32)
     chunks: list[np.ndarray] = []
-    row = first_row + len(table)
+    row = first_row
     for i, level in enumerate(levels):
         cells = np.zeros((len(level.start), 4), dtype=np.float32)
         cells[:, 0] = level.start + len(always)
@@ -395,20 +411,23 @@ def pack_group(
         chunks += [cells, lists]
         row += len(cells) + len(lists)
     stride = values.shape[1]
-    values[:, 0, :3], values[:, 0, 3] = np.clip(lo, -bounds.BIG, bounds.BIG), rate
-    values[:, 1, :3] = np.clip(hi, -bounds.BIG, bounds.BIG)
+    # f >= c dist(box) >= c (|p - centre| - radius): a ball that holds the box is a bound too,
+    # with the group's least rate c (in the header); an unbounded box gives an infinite ball
+    lo_, hi_ = np.clip(lo, -bounds.BIG, bounds.BIG), np.clip(hi, -bounds.BIG, bounds.BIG)
+    values[:, 0, :3] = (lo_ + hi_) / 2.0
+    values[:, 0, 3] = np.minimum(np.linalg.norm(hi_ - lo_, axis=1) / 2.0, bounds.BIG)
     unit = 0.5 * c * levels[0].edge if len(levels) > 1 else bounds.BIG
-    header = np.array(
+    head = np.array(
         [
-            (first_row, len(levels), unit, row),
+            (0.0, len(levels), unit, row),
             (*h_lo, c),
             (*h_hi, len(always)),
             (stride, min(to_root[0], bounds.BIG), to_root[1], 0.0),
-            (0.0, 0.0, 0.0, 0.0),
         ],
         dtype=np.float32,
     )
-    return Packed(header, np.concatenate([table, *chunks, values.reshape(-1, 4)]))
+    header = np.concatenate([head, table])
+    return Packed(header, np.concatenate([*chunks, values.reshape(-1, 4)]))
 
 
 EVERYTHING = 1e29  # a slack from this on evaluates every instance (plain tracing: 1e30)
@@ -432,10 +451,10 @@ def candidates(
     instances and the fallback value, from a group's header and the whole packed array (its
     rows are absolute). -> (point index (P,), instance (P,), fallback (N,)) over the pairs."""
     h = header.astype(np.float64)
-    at = int(h[0, 0]) + LEVEL_ROWS * level_of(header, slack)
-    origin, reach = data[at, :3].astype(np.float64), float(data[at, 3])
-    size, dims = data[at + 1, :3].astype(np.float64), data[at + 2, :3].astype(np.int64)
-    cells_row, lists_row = int(data[at + 3, 0]), int(data[at + 3, 1])
+    at = HEAD_SLOTS + LEVEL_ROWS * level_of(header, slack)
+    origin, reach = h[at, :3], float(h[at, 3])
+    size, dims = h[at + 1, :3], h[at + 2, :3].astype(np.int64)
+    cells_row, lists_row = int(h[at + 3, 0]), int(h[at + 3, 1])
     q = np.maximum(h[1, :3] - points, points - h[2, :3])
     fallback = h[1, 3] * np.maximum(np.linalg.norm(np.maximum(q, 0.0), axis=1), reach)
     n_always = int(h[2, 3])

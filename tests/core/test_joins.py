@@ -48,6 +48,11 @@ def test_a_chain_of_unions_flattens_into_one_join_in_link_order():
     assert ir.materials(flat) == [s.inputs[0] for s in shapes]  # material indices kept
 
 
+def test_fewer_bodies_than_a_group_stay_inline_code():
+    flat = joins.flatten(chained(scattered(joins.MIN_GROUP - 1)))
+    assert flat.op == "join" and not joins.plan(flat).groups
+
+
 def test_a_single_union_and_other_combinations_stay_as_they_are():
     pair = node("union", node("sphere"), node("box"))
     assert joins.flatten(pair) is pair
@@ -56,19 +61,20 @@ def test_a_single_union_and_other_combinations_stay_as_they_are():
 
 
 def test_inputs_of_one_topology_form_one_group_and_others_stay_inline():
-    shapes = scattered(6) + [node("box"), node("torus")]
+    same = joins.MIN_GROUP
+    shapes = scattered(same) + [node("box"), node("torus")]
     flat = joins.flatten(chained(shapes))
     plan = joins.plan(flat)
     (group,) = plan.groups
-    assert group.instances == tuple(shapes[:6])
-    assert plan.members[id(flat)] == (group, shapes[6], shapes[7])
-    inside = {id(n) for s in shapes[:6] for n in ir.walk(s)}
+    assert group.instances == tuple(shapes[:same])
+    assert plan.members[id(flat)] == (group, shapes[same], shapes[same + 1])
+    inside = {id(n) for s in shapes[:same] for n in ir.walk(s)}
     assert plan.inside == inside  # the group's nodes get no block slots
 
 
-@pytest.mark.parametrize("count", [10, 1000])
+@pytest.mark.parametrize("count", [joins.MIN_GROUP + 1, 1000])
 def test_the_generated_code_does_not_grow_with_the_number_of_bodies(count):
-    small = codegen.generate(chained(scattered(10)))
+    small = codegen.generate(chained(scattered(joins.MIN_GROUP)))
     big = codegen.generate(chained(scattered(count, seed=3)))
     assert big.source == small.source
     assert big.n_slots == small.n_slots  # the instances' values are data rows, not slots
@@ -112,7 +118,7 @@ def _probe_points(root, rng, n=4000):
     points = rng.uniform(lo, hi, (n, 3))
     packed = codegen.pack_params(root)
     for group in joins.plan(flat).groups:
-        at = int(packed[codegen.group_slot(root, group), 0])  # the finest grid's rows
+        at = codegen.group_slot(root, group) + joins.HEAD_SLOTS  # the finest grid's rows
         origin, size, dims = packed[at, :3], packed[at + 1, :3], packed[at + 2, :3]
         cells = rng.integers(0, np.maximum(dims, 1).astype(int), (n // 4, 3))
         border = origin + cells * size  # exactly on cell corners and faces

@@ -41,7 +41,7 @@ def nested_root(mode, n=60):
         m[i, :3, :3] = euler_xyz_matrix(*rng.uniform(-3, 3, 3)) * rng.uniform(0.3, 0.6)
         m[i, :3, 3] = rng.uniform(-1.0, 1.0, 3)
     placed, _ = points.cleaned(m, rng.uniform(0, 1, (12, 3)))
-    cluster = ir.Node("join", {"mode": 1, "k": 0.1}, tuple(bodies(6, seed=3, spread=0.6)))
+    cluster = ir.Node("join", {"mode": 1, "k": 0.1}, tuple(bodies(joins.MIN_GROUP, 3, 0.6)))
     scattered = node("instance_on_points", cluster, points=placed, mode=mode, k=0.15, color=1)
     return node("union", scene_root(mode, n), scattered)
 
