@@ -84,13 +84,6 @@ def group_slot(root: ir.Node, group: joins.Group) -> int:
     return op_slot_count(root) + joins.GROUP_SLOTS * group.index
 
 
-def n_slots(root: ir.Node) -> int:
-    """The parameter block's size: ops, group headers, boxes (bounds.pack), the scene's box."""
-    flat, plan = prepared(root)
-    tested = len(bounds.tested(flat, plan.inside))
-    return op_slot_count(root) + joins.GROUP_SLOTS * len(plan.groups) + bounds.SLOTS * (tested + 1)
-
-
 def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
     """(n_slots + data rows, 4) float32: the parameter block for this tree's values in this
     frame (the ops' arguments, the groups' headers, the bounding boxes of bounds.pack), then

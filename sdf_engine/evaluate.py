@@ -52,6 +52,15 @@ def _transform(p: np.ndarray, r0, r1, r2) -> np.ndarray:
     return p @ m[:, :3].T + m[:, 3]
 
 
+def _nearest_two(stacked: np.ndarray, surfaces: list[Surface], weight) -> Surface:
+    """A Join's surface: per point the nearest input's, blended with the second nearest's by
+    `weight` (ops/combine/_join.py), from the (K, N) distances."""
+    order = np.argsort(stacked, axis=0, kind="stable")
+    first = _pick(surfaces, order[0])
+    second = _pick(surfaces, order[min(1, len(surfaces) - 1)])
+    return _mix(first, second, np.asarray(weight))
+
+
 def _pick(surfaces: list[Surface], which: np.ndarray) -> Surface:
     """Per point the surface of child which[point]."""
     out = {}
@@ -134,11 +143,7 @@ def _evaluate(
                 stacked = np.stack(dists)
                 d = op.fn(stacked, *args)
                 if with_material:
-                    order = np.argsort(stacked, axis=0, kind="stable")
-                    surfaces = [k[1] for k in kids]
-                    first = _pick(surfaces, order[0])
-                    second = _pick(surfaces, order[min(1, len(kids) - 1)])
-                    s = _mix(first, second, np.asarray(op.weight_fn(stacked, *args)))
+                    s = _nearest_two(stacked, [k[1] for k in kids], op.weight_fn(stacked, *args))
             else:
                 d = op.fn(*dists, *((p,) if op.point_arg else ()), *args)
                 if with_material and len(kids) == 2:
@@ -177,11 +182,8 @@ def _evaluate(
         stacked = np.stack([k[0] for k in kids])
         s = surface
         if with_material:
-            order = np.argsort(stacked, axis=0, kind="stable")
-            surfaces = [k[1] for k in kids]
-            first = _pick(surfaces, order[0])
-            second = _pick(surfaces, order[min(1, len(kids) - 1)])
-            s = _mix(first, second, np.asarray(n.definition.weight_fn(stacked, *args)))
+            weight = n.definition.weight_fn(stacked, *args)
+            s = _nearest_two(stacked, [k[1] for k in kids], weight)
         return n.definition.fn(stacked, *args), s
 
     def grid_join(n: ir.Node, p: np.ndarray, args):

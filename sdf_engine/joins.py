@@ -5,8 +5,10 @@
 2. `plan`: a Join's inputs that share a topology form a group. The generated code holds the
    group's body once, in a loop over the instances' rows of values in the data texture (so a
    value edit, or a new instance, never recompiles), and asks a grid which rows can matter.
-3. `pack_group`: per group and frame, the rows, the instances' boxes and a uniform grid with a
-   candidate list per cell, built with numpy from the ops' bounds (`Op.bound`).
+   An Instance on Points node is a group too: its input at each of its points.
+3. `pack_group`: per group, the instances' rows and uniform grids with a candidate list per
+   cell, built with numpy from the ops' bounds (`Op.bound`), in levels for how exact the
+   caller needs the field (`build_levels`).
 
 Why the grid keeps the field exact where it matters: a cell lists every instance whose box lies
 within R of it, and each instance's field is at least its rate c times the distance to its box
