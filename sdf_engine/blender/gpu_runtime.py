@@ -81,6 +81,9 @@ class ShaderCache:
 
     def __init__(self, limit: int = 16):
         self._shaders: dict[str, CompiledShader] = {}  # insertion order = recency
+        # The same program under another topology key: a Join's group with one more input
+        # (or one fewer) generates the very same code, so adding a body compiles nothing.
+        self._by_code: dict[tuple, CompiledShader] = {}
         self.limit = limit
         self.compiles = 0
 
@@ -88,17 +91,22 @@ class ShaderCache:
         return self._shaders.get(key)
 
     def get(self, program: Program) -> CompiledShader:
-        compiled = self._shaders.pop(program.key, None)
+        code = (program.source, program.n_slots, program.params_in_data)
+        compiled = self._shaders.pop(program.key, None) or self._by_code.get(code)
         if compiled is None:
             compiled = CompiledShader(program)
             self.compiles += 1
         self._shaders[program.key] = compiled
+        self._by_code[code] = compiled
         while len(self._shaders) > self.limit:
             self._shaders.pop(next(iter(self._shaders)))
+        kept = {id(c) for c in self._shaders.values()}
+        self._by_code = {k: c for k, c in self._by_code.items() if id(c) in kept}
         return compiled
 
     def clear(self) -> None:
         self._shaders.clear()
+        self._by_code.clear()
 
 
 def _buffer(values: np.ndarray):

@@ -10,6 +10,7 @@ import pytest
 from mathutils import Matrix
 from spheretracer.node_tree.nodes import ERRORS, node_idname
 from spheretracer.sdf_engine import camera as core_camera
+from spheretracer.sdf_engine import ir
 from spheretracer.sdf_engine.blender import extract, final, gpu_runtime, viewport
 from spheretracer.sdf_engine.ir import node
 from support import new_scene, render_passes, save_failure
@@ -501,3 +502,47 @@ def test_the_engine_forwards_view_update_and_view_draw(monkeypatch):
     SDFRenderEngine.view_draw(engine, context, depsgraph)
     assert isinstance(session, viewport.ViewportSession) and engine.session is session
     assert calls == ["sync", "view", "redraw"]
+
+
+def test_one_more_body_of_a_group_compiles_nothing():
+    from spheretracer.sdf_engine import joins
+
+    bodies = [
+        node(
+            "transform",
+            node("sphere", radius=0.2),
+            location=(0.5 * (i % 6) - 1.2, 0, 0.4 * (i // 6)),
+        )
+        for i in range(joins.MIN_GROUP)
+    ]
+    scene = new_scene(ir.Node("join", {"mode": 0}, tuple(bodies)), size=SIZE, **VIEW)
+    scene.sdf.viewport_samples = 1
+    view = camera_view(scene)
+    tree = scene.sdf.node_tree
+    (join,) = [n for n in tree.nodes if getattr(n, "sdf_op", "") == "join"]
+
+    def add_body():
+        ball, moved = (
+            tree.nodes.new(node_idname("sphere")),
+            tree.nodes.new(node_idname("transform")),
+        )
+        ball.inputs["radius"].default_value = 0.5
+        moved.inputs["location"].default_value = (0.0, -1.0, -0.6)
+        tree.links.new(ball.outputs["shape"], moved.inputs["shape"])
+        tree.links.new(moved.outputs["shape"], join.inputs["shapes"])
+
+    def job(engine):
+        cache = gpu_runtime.ShaderCache()
+        session = viewport.ViewportSession(engine, cache)
+        target = viewport.Offscreen(*SIZE)
+        sync(session)
+        converge(session, view, target, scene)
+        before = (cache.compiles, target.read()["color"])
+        add_body()
+        sync(session)
+        converge(session, view, target, scene)
+        return before, (cache.compiles, target.read()["color"])
+
+    (compiles, image), (compiles_after, image_after) = in_gpu_context(job)
+    assert compiles == 1 and compiles_after == 1, "the same program serves one body more"
+    assert np.abs(image_after - image).max() > 0.05, "the new body is drawn"
