@@ -151,14 +151,23 @@ def scenes() -> dict[str, BenchScene]:
     }
 
 
+def with_settings(scene: BenchScene, **changes) -> BenchScene:
+    """The same scene and frame with some tracing settings changed."""
+    settings = replace(scene.frame.settings, **changes)
+    return replace(scene, frame=replace(scene.frame, settings=settings))
+
+
 def final_quality(scene: BenchScene) -> BenchScene:
     """S2_menger_final: the same frame at 4 samples per pixel, everything on."""
-    return replace(
-        scene, frame=replace(scene.frame, settings=replace(scene.frame.settings, samples=4))
-    )
+    return with_settings(scene, samples=4)
 
 
 def hart(scene: BenchScene) -> BenchScene:
     """The Hart baseline: the same shader with every acceleration off."""
-    settings = replace(scene.frame.settings, accelerate=False)
-    return replace(scene, frame=replace(scene.frame, settings=settings))
+    return with_settings(scene, accelerate=False)
+
+
+def ground_truth(scene: BenchScene) -> BenchScene:
+    """The quality reference (issue 13): 64 samples in every pixel, acceleration off, a hit
+    threshold of 1e-5."""
+    return with_settings(scene, samples=64, accelerate=False, epsilon=1e-5, adaptive_threshold=0.0)

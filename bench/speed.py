@@ -46,13 +46,24 @@ HANDWRITTEN = ROOT / "bench" / "handwritten" / "s2_menger.glsl"
 TARGETS = {
     "S2_menger evals <= 0.65 hart": lambda r: r["S2_menger"]["evals_ratio"] <= 0.65,
     "S4_repetition evals <= 0.65 hart": lambda r: r["S4_repetition"]["evals_ratio"] <= 0.65,
-    "S2_menger psnr >= 45 dB": lambda r: r["S2_menger"]["psnr_db"] >= 45,
-    "S4_repetition psnr >= 45 dB": lambda r: r["S4_repetition"]["psnr_db"] >= 45,
+    # issue 13: quality against ground truth, at 4 samples (it replaced "PSNR vs Hart >= 45 dB")
+    "S2_menger 4 spp psnr vs reference >= hart's - 0.5 dB": lambda r: _within(r, "S2_menger"),
+    "S4_repetition 4 spp psnr vs reference >= hart's - 0.5 dB": lambda r: _within(
+        r, "S4_repetition"
+    ),
     "S2_menger ms <= 1.10 handwritten": lambda r: r["S2_menger"]["handwritten"]["ratio"] <= 1.10,
     "S2_menger_1080p <= 1000 ms": lambda r: r["S2_menger_1080p"]["ms_median"] <= 1000,
     "S2_menger_final >= 10x faster than cycles_mesh": lambda r: r["cycles_mesh"]["speedup"] >= 10,
     "cold_start_s <= 4": lambda r: r["cold_start"]["cold_start_s"] <= 4,
 }
+
+
+REFERENCE_SCENES = ("S2_menger", "S4_repetition")
+
+
+def _within(r: dict, name: str) -> bool:
+    q = r[name]["reference"]
+    return q["accelerated_psnr_db"] >= q["hart_psnr_db"] - 0.5
 
 
 def psnr(a: np.ndarray, b: np.ndarray) -> float:
@@ -137,8 +148,26 @@ class Bench:
         }
         if name == "S2_menger":
             result["handwritten"] = self.handwritten(scene, compiled, image)
+        if name in REFERENCE_SCENES:
+            result["reference"] = self.reference(name, scene, compiled, counting)
         _save_png(image, ROOT / "out" / "bench" / f"{name}.png")
         return result
+
+    def reference(self, name: str, scene, compiled, counting) -> dict:
+        """Quality against ground truth (bench_scenes.ground_truth: 64 samples, no
+        acceleration, hit threshold 1e-5): the accelerated final render and the Hart tracer,
+        both at 4 samples, their PSNR against it and their evaluations per pixel."""
+        truth, _ = self.runner.render_frame(compiled, bench_scenes.ground_truth(scene).frame,
+                                            self.blocks(scene)[1])  # fmt: skip
+        out = {"samples": 4, "reference_samples": 64}
+        fast = bench_scenes.final_quality(scene)
+        for label, variant in (("accelerated", fast), ("hart", bench_scenes.hart(fast))):
+            image, times = self.timed(compiled, variant)
+            out[f"{label}_psnr_db"] = psnr(image, truth["color"])
+            out[f"{label}_ms_median"] = statistics.median(times)
+            out[f"{label}_evals_mean"] = float(self.evals(counting, variant).mean())
+        _save_png(truth["color"], ROOT / "out" / "bench" / f"{name}_reference.png")
+        return out
 
     def handwritten(self, scene, generated, generated_image) -> dict:
         """Frames of the generated and the handwritten program alternate, so that the noise of
