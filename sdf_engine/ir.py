@@ -134,10 +134,21 @@ def to_dict(root: Node) -> dict[str, Any]:
         "ir_version": IR_VERSION,
         "root": index[id(root)],
         "nodes": [
-            {"op": n.op, "params": dict(n.params), "inputs": [index[id(c)] for c in n.inputs]}
+            {"op": n.op, "params": _plain(n), "inputs": [index[id(c)] for c in n.inputs]}
             for n in nodes
         ],
     }
+
+
+def _plain(n: Node) -> dict[str, Any]:
+    """A node's params as JSON-able values (points as nested lists, Param.coerce reads them)."""
+    out = dict(n.params)
+    for p in n.definition.params:
+        if p.type is registry.POINTS:
+            points = out[p.name]
+            colors = None if points.colors is None else points.colors.tolist()
+            out[p.name] = {"matrices": points.matrices.tolist(), "colors": colors}
+    return out
 
 
 def from_dict(data: Mapping[str, Any]) -> Node:

@@ -86,8 +86,10 @@ class Param:
         if self.type in (OBJECT, BLEND_MATERIAL):
             return value
         if self.type is POINTS:
-            from .points import EMPTY, Points
+            from .points import EMPTY, Points, cleaned
 
+            if isinstance(value, Mapping):  # ir.to_dict's form
+                value = cleaned(value["matrices"], value.get("colors"))[0]
             if value is not None and not isinstance(value, Points):
                 raise ValueError(f"{self.ui_label} needs points, got {type(value).__name__}")
             return value or EMPTY

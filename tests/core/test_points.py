@@ -110,3 +110,15 @@ def test_no_points_is_an_empty_body():
         evaluate.distance(root, x, accelerated=True), evaluate.distance(node("sphere"), x)
     )
     assert np.isfinite(codegen.pack_params(root)).all()
+
+
+def test_points_survive_the_json_form_of_the_ir():
+    import json
+
+    from spheretracer.sdf_engine import ir
+
+    root = instanced(placed(4, colors=True), color=1)
+    again = ir.from_dict(json.loads(json.dumps(ir.to_dict(root))))
+    back = again.params["points"]
+    np.testing.assert_allclose(back.matrices, root.params["points"].matrices)
+    np.testing.assert_allclose(back.colors, root.params["points"].colors)
