@@ -190,8 +190,14 @@ def constant_slots(root: ir.Node, ctx: FrameContext) -> dict[int, np.ndarray]:
         lod_scale=ctx.lod_scale * 0.5 + 0.25,
         view_range=ctx.view_range * 0.5 + 7.0,
     )
-    a, b = pack_params(root, ctx), pack_params(root, other)
-    return {i: a[i] for i in range(op_slot_count(root)) if np.array_equal(a[i], b[i])}
+    # why only the ops' rows: they are what folds, and packing a group's grids twice for a
+    # LOD tree of a hundred thousand instances would cost a second
+    layout = [n for n, _ in slot_layout(root)]
+    if not layout:
+        return {}
+    a = np.concatenate([_rows(n, ctx) for n in layout])
+    b = np.concatenate([_rows(n, other) for n in layout])
+    return {i: a[i] for i in range(len(a)) if np.array_equal(a[i], b[i])}
 
 
 def _literal(x: float) -> str:
@@ -615,8 +621,7 @@ def generate(
 
     def emitter(with_material: bool) -> _Emitter:
         ids = [str(i + 1) for i in range(len(materials))]
-        args = scene_args
-        return _Emitter(with_material, args, materials, ids, plan, bound_slot, headers)
+        return _Emitter(with_material, scene_args, materials, ids, plan, bound_slot, headers)
 
     scene = (
         ("#define SDF_PROBE\n" if probe else "")

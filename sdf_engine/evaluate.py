@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import ir
+from . import codegen, ir, joins, trampoline
+from . import points as points_
 from .registry import FrameContext, Kind
 
 # The twin of sdf_default_material() in glsl/prelude.glsl.
@@ -46,12 +47,6 @@ def _mix(a: Surface, b: Surface, w: np.ndarray) -> Surface:
     return out
 
 
-def _transform(p: np.ndarray, r0, r1, r2) -> np.ndarray:
-    """The Transform op's point map from its packed rows (ops/domain/transform.py)."""
-    m = np.array([r0, r1, r2], dtype=np.float64)
-    return p @ m[:, :3].T + m[:, 3]
-
-
 def _nearest_two(stacked: np.ndarray, surfaces: list[Surface], weight) -> Surface:
     """A Join's surface: per point the nearest input's, blended with the second nearest's by
     `weight` (ops/combine/_join.py), from the (K, N) distances."""
@@ -82,9 +77,6 @@ def _evaluate(
     """-> (distances (N,), Surface or None). `accelerated`: groups of Joins through their grid
     exact up to `slack`, as the GPU evaluates them (joins.py), distances only; else every
     input (brute force)."""
-    from . import codegen, joins, trampoline
-    from . import points as points_
-
     flat, plan = codegen.prepared(root)
     p0 = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     count = len(p0)
@@ -156,13 +148,15 @@ def _evaluate(
         """The group's i-th instance: a Join input, or the input at the i-th point."""
         if group.points is None:
             return (yield (group.instances[i], p, surface))
-        rows = point_rows(group)
-        q = _transform(p, rows["r0"][i], rows["r1"][i], rows["r2"][i])
+        # the point's map is a Transform's packed rows: its numpy twin places the instance
+        rows, place = point_rows(group), group.template.definition
+        args = [rows["r0"][i], rows["r1"][i], rows["r2"][i], rows["s"][i]]
+        q = place.fn(p, *args)
         alive.append(q)
         d, s = yield (group.instances[0], q, surface)
         if s is not None and joins.colored(group) and group.points.colors is not None:
             s = {**s, "base_color": s["base_color"] * group.points.colors[i]}
-        return d * rows["s"][i], s
+        return place.post_fn(d, *args), s
 
     rows_cache: dict[int, dict] = {}
 
