@@ -62,7 +62,7 @@ def passes(frame: Frame) -> tuple[Frame, Frame] | None:
     frame's samples where the mask marks; None where it is not adaptive (one sample, a zero
     threshold, or the field probe, which draws no picture)."""
     s = frame.settings
-    if s.samples <= 1 or s.adaptive_threshold <= 0.0 or s.probe_slices > 0:
+    if s.samples <= 1 or s.adaptive_threshold <= 0.0 or s.probe_slices != 0:
         return None
     first = replace(frame, settings=replace(s, samples=1), sample_index=0, masked=False)
     return first, replace(frame, masked=True)

@@ -66,6 +66,8 @@ class Settings:
     accelerate: bool = True
     # Debug output "field slices": the distance and material on a grid instead of a picture.
     probe_slices: int = 0  # 0 = off; else the image holds this many Z slices stacked in Y
+    # (< 0: the points of the sdf_points texture, one a pixel, and probe_max holds the
+    # gradient's difference step and whether to draw it; see glsl/probe.glsl and bake.py)
     probe_min: tuple[float, float, float] = (-1.0, -1.0, -1.0)
     probe_max: tuple[float, float, float] = (1.0, 1.0, 1.0)
     # How close to the true field the probe needs values (glsl/prelude.glsl, sdf_slack): the

@@ -29,6 +29,7 @@ def fragment_source(src: shader.ShaderSource) -> str:
         + "uniform vec2 tile_offset;\n"
         + "uniform sampler2D sdf_mask;\n"
         + "uniform sampler2D sdf_data_tex;\n"
+        + "uniform sampler2D sdf_points;\n"
         + outputs
         + src.fragment
     )

@@ -6,7 +6,7 @@ viewport) and reads them back as numpy arrays. Touches `gpu` only inside a GPU c
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,6 +49,7 @@ class CompiledShader:
         info.push_constant('VEC2', "tile_offset")
         info.sampler(0, 'FLOAT_2D', "sdf_mask")  # the adaptive pass's (adaptive.py)
         info.sampler(1, 'FLOAT_2D', "sdf_data_tex")  # groups, grids, a large block (joins.py)
+        info.sampler(2, 'FLOAT_2D', "sdf_points")  # the probe's points (probe.glsl, bake.py)
         info.vertex_in(0, 'VEC2', "pos")
         for slot, name in enumerate(TARGETS):
             info.fragment_out(slot, 'VEC4', f"out_{name}")
@@ -187,18 +188,70 @@ def _no_mask():
 
 
 def draw_tracer(
-    compiled: CompiledShader, frame_ubo, params: Params, offset=(0.0, 0.0), mask=None
+    compiled: CompiledShader,
+    frame_ubo,
+    params: Params,
+    offset=(0.0, 0.0),
+    mask=None,
+    points=None,
 ) -> None:
     """One draw of the tracer over the bound framebuffer (or its scissor rectangle); `offset` is
-    the framebuffer's origin in the film, in pixels; `mask` the adaptive pass's texture.
-    Blend and depth state are the caller's."""
+    the framebuffer's origin in the film, in pixels; `mask` the adaptive pass's texture;
+    `points` the probe's (sample_points). Blend and depth state are the caller's."""
     compiled.shader.bind()
     compiled.shader.uniform_block("F", frame_ubo)
     compiled.shader.uniform_block("P", params.block)
     compiled.shader.uniform_sampler("sdf_data_tex", params.data)
     compiled.shader.uniform_float("tile_offset", (float(offset[0]), float(offset[1])))
     compiled.shader.uniform_sampler("sdf_mask", mask if mask is not None else _no_mask())
+    compiled.shader.uniform_sampler("sdf_points", points if points is not None else _no_mask())
     compiled.batch.draw(compiled.shader)
+
+
+POINTS_WIDTH = 1024  # texels a row of the probe's point texture
+
+
+class PointSampler:
+    """The field at arbitrary points, drawn by a probe program (codegen.generate(probe=True))
+    with the very code that renders: `sampler(points, gradient_step)` -> bake.Samples. Lives
+    inside one GPU context; the targets of the last size are kept."""
+
+    def __init__(self, compiled: CompiledShader, frame: Frame, params: np.ndarray):
+        self.compiled, self.frame = compiled, frame
+        self.params = upload_params(params, compiled.n_param_slots)
+        self._targets: Targets | None = None
+
+    def __call__(self, points: np.ndarray, gradient_step: float = 0.0):
+        import gpu
+
+        from ..bake import Samples
+
+        count = len(points)
+        height = max(1, -(-count // POINTS_WIDTH))
+        width = POINTS_WIDTH if height > 1 else max(count, 1)
+        texels = np.zeros((height * width, 4), dtype=np.float32)
+        texels[:count, :3] = points
+        texture = gpu.types.GPUTexture((width, height), format='RGBA32F', data=_buffer(texels))
+        settings = replace(
+            self.frame.settings,
+            probe_slices=-1,
+            probe_max=(gradient_step, float(gradient_step > 0.0), 0.0),
+        )
+        film = replace(self.frame.film, width=width, height=height)
+        block = pack(replace(self.frame, settings=settings, film=film))
+        frame_ubo = _uniform_buffer(block, len(block))
+        names = ("color", "normal", "aux", "position")
+        if self._targets is None or (self._targets.width, self._targets.height) != (width, height):
+            self._targets = None
+            self._targets = Targets(width, height, names)
+        with self._targets.framebuffer.bind():
+            gpu.state.blend_set('NONE')
+            gpu.state.depth_test_set('NONE')
+            draw_tracer(self.compiled, frame_ubo, self.params, points=texture)
+        field = self._targets.read("color").reshape(-1, 4)[:count]
+        gradient = self._targets.read("normal").reshape(-1, 4)[:count, :3]
+        color = self._targets.read("position").reshape(-1, 4)[:count, :3]
+        return Samples(field[:, 0].copy(), field[:, 1].astype(np.int32), color.copy(), gradient)
 
 
 class Mask:

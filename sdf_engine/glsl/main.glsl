@@ -126,10 +126,8 @@ void main() {
 #endif
     vec2 pixel = gl_FragCoord.xy + tile_offset;
 #ifdef SDF_PROBE
-    out_color = sdf_probe(pixel);
-    out_normal = vec4(0.0);
+    sdf_probe(pixel, out_color, out_normal, out_position);
     out_aux = vec4(0.0);
-    out_position = vec4(0.0);
     out_emission = vec4(0.0);
     return;
 #endif
