@@ -66,16 +66,32 @@ def convert(tree, scene: SceneContext | None = None) -> Conversion:
         raise TreeError(
             f"node tree \"{tree.name}\" has {len(outputs)} Scene Output nodes; keep one"
         )
+    conversion = _converted(tree, outputs[0], "shape", scene)
+    BOUNDS[tree.name] = ir.lipschitz(conversion.root)
+    return conversion
+
+
+def convert_node(tree, node, scene: SceneContext | None = None) -> Conversion:
+    """The subtree whose output is `node` (a shape node of the top tree, say the active one:
+    what a bake of one body takes). Raises TreeError."""
+    if tree is None or tree.bl_idname != TREE_IDNAME:
+        raise TreeError("no Spheretracer node tree is chosen (Render Properties > Scene Tree)")
+    if node is None or not any(s.bl_idname == SHAPE for s in node.outputs):
+        raise TreeError("choose a node with a Shape output (make it the active node)")
+    return _converted(tree, node, None, scene)
+
+
+def _converted(tree, node, identifier: str | None, scene: SceneContext | None) -> Conversion:
+    """The shape linked into `node`'s input `identifier`, or with None the node's own."""
     warnings: list[str] = []
     try:
-        root = _Converter(warnings, scene or SceneContext()).shape_input(
-            _Frame(tree), outputs[0], "shape"
+        root = _Converter(warnings, scene or SceneContext()).shape_at(
+            _Frame(tree), node, identifier
         )
     except TreeError as error:
         if error.node_name is not None:
             ERRORS[(error.tree_name, error.node_name)] = error.message
         raise
-    BOUNDS[tree.name] = ir.lipschitz(root)
     return Conversion(root, warnings)
 
 
@@ -163,10 +179,15 @@ class _Converter:
         self.input_values: dict[tuple, dict] = {}
 
     # Shapes ----------------------------------------------------------------------------------
-    def shape_input(self, frame: _Frame, node, identifier: str) -> ir.Node:
-        """The shape linked into an input socket. Without recursion (a tree may be thousands of
-        nodes deep): the walk runs on trampoline.run."""
-        return trampoline.run(self._shapes, frame, node, identifier, False)[0]
+    def shape_at(self, frame: _Frame, node, identifier: str | None) -> ir.Node:
+        """The shape linked into an input socket (None: the node's own). Without recursion (a
+        tree may be thousands of nodes deep): the walk runs on trampoline.run."""
+        return trampoline.run(self._walk, frame, node, identifier, False)[0]
+
+    def _walk(self, frame: _Frame, node, identifier: str | None, many: bool):
+        if identifier is None:
+            return [(yield from self._node(frame, node))]
+        return (yield from self._shapes(frame, node, identifier, many))
 
     def _shapes(self, frame: _Frame, node, identifier: str, many: bool):
         """-> the shapes linked into a socket: one, or with `many` (a multi-input socket) one

@@ -18,20 +18,46 @@ class SceneError(Exception):
     pass
 
 
-def scene_context_of(depsgraph) -> SceneContext:
-    """Time and evaluated object matrices for Input nodes (animation and drivers applied)."""
+def scene_context_of(depsgraph, used: set[str] | None = None) -> SceneContext:
+    """Time and evaluated object matrices for Input nodes (animation and drivers applied).
+    `used` collects the names of the objects the tree reads (see undrawn_warning)."""
     scene = depsgraph.scene
     fps = scene.render.fps / scene.render.fps_base
+    used = set() if used is None else used
 
     def object_matrix(obj) -> tuple[float, ...]:
+        used.add(obj.name)
         evaluated = obj.evaluated_get(depsgraph)
         return tuple(v for row in evaluated.matrix_world for v in row)
 
+    def object_points(obj):
+        used.add(obj.name)
+        return points_of(obj, depsgraph)
+
     return SceneContext(
-        scene.frame_current + scene.frame_subframe,
-        fps,
-        object_matrix,
-        lambda obj: points_of(obj, depsgraph),
+        scene.frame_current + scene.frame_subframe, fps, object_matrix, object_points
+    )
+
+
+# Object types with geometry Cycles would draw and this engine does not (it draws its tree).
+GEOMETRY_TYPES = {'MESH', 'CURVE', 'SURFACE', 'FONT', 'META', 'VOLUME', 'CURVES', 'POINTCLOUD'}
+
+
+def undrawn_warning(depsgraph, used: set[str]) -> str | None:
+    """A line for the report when the render holds visible geometry objects that the tree
+    does not read (as points or a transform): otherwise they would vanish without a word."""
+    names = sorted(
+        obj.name
+        for obj in depsgraph.objects
+        if obj.type in GEOMETRY_TYPES and obj.name not in used  # (the render's: visible ones)
+    )
+    if not names:
+        return None
+    shown = ", ".join(f'"{n}"' for n in names[:3]) + (" ..." if len(names) > 3 else "")
+    return (
+        f"{len(names)} mesh, curve, text or volume object(s) are not drawn ({shown}): this "
+        "engine renders its node tree only; bake the tree to a mesh (Render Properties > "
+        "Bake) to combine them in Cycles or EEVEE"
     )
 
 

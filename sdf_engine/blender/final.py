@@ -32,13 +32,16 @@ class FinalRender:
         try:
             film = extract.film_of(scene)
             camera = extract.camera_of(depsgraph)
-            conversion = convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph))
+            used: set[str] = set()
+            conversion = convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph, used))
             lights = extract.lights_of(depsgraph, warnings)
             world = extract.world_color_of(scene, warnings)
         except (TreeError, extract.SceneError) as error:
             self.fail(str(error))
             return
         warnings += conversion.warnings
+        undrawn = extract.undrawn_warning(depsgraph, used)
+        warnings += [undrawn] if undrawn else []
         for warning in warnings:
             self.engine.report({'WARNING'}, f"Spheretracer: {warning}")
         root = conversion.root

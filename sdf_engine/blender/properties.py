@@ -12,8 +12,68 @@ def _is_sdf_tree(self, tree):
     return tree.bl_idname == TREE_IDNAME
 
 
+_SOURCE = [
+    ('SCENE', "Scene Tree", "The whole scene tree"),
+    ('NODE', "Active Node", "The subtree of the node tree's active node (or the node named)"),
+]
+
+
+class BakeProps:
+    """The bake operators' settings (blender/bake.py); one a call leaves unset is read from
+    the scene's (Render Properties > Bake)."""
+
+    source: bpy.props.EnumProperty(name="Source", items=_SOURCE, default='SCENE')
+    node: bpy.props.StringProperty(name="Node", description="The node whose subtree to bake")
+    resolution_mode: bpy.props.EnumProperty(
+        name="Resolution",
+        items=[
+            ('VOXEL', "Voxel Size", "Sample the field on voxels of this size"),
+            ('TRIANGLES', "Triangle Budget", "Choose the voxel size for about this many triangles"),
+        ],
+        default='VOXEL',
+    )
+    voxel_size: bpy.props.FloatProperty(
+        name="Voxel Size", default=0.02, min=1e-5, soft_min=1e-3, subtype='DISTANCE', precision=4
+    )
+    triangle_budget: bpy.props.IntProperty(
+        name="Triangles", default=200_000, min=100, soft_max=10_000_000
+    )
+    adaptivity: bpy.props.FloatProperty(
+        name="Adaptivity",
+        description="Merge faces where the surface is flat (0 keeps every voxel's face)",
+        default=0.0,
+        min=0.0,
+        max=1.0,
+    )
+    use_box: bpy.props.BoolProperty(
+        name="Limit to Box", description="Bake only inside a box (needed for unbounded fields)"
+    )
+    box_min: bpy.props.FloatVectorProperty(name="Min", default=(-1.0, -1.0, -1.0), subtype='XYZ')
+    box_max: bpy.props.FloatVectorProperty(name="Max", default=(1.0, 1.0, 1.0), subtype='XYZ')
+    memory_limit: bpy.props.FloatProperty(
+        name="Memory Limit",
+        description="Refuse a bake whose estimate needs more memory (GiB)",
+        default=4.0,
+        min=0.01,
+        soft_max=64.0,
+    )
+
+
+class SDFBakeSettings(BakeProps, bpy.types.PropertyGroup):
+    filepath: bpy.props.StringProperty(
+        name="File",
+        description="Where Bake to Volume writes the .vdb (a frame range adds _0001 ... )",
+        default="//bake/volume.vdb",
+        subtype='FILE_PATH',
+    )
+    use_frame_range: bpy.props.BoolProperty(
+        name="Frame Range", description="Bake to Volume writes every frame of the scene's range"
+    )
+
+
 class SDFSceneSettings(bpy.types.PropertyGroup):
     # why: a pointer from the Scene keeps the tree alive on save (unreferenced trees are dropped)
+    bake: bpy.props.PointerProperty(type=SDFBakeSettings)
     node_tree: bpy.props.PointerProperty(
         name="Scene Tree",
         type=bpy.types.NodeTree,
@@ -221,7 +281,7 @@ class SDFWorldSettings(bpy.types.PropertyGroup):
     )
 
 
-CLASSES = (SDFSceneSettings, SDFViewLayerSettings, SDFWorldSettings)
+CLASSES = (SDFBakeSettings, SDFSceneSettings, SDFViewLayerSettings, SDFWorldSettings)
 OWNERS = (
     ("Scene", SDFSceneSettings),
     ("ViewLayer", SDFViewLayerSettings),

@@ -21,8 +21,13 @@ class SDFRenderEngine(bpy.types.RenderEngine):
         self.session = None
 
     def render(self, depsgraph):
+        from .bake import take_gpu_job
         from .final import FinalRender
 
+        job = take_gpu_job()
+        if job is not None:  # a bake in background mode borrows this GPU context (bake.py)
+            job()
+            return
         self.session = FinalRender(self)
         try:
             self.session.render(depsgraph)
