@@ -30,9 +30,16 @@ test: $(STAMP)  ## the whole suite, on bpy 5.0
 test-lts: $(LTS_STAMP)  ## the whole suite, on bpy 4.5 LTS
 	$(LTS_VENV)/bin/python -m pytest tests -p no:cacheprovider
 
-bench: $(STAMP)  ## speed, scale and viewport benchmarks: bench/results.json
+BENCH_STAMP := $(VENV)/.bench-$(shell cksum requirements-bench.txt | cut -d' ' -f1)
+
+$(BENCH_STAMP): requirements-bench.txt $(STAMP)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-bench.txt
+	rm -f $(VENV)/.bench-* && touch $@
+
+bench: $(STAMP) $(BENCH_STAMP)  ## speed, scale, bake and viewport benchmarks: bench/results.json
 	$(PY) bench/speed.py
 	$(PY) bench/scale.py
+	$(PY) bench/bake.py
 	$(PY) bench/run.py
 
 lint: $(STAMP)
