@@ -279,6 +279,10 @@ class _BakeOperator(BakeProps):
         except (bake.BakeError, gpu_runtime.ShaderError) as error:
             self._finish(context, "")
             return self._fail(error)
+        except Exception as error:  # why: the timer and the status text must go in any case
+            traceback.print_exc()
+            self._finish(context, "")
+            return self._fail(f"internal error, please report it: {type(error).__name__}: {error}")
         context.window_manager.progress_update(int(100 * done))
         context.workspace.status_text_set(f"Spheretracer: {what} ({100 * done:.0f}%), Esc cancels")
         return {'RUNNING_MODAL'}
