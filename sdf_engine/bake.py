@@ -190,11 +190,11 @@ def _triangles(sample: Sampler, region: Region, lipschitz: float) -> int:
 
 
 def level_set(
-    sample: Sampler, region: Region, blocks: np.ndarray, vdb=None, cancelled=lambda: False
+    sample: Sampler, region: Region, blocks: np.ndarray, cancelled=lambda: False
 ) -> Generator[tuple[float, str], None, object]:
     """-> a FloatGrid level set (distance in world units, clamped to +-BAND voxels) of the
     field over `blocks`, the sign flood-filled, named "distance"."""
-    vdb = vdb or openvdb_module()
+    vdb = openvdb_module()
     background = BAND * region.voxel
     grid = vdb.FloatGrid(background)
     grid.transform = vdb.createLinearTransform(region.transform_matrix())

@@ -19,14 +19,14 @@ import numpy as np
 
 from ...node_tree.to_ir import TreeError, convert, convert_node
 from .. import bake, codegen, ir
-from ..camera import Camera, Film
+from ..camera import Camera, Film, view_plane
 from ..frame import Frame, frame_context
 from ..registry import FrameContext
 from . import extract, gpu_runtime
+from .final import SHADERS  # (one cache a process: a bake's program is kept like a render's)
 from .properties import BakeProps, settings_of
 from .render_engine import ENGINE_ID
 
-SHADERS = gpu_runtime.ShaderCache(limit=4)
 _JOBS: list = []  # the job the scratch scene's render runs (run_on_gpu)
 
 
@@ -92,8 +92,6 @@ class Setup:
 
 def _camera_box(camera: Camera, film: Film, reach: float) -> tuple[np.ndarray, np.ndarray]:
     """The box around the camera's view up to `reach` (clip end at most)."""
-    from ..camera import view_plane
-
     xmin, xmax, ymin, ymax = view_plane(camera, film)
     far = min(camera.clip_end, reach)
     if camera.type == 'ORTHO':

@@ -197,7 +197,7 @@ def draw_tracer(
 ) -> None:
     """One draw of the tracer over the bound framebuffer (or its scissor rectangle); `offset` is
     the framebuffer's origin in the film, in pixels; `mask` the adaptive pass's texture;
-    `points` the probe's (sample_points). Blend and depth state are the caller's."""
+    `points` the probe's (PointSampler). Blend and depth state are the caller's."""
     compiled.shader.bind()
     compiled.shader.uniform_block("F", frame_ubo)
     compiled.shader.uniform_block("P", params.block)
@@ -242,7 +242,7 @@ class PointSampler:
         frame_ubo = _uniform_buffer(block, len(block))
         names = ("color", "normal", "aux", "position")
         if self._targets is None or (self._targets.width, self._targets.height) != (width, height):
-            self._targets = None
+            self._targets = None  # why first: the old textures go before the new ones come
             self._targets = Targets(width, height, names)
         with self._targets.framebuffer.bind():
             gpu.state.blend_set('NONE')

@@ -72,8 +72,8 @@ class SDFBakeSettings(BakeProps, bpy.types.PropertyGroup):
 
 
 class SDFSceneSettings(bpy.types.PropertyGroup):
-    # why: a pointer from the Scene keeps the tree alive on save (unreferenced trees are dropped)
     bake: bpy.props.PointerProperty(type=SDFBakeSettings)
+    # why: a pointer from the Scene keeps the tree alive on save (unreferenced trees are dropped)
     node_tree: bpy.props.PointerProperty(
         name="Scene Tree",
         type=bpy.types.NodeTree,
