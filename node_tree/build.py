@@ -7,7 +7,7 @@ import bpy
 import numpy as np
 
 from ..sdf_engine import ir, trampoline
-from ..sdf_engine.registry import COLOR, IDENTITY, MATRIX, POINTS
+from ..sdf_engine.registry import COLOR, GRID, IDENTITY, MATRIX, POINTS
 from .nodes import SDFNodeOutput, node_idname
 from .tree import TREE_IDNAME
 from .version_update import DATA_VERSION
@@ -37,6 +37,8 @@ def build_tree(name: str, root: ir.Node):
                 continue
             if param.type is POINTS:  # read from an object: one holding these points
                 setattr(node, param.name, _points_object(f"{op.label} Points", value))
+                continue
+            if param.type is GRID:  # a mesh grid comes from a mesh object the caller sets
                 continue
             if param.type is MATRIX:  # matrices come from Object Info nodes, not from sockets
                 if tuple(value) != IDENTITY:

@@ -11,6 +11,7 @@ from ..sdf_engine.registry import (
     BOOL,
     COLOR,
     FLOAT,
+    GRID,
     INT,
     MATRIX,
     OBJECT,
@@ -75,7 +76,7 @@ def node_idname(op_id: str) -> str:
 def _on_node(op: registry.Op, param: registry.Param) -> bool:
     """Drawn on the node as a property (an Input node's values, menus, the object whose points
     a node uses) rather than as an input socket."""
-    return op.kind is Kind.INPUT or bool(param.items) or param.type is POINTS
+    return op.kind is Kind.INPUT or bool(param.items) or param.type in (POINTS, GRID)
 
 
 def _init_shape_node(self, context):
@@ -116,6 +117,10 @@ def _property(param: registry.Param):
         return bpy.props.EnumProperty(items=items, default=param.items[param.default][0], **common)
     if param.type in (OBJECT, POINTS):  # points: read from the object (to_ir)
         return bpy.props.PointerProperty(type=bpy.types.Object, **common)
+    if param.type is GRID:  # a mesh's distance grid: built from the object (to_ir)
+        return bpy.props.PointerProperty(
+            type=bpy.types.Object, poll=lambda _, obj: obj.type == 'MESH', **common
+        )
     if param.type is BLEND_MATERIAL:
         return bpy.props.PointerProperty(type=bpy.types.Material, **common)
     limits = {}

@@ -13,6 +13,7 @@ from ..sdf_engine.registry import (
     BOOL,
     COLOR,
     FLOAT,
+    GRID,
     INT,
     MATRIX,
     POINTS,
@@ -267,6 +268,8 @@ class _Converter:
             return [item[0] for item in param.items].index(getattr(node, param.name))
         if param.type is POINTS:
             return self.points(node, param)
+        if param.type is GRID:
+            return self.grid(frame, node, param)
         socket = node.inputs.get(param.name)
         if socket is None:  # a node from a newer or damaged file: keep rendering with defaults
             self.warnings.append(
@@ -300,6 +303,29 @@ class _Converter:
         if len(points) == 0:
             self.warnings.append(f"node \"{node.name}\": \"{obj.name}\" has no points")
         return points
+
+    def grid(self, frame: _Frame, node, param: registry.Param):
+        """The distance grid of the mesh object chosen on the node, at the node's Resolution,
+        placed by the object's world matrix (both from the evaluated scene)."""
+        obj = getattr(node, param.name)
+        if obj is None:
+            raise TreeError(f"choose the {param.ui_label.lower()} whose mesh it uses", node)
+        if obj.type != 'MESH':
+            raise TreeError(f"\"{obj.name}\" is a {obj.type.lower()}, not a mesh", node)
+        if self.scene.object_grid is None:
+            raise TreeError("meshes can only be read while rendering a scene", node)
+        op = registry.get(node.sdf_op)
+        resolution = self.param(frame, node, op.param("resolution"))
+        try:
+            placed = self.scene.object_grid(obj, resolution)
+        except (TypeError, ValueError) as error:
+            raise TreeError(f"\"{obj.name}\": {error}", node) from None
+        if not placed.grid.closed:
+            self.warnings.append(
+                f"node \"{node.name}\": \"{obj.name}\" is not closed, so its inside is a "
+                "guess (close it, or add a Solidify or Remesh modifier)"
+            )
+        return placed
 
     def socket_value(self, frame: _Frame, node, socket, wanted: registry.ParamType):
         """-> (value, its type) of an input socket: its own value, or what is linked into it."""

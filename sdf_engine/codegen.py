@@ -94,15 +94,16 @@ def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
     frame_free = _PACKED.get(flat)
     if frame_free is not None:
         return frame_free
-    rows: list[np.ndarray] = [_rows(n, ctx) for n, _ in slot_layout(root)]
+    layout = list(slot_layout(root))
     boxes = bounds.pack(flat, ctx, plan.inside)
-    size = sum(len(r) for r in rows) + joins.GROUP_SLOTS * len(plan.groups) + len(boxes)
-    headers, data = [], []
+    size = block_size(root)
+    rows, data = _op_rows(layout, ctx, size)
+    headers = []
     if plan.groups:
         all_bounds = bounds.all_bounds(flat, ctx)
         to_root = bounds.to_root(flat, all_bounds)
         material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(flat))}
-        row = size
+        row = size + sum(len(d) for d in data)
         for group in plan.groups:
             if group.points is None:
                 rows_of = lambda n: _rows(n, ctx)  # noqa: E731
@@ -124,6 +125,45 @@ def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
 # The whole packing of trees that read no frame context (no LOD node), by flattened root: the
 # viewport packs the same tree every frame, and 100,000 instances take half a second.
 _PACKED: weakref.WeakKeyDictionary[ir.Node, np.ndarray] = weakref.WeakKeyDictionary()
+
+
+def block_size(root: ir.Node) -> int:
+    """Rows of the parameter block: the ops' slots, the groups' headers, the boxes (the
+    scene's last)."""
+    flat, plan = prepared(root)
+    tested = bounds.tested(flat, plan.inside)
+    return (
+        op_slot_count(root)
+        + joins.GROUP_SLOTS * len(plan.groups)
+        + bounds.SLOTS * (len(tested) + 1)
+    )
+
+
+def _op_rows(layout, ctx: FrameContext, first: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The ops' slot rows, and their own data rows (Op.data: a mesh's grid) from row `first`
+    of the data texture on, each op's `data` argument set to where its rows start (why not in
+    _rows: where depends on the whole tree; the rows do not)."""
+    rows, data = [], []
+    for n, args in layout:
+        own = _rows(n, ctx)
+        if n.definition.data is not None:
+            own = own.copy()
+            own[[a.name for a, _ in args].index("data")] = (first, 0.0, 0.0, 0.0)
+            data.append(op_data(n))
+            first += len(data[-1])
+        rows.append(own)
+    return rows, data
+
+
+def op_data(n: ir.Node) -> np.ndarray:
+    """A node's Op.data rows, cached (nodes are immutable; a mesh's grid is megabytes)."""
+    own = _DATA.get(n)
+    if own is None:
+        own = _DATA[n] = np.asarray(n.definition.data(n.params), dtype=np.float32)
+    return own
+
+
+_DATA: weakref.WeakKeyDictionary[ir.Node, np.ndarray] = weakref.WeakKeyDictionary()
 
 
 def data_texture(packed: np.ndarray) -> np.ndarray:
@@ -192,11 +232,12 @@ def constant_slots(root: ir.Node, ctx: FrameContext) -> dict[int, np.ndarray]:
     )
     # why only the ops' rows: they are what folds, and packing a group's grids twice for a
     # LOD tree of a hundred thousand instances would cost a second
-    layout = [n for n, _ in slot_layout(root)]
+    layout = list(slot_layout(root))
     if not layout:
         return {}
-    a = np.concatenate([_rows(n, ctx) for n in layout])
-    b = np.concatenate([_rows(n, other) for n in layout])
+    size = block_size(root)
+    a = np.concatenate(_op_rows(layout, ctx, size)[0])
+    b = np.concatenate(_op_rows(layout, other, size)[0])
     return {i: a[i] for i in range(len(a)) if np.array_equal(a[i], b[i])}
 
 

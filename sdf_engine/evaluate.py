@@ -24,6 +24,8 @@ Surface = dict  # field name -> (N,) or (N, 3) array, plus "id" -> (N,) int
 
 def _args(n: ir.Node, ctx: FrameContext | None) -> list:
     packed = n.definition.packed(n.params, ctx)
+    if n.definition.data is not None:  # the numpy twin reads the rows the GPU reads
+        packed["data"] = codegen.op_data(n)
     return [packed[a.name] for a in n.definition.arguments()]
 
 

@@ -148,6 +148,10 @@ def _plain(n: Node) -> dict[str, Any]:
             points = out[p.name]
             colors = None if points.colors is None else points.colors.tolist()
             out[p.name] = {"matrices": points.matrices.tolist(), "colors": colors}
+        elif p.type is registry.GRID:
+            from .grids import to_dict
+
+            out[p.name] = to_dict(out[p.name])
     return out
 
 

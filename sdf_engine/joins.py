@@ -169,9 +169,11 @@ def plan(root: ir.Node) -> Plan:
 
 
 def _groupable(n: ir.Node) -> bool:
-    """A subtree whose values can live in rows: none of its nodes is itself a Join or places
-    points (a group inside a group would need rows of rows)."""
-    return all(m.op != JOIN and points_of(m) is None for m in ir.walk(n))
+    """A subtree whose values can live in rows: none of its nodes is itself a Join, places
+    points (a group inside a group would need rows of rows) or reads data rows of its own."""
+    return all(
+        m.op != JOIN and points_of(m) is None and m.definition.data is None for m in ir.walk(n)
+    )
 
 
 def _plan(root: ir.Node) -> Plan:

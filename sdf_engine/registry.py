@@ -39,13 +39,14 @@ class ParamType(enum.Enum):
     BLEND_MATERIAL = ("blend_material", "", 0)  # a Blender material, likewise
     # points.Points read from a Blender object (Instance on Points): data rows, never slots
     POINTS = ("points", "", 0)
+    GRID = ("grid", "", 0)  # a mesh object's distance grid (grids.Placed): data rows
 
     def __init__(self, _name: str, glsl: str, width: int):
         self.glsl = glsl
         self.width = width
 
 
-FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT, BLEND_MATERIAL, POINTS = (
+FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT, BLEND_MATERIAL, POINTS, GRID = (
     ParamType.FLOAT,
     ParamType.INT,
     ParamType.BOOL,
@@ -55,6 +56,7 @@ FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT, BLEND_MATERIAL, POINTS = (
     ParamType.OBJECT,
     ParamType.BLEND_MATERIAL,
     ParamType.POINTS,
+    ParamType.GRID,
 )
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
@@ -93,6 +95,14 @@ class Param:
             if value is not None and not isinstance(value, Points):
                 raise ValueError(f"{self.ui_label} needs points, got {type(value).__name__}")
             return value or EMPTY
+        if self.type is GRID:
+            from .grids import DEFAULT, Placed, from_dict
+
+            if isinstance(value, Mapping):  # ir.to_dict's form
+                value = from_dict(value)
+            if value is not None and not isinstance(value, Placed):
+                raise ValueError(f"{self.ui_label} needs a mesh grid, got {type(value).__name__}")
+            return value or DEFAULT
         if self.type.width > 1:
             values = tuple(np.asarray(value, dtype=np.float64).ravel())
             if len(values) < self.type.width:
@@ -142,6 +152,8 @@ class SceneContext:
     object_matrix: Callable[[Any], tuple[float, ...]] | None = None  # bpy object -> 16 floats
     # bpy object -> (points.Points, notes on what was left out): Instance on Points' points
     object_points: Callable[[Any], tuple[Any, list[str]]] | None = None
+    # (bpy mesh object, resolution) -> grids.Placed: the Mesh Object node's grid and matrix
+    object_grid: Callable[[Any, int], Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -170,6 +182,11 @@ class Op:
     # Escape-time fractal estimates jump where the escape count changes: the largest such jump
     # (scene units, at the default size), so |f(x) - f(y)| <= L |x - y| + tolerance.
     lipschitz_tolerance: float = 0.0
+    # Rows of the data texture the op reads (a mesh's distance grid): (params) -> (R, 4)
+    # float32. codegen places them after the groups' rows and sets the GPU argument `data` to
+    # (first row, 0, 0, 0); the numpy twin gets the rows themselves as `data`, so the two
+    # read one layout.
+    data: Callable[[Mapping[str, Any]], np.ndarray] | None = None
     # GPU packing: (params, FrameContext) -> the GLSL function's extra arguments. Default: the
     # params as they are.
     pack: Callable[[Mapping[str, Any], FrameContext], Mapping[str, Any]] | None = None

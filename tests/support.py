@@ -120,6 +120,7 @@ def probe_field(root, tmp_path: Path, *, width=48, band=24, slices=4, extent=1.5
     from spheretracer.sdf_engine.frame import frame_context, probe_points
 
     scene = new_scene(root, size=(width, band * slices))
+    root = _with_meshes(scene, root)
     settings = scene.sdf
     settings.debug_mode = 'FIELD'
     settings.probe_slices = slices
@@ -144,6 +145,31 @@ def probe_field(root, tmp_path: Path, *, width=48, band=24, slices=4, extent=1.5
             "red": surface["base_color"][:, 0].reshape(shape),
         },
     }
+
+
+def _with_meshes(scene, root):
+    """A tree with Mesh Object nodes gets a mesh for each (an ico sphere of radius 0.5: the
+    IR's default grid cannot be built back into a mesh). -> the IR the render converts, for
+    the numpy side; `root` itself for every other tree."""
+    import bpy
+    from spheretracer.node_tree.to_ir import convert
+    from spheretracer.sdf_engine import registry
+    from spheretracer.sdf_engine.blender import extract
+
+    grids = [
+        (n, p.name)
+        for n in scene.sdf.node_tree.nodes
+        if getattr(n, "sdf_op", None)
+        for p in registry.get(n.sdf_op).params
+        if p.type is registry.GRID
+    ]
+    if not grids:
+        return root
+    for shape, name in grids:
+        bpy.ops.mesh.primitive_ico_sphere_add(radius=0.5, subdivisions=3)
+        setattr(shape, name, bpy.context.active_object)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    return convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph)).root
 
 
 def param_range(op, param) -> tuple[float, float]:

@@ -34,9 +34,48 @@ def scene_context_of(depsgraph, used: set[str] | None = None) -> SceneContext:
         used.add(obj.name)
         return points_of(obj, depsgraph)
 
+    def object_grid(obj, resolution: int):
+        used.add(obj.name)
+        return grid_of(obj, depsgraph, resolution)
+
     return SceneContext(
-        scene.frame_current + scene.frame_subframe, fps, object_matrix, object_points
+        scene.frame_current + scene.frame_subframe,
+        fps,
+        object_matrix,
+        object_points,
+        object_grid,
     )
+
+
+_GRIDS: dict[tuple, object] = {}  # (mesh content hash, resolution) -> grids.Grid, a few kept
+KEEP_GRIDS = 8
+
+
+def grid_of(obj, depsgraph, resolution: int):
+    """grids.Placed of an evaluated mesh object (modifiers applied): the grid of its mesh in
+    its own space, built once per mesh content and resolution (moving the object reuses it),
+    and its world matrix. Raises ValueError for a mesh without faces or with NaN vertices."""
+    import hashlib
+
+    from .. import grids
+
+    evaluated = obj.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    try:
+        mesh.calc_loop_triangles()
+        vertices = np.zeros(len(mesh.vertices) * 3, dtype=np.float32)
+        mesh.vertices.foreach_get("co", vertices)
+        triangles = np.zeros(len(mesh.loop_triangles) * 3, dtype=np.int32)
+        mesh.loop_triangles.foreach_get("vertices", triangles)
+    finally:
+        evaluated.to_mesh_clear()
+    key = (hashlib.sha1(vertices.tobytes() + triangles.tobytes()).hexdigest(), int(resolution))
+    grid = _GRIDS.pop(key, None) or grids.from_triangles(vertices, triangles, resolution)
+    _GRIDS[key] = grid
+    while len(_GRIDS) > KEEP_GRIDS:
+        _GRIDS.pop(next(iter(_GRIDS)))
+    matrix = tuple(float(v) for row in evaluated.matrix_world for v in row)
+    return grids.Placed(grid, matrix)
 
 
 # Object types with geometry Cycles would draw and this engine does not (it draws its tree).

@@ -37,6 +37,10 @@ def test_every_shape_node_renders(op, tmp_path):
         scene.collection.objects.link(spots)
         shape = next(n for n in scene.sdf.node_tree.nodes if n.bl_idname == node_idname(op.id))
         setattr(shape, param.name, spots)
+    for param in (p for p in op.params if p.type is registry.GRID):  # a closed mesh
+        bpy.ops.mesh.primitive_ico_sphere_add(radius=0.8)
+        shape = next(n for n in scene.sdf.node_tree.nodes if n.bl_idname == node_idname(op.id))
+        setattr(shape, param.name, bpy.context.active_object)
     _assert_rendered(render_passes(scene, tmp_path / "smoke.exr"))
 
 
