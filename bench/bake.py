@@ -5,8 +5,9 @@ sponge's edge), against the baseline: the same field sampled densely by the nump
 and meshed by scikit-image's marching_cubes at 256^3 and 512^3.
 
 Each case runs in a process of its own, so its peak RSS (VmHWM) is its own. Writes the "bake"
-section of bench/results.json. Usage: bake.py [--only ours|dense] [--max N]
-(one case alone: bake.py --case ours|dense N)"""
+section of bench/results.json; also the Mesh Object node's grid build (a torus of 100k
+triangles at 256^3). Usage: bake.py [--only ours|grid|dense] [--max N]
+(one case alone: bake.py --case ours|grid|dense N)"""
 
 from __future__ import annotations
 
@@ -34,6 +35,8 @@ TARGETS = {
     and r["ours"]["1024"]["peak_rss_mb"] <= 2048,
     ">= 5x faster than the dense baseline at 512^3": lambda r: r["dense"]["512"]["seconds"]
     >= 5 * r["ours"]["512"]["seconds"],
+    "Mesh Object grid of 100k triangles at 256^3 in <= 2 s": lambda r: r["mesh_grid_256"]["seconds"]
+    <= 2,
 }
 
 
@@ -139,6 +142,32 @@ def case_dense(n: int) -> dict:
     }
 
 
+def case_grid(n: int) -> dict:
+    """The Mesh Object node's grid of a torus of about 100k triangles at n voxels along its
+    longest side, from the evaluated object (extract.grid_of: mesh read, OpenVDB, bound)."""
+    from addon_loader import load_addon
+
+    addon = load_addon()
+    import bpy
+
+    addon.register()
+    from spheretracer.sdf_engine.blender import extract
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.mesh.primitive_torus_add(major_segments=256, minor_segments=200)  # (256 at most)
+    obj = bpy.context.active_object
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    started = time.perf_counter()
+    placed = extract.grid_of(obj, depsgraph, n)
+    seconds = time.perf_counter() - started
+    return {
+        "seconds": seconds,
+        "triangles": sum(len(p.vertices) - 2 for p in obj.data.polygons),
+        "voxels": list(placed.grid.values.shape),
+        "peak_rss_mb": _peak_rss_mb(),
+    }
+
+
 def _walk(n):
     stack = [n]
     while stack:
@@ -163,30 +192,36 @@ def _run_case(kind: str, n: int, *more: float) -> dict:
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--case", nargs="+", metavar="KIND N [ADAPTIVITY]")
-    parser.add_argument("--only", choices=("ours", "dense"))
+    parser.add_argument("--only", choices=("ours", "grid", "dense"))
     parser.add_argument("--max", type=int)
     args = parser.parse_args(argv)
     if args.case:
         kind, n, *rest = args.case
-        case = case_ours if kind == "ours" else case_dense
+        case = {"ours": case_ours, "dense": case_dense, "grid": case_grid}[kind]
         print(json.dumps(case(int(n), *map(float, rest))), flush=True)
         return 0
-    from bench.machine import cpu_model, store
+    from bench.machine import RESULTS, cpu_model, store
 
+    # one part alone (--only) keeps the section's other parts from the last run
+    kept = json.loads(RESULTS.read_text()).get("bake", {}) if args.only and RESULTS.exists() else {}
     result = {
+        "ours": {},
+        "dense": {},
+        **kept,
         "cpu": cpu_model(),
         "cpu_count": os.cpu_count(),
         "load_average_before": os.getloadavg()[0],
         "date": time.strftime("%Y-%m-%d %H:%M"),
         "edge": EDGE,
-        "ours": {},
-        "dense": {},
     }
     keep = lambda n: args.max is None or n <= args.max  # noqa: E731
     if args.only in (None, "ours"):
         for n in filter(keep, OURS):
             result["ours"][str(n)] = _run_case("ours", n)
             print(f"ours {n}^3: {result['ours'][str(n)]}", file=sys.stderr)
+    if args.only in (None, "grid"):
+        result["mesh_grid_256"] = _run_case("grid", 256)
+        print(f"mesh grid 256^3: {result['mesh_grid_256']}", file=sys.stderr)
     if args.only in (None, "dense"):
         for n in filter(keep, DENSE):
             result["dense"][str(n)] = _run_case("dense", n)
