@@ -41,23 +41,29 @@ class BakeError(ValueError):
 @dataclass(frozen=True)
 class Samples:
     distance: np.ndarray  # (N,) float32
-    id: np.ndarray  # (N,) int32: the material index (the IndexMA pass's)
-    color: np.ndarray  # (N, 3) base colour
-    gradient: np.ndarray | None = None  # (N, 3) unit, where asked for
+    id: np.ndarray | None = None  # (N,) int32: the material index (IndexMA's), with surface
+    color: np.ndarray | None = None  # (N, 3) base colour, with surface
+    gradient: np.ndarray | None = None  # (N, 3) unit, with a gradient step
 
 
-Sampler = Callable[..., Samples]  # (points (N, 3), gradient_step=0.0) -> Samples
+# (points (N, 3), gradient_step=0.0, surface=False) -> Samples: the distance always, the
+# gradient and the surface (material index and base colour) where asked for (why: most of
+# the samples need the distance alone, and each more costs a read-back or an evaluation)
+Sampler = Callable[..., Samples]
 Progress = Generator[tuple[float, str], None, object]  # yields (done 0..1, what), returns
 
 
 def numpy_sampler(root: ir.Node, ctx: FrameContext | None = None) -> Sampler:
     """The numpy evaluator's field (evaluate.py), the oracle of the GPU sampler."""
 
-    def sample(points: np.ndarray, gradient_step: float = 0.0) -> Samples:
+    def sample(points: np.ndarray, gradient_step: float = 0.0, surface: bool = False):
         p = np.asarray(points, dtype=np.float64)
         d = evaluate.distance(root, p, ctx)
-        surface = evaluate.surface(root, p, ctx)
-        gradient = None
+        ids = color = gradient = None
+        if surface:
+            found = evaluate.surface(root, p, ctx)
+            ids = found["id"].astype(np.int32)
+            color = np.asarray(found["base_color"], dtype=np.float32)
         if gradient_step > 0.0:
             g = np.stack(
                 [
@@ -67,12 +73,7 @@ def numpy_sampler(root: ir.Node, ctx: FrameContext | None = None) -> Sampler:
                 axis=-1,
             )
             gradient = g / np.maximum(np.linalg.norm(g, axis=-1, keepdims=True), 1e-30)
-        return Samples(
-            d.astype(np.float32),
-            surface["id"].astype(np.int32),
-            np.asarray(surface["base_color"], dtype=np.float32),
-            gradient,
-        )
+        return Samples(d.astype(np.float32), ids, color, gradient)
 
     return sample
 
@@ -219,13 +220,12 @@ def level_set(
         values = np.clip(values, -background, background)
         for c in chunks:
             corner = chunk_of[starts[c]] * CHUNK * LEAF
-            dense = np.full((CHUNK * LEAF,) * 3, background, dtype=np.float32)
-            for b in range(starts[c], ends[c]):
-                at = (blocks[b] - chunk_of[b] * CHUNK) * LEAF
-                dense[at[0] : at[0] + LEAF, at[1] : at[1] + LEAF, at[2] : at[2] + LEAF] = values[
-                    b - first
-                ]
-            grid.copyFromArray(dense, tuple(int(v) for v in corner), 0.0)
+            # the chunk as (block x, voxel x, block y, voxel y, block z, voxel z): its blocks
+            # go in with one indexed assignment
+            dense = np.full((CHUNK, LEAF) * 3, background, dtype=np.float32)
+            at = (blocks[starts[c] : ends[c]] - chunk_of[starts[c]] * CHUNK).T
+            dense[at[0], :, at[1], :, at[2], :] = values[starts[c] - first : ends[c] - first]
+            grid.copyFromArray(dense.reshape((CHUNK * LEAF,) * 3), tuple(int(v) for v in corner))
 
     for c in range(len(starts)):
         pending.append(c)
@@ -252,8 +252,11 @@ class Mesh:
         return sum(len(f) * (f.shape[1] - 2) for f in self.faces)
 
 
+PROJECTIONS = 2  # Newton steps onto the surface: the second leaves float32's error
+
+
 def to_mesh(
-    sample: Sampler, grid, region: Region, adaptivity: float = 0.0, projections: int = 2
+    sample: Sampler, grid, region: Region, adaptivity: float = 0.0
 ) -> Generator[tuple[float, str], None, Mesh]:
     """OpenVDB's mesh of the zero level set, its vertices moved onto the field's surface
     along the gradient (at most one voxel each time: a vertex never jumps to another sheet)."""
@@ -261,19 +264,16 @@ def to_mesh(
     del grid  # (the caller let go of it: its band is as large as the mesh)
     yield 0.8, "Meshing"
     h = region.voxel
-    for step in range(projections):
-        s = _batched(sample, p, 0.25 * h)
-        p -= np.clip(s.distance, -h, h)[:, None] * s.gradient
-        del s
+    for step in range(PROJECTIONS):  # the last also samples the colours (it moves a hair)
+        at_vertices = _batched(sample, p, 0.25 * h, surface=step == PROJECTIONS - 1)
+        p -= np.clip(at_vertices.distance, -h, h)[:, None] * at_vertices.gradient
         yield 0.8 + 0.05 * (step + 1), "Projecting onto the surface"
-    at_vertices = _batched(sample, p, 0.25 * h)
     # (reversed: OpenVDB winds its faces inwards; Blender and the volume test want outwards)
     faces = [np.ascontiguousarray(f[:, ::-1], dtype=np.int32) for f in (triangles, quads) if len(f)]
     del triangles, quads
     face_ids = np.concatenate([_face_ids(sample, p, f) for f in faces]) if faces else np.zeros(0)
     yield 0.95, "Sampling colours"
-    gradient = at_vertices.gradient if at_vertices.gradient is not None else np.zeros_like(p)
-    return Mesh(p, gradient, at_vertices.color, faces, face_ids.astype(np.int32))
+    return Mesh(p, at_vertices.gradient, at_vertices.color, faces, face_ids.astype(np.int32))
 
 
 def _face_ids(sample: Sampler, p: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -283,20 +283,23 @@ def _face_ids(sample: Sampler, p: np.ndarray, faces: np.ndarray) -> np.ndarray:
     for at in range(0, len(faces), BATCH):
         f = faces[at : at + BATCH]
         centre = sum(p[f[:, k]] for k in range(f.shape[1])) / f.shape[1]
-        ids.append(sample(centre).id)
+        ids.append(sample(centre, surface=True).id)
     return np.concatenate(ids)
 
 
-def _batched(sample: Sampler, points: np.ndarray, gradient_step: float = 0.0) -> Samples:
+def _batched(sample: Sampler, points: np.ndarray, gradient_step: float, surface: bool) -> Samples:
     """sample() over any number of points, BATCH at a time, into float32 arrays."""
     n = len(points)
-    distance, ids = np.zeros(n, np.float32), np.zeros(n, np.int32)
-    color = np.zeros((n, 3), np.float32)
+    distance = np.zeros(n, np.float32)
+    ids = np.zeros(n, np.int32) if surface else None
+    color = np.zeros((n, 3), np.float32) if surface else None
     gradient = np.zeros((n, 3), np.float32) if gradient_step > 0.0 else None
     for at in range(0, n, BATCH):
-        s = sample(points[at : at + BATCH], gradient_step)
+        s = sample(points[at : at + BATCH], gradient_step, surface)
         part = slice(at, at + len(s.distance))
-        distance[part], ids[part], color[part] = s.distance, s.id, s.color
+        distance[part] = s.distance
+        if surface:
+            ids[part], color[part] = s.id, s.color
         if gradient is not None:
             gradient[part] = s.gradient
     return Samples(distance, ids, color, gradient)
@@ -342,8 +345,8 @@ def clipped(sample: Sampler, lo, hi) -> Sampler:
     the box's faces, not a surface cut open (max of two 1-Lipschitz fields is one)."""
     centre, half = (np.asarray(hi) + np.asarray(lo)) / 2.0, (np.asarray(hi) - np.asarray(lo)) / 2.0
 
-    def sample_clipped(points: np.ndarray, gradient_step: float = 0.0) -> Samples:
-        s = sample(points, gradient_step)
+    def sample_clipped(points: np.ndarray, gradient_step: float = 0.0, surface: bool = False):
+        s = sample(points, gradient_step, surface)
         q = np.abs(np.asarray(points, dtype=np.float64) - centre) - half
         box = np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
         outside = box > s.distance

@@ -95,8 +95,8 @@ def undrawn_warning(depsgraph, used: set[str]) -> str | None:
     shown = ", ".join(f'"{n}"' for n in names[:3]) + (" ..." if len(names) > 3 else "")
     return (
         f"{len(names)} mesh, curve, text or volume object(s) are not drawn ({shown}): this "
-        "engine renders its node tree only; bake the tree to a mesh (Render Properties > "
-        "Bake) to combine them in Cycles or EEVEE"
+        "engine renders its node tree only; bring a mesh in with a Mesh Object node, or bake "
+        "the tree to a mesh (Render Properties > Bake) for Cycles or EEVEE"
     )
 
 

@@ -213,15 +213,16 @@ POINTS_WIDTH = 1024  # texels a row of the probe's point texture
 
 class PointSampler:
     """The field at arbitrary points, drawn by a probe program (codegen.generate(probe=True))
-    with the very code that renders: `sampler(points, gradient_step)` -> bake.Samples. Lives
-    inside one GPU context; the targets of the last size are kept."""
+    with the very code that renders: a bake.Sampler. Reads back only the targets asked for
+    (the distance and material index; the gradient; the base colour). Lives inside one GPU
+    context; keeps its targets by size (a bake draws a few sizes many times)."""
 
     def __init__(self, compiled: CompiledShader, frame: Frame, params: np.ndarray):
         self.compiled, self.frame = compiled, frame
         self.params = upload_params(params, compiled.n_param_slots)
-        self._targets: Targets | None = None
+        self._targets: dict[tuple[int, int], Targets] = {}
 
-    def __call__(self, points: np.ndarray, gradient_step: float = 0.0):
+    def __call__(self, points: np.ndarray, gradient_step: float = 0.0, surface: bool = False):
         import gpu
 
         from ..bake import Samples
@@ -240,18 +241,23 @@ class PointSampler:
         film = replace(self.frame.film, width=width, height=height)
         block = pack(replace(self.frame, settings=settings, film=film))
         frame_ubo = _uniform_buffer(block, len(block))
-        names = ("color", "normal", "aux", "position")
-        if self._targets is None or (self._targets.width, self._targets.height) != (width, height):
-            self._targets = None  # why first: the old textures go before the new ones come
-            self._targets = Targets(width, height, names)
-        with self._targets.framebuffer.bind():
+        targets = self._targets.get((width, height))
+        if targets is None:
+            while len(self._targets) >= 4:  # (the oldest size goes first)
+                self._targets.pop(next(iter(self._targets)))
+            targets = Targets(width, height, ("color", "normal", "aux", "position"))
+            self._targets[(width, height)] = targets
+        with targets.framebuffer.bind():
             gpu.state.blend_set('NONE')
             gpu.state.depth_test_set('NONE')
             draw_tracer(self.compiled, frame_ubo, self.params, points=texture)
-        field = self._targets.read("color").reshape(-1, 4)[:count]
-        gradient = self._targets.read("normal").reshape(-1, 4)[:count, :3]
-        color = self._targets.read("position").reshape(-1, 4)[:count, :3]
-        return Samples(field[:, 0].copy(), field[:, 1].astype(np.int32), color.copy(), gradient)
+        field = targets.read("color").reshape(-1, 4)[:count]
+        gradient = color = None
+        if gradient_step > 0.0:
+            gradient = targets.read("normal").reshape(-1, 4)[:count, :3].copy()
+        if surface:
+            color = targets.read("position").reshape(-1, 4)[:count, :3].copy()
+        return Samples(field[:, 0].copy(), field[:, 1].astype(np.int32), color, gradient)
 
 
 class Mask:
