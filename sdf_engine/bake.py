@@ -208,15 +208,18 @@ def level_set(
     blocks, chunk_of = blocks[order], chunk_of[order]
     starts = np.flatnonzero(np.r_[True, np.any(chunk_of[1:] != chunk_of[:-1], axis=1)])
     ends = np.r_[starts[1:], len(blocks)]
-    voxel_offsets = np.stack(np.meshgrid(*[np.arange(LEAF)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    # a block's voxels relative to its first, in world units (float32: what the GPU takes)
+    offsets = np.stack(np.meshgrid(*[np.arange(LEAF)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    offsets = (offsets * region.voxel).astype(np.float32)
     origin = np.asarray(region.origin)
     per_batch = max(1, BATCH // LEAF**3)
     pending: list[int] = []  # chunk numbers whose blocks are in the next batch
 
     def flush(chunks: list[int]):
         first, last = starts[chunks[0]], ends[chunks[-1]]
-        ijk = (blocks[first:last, None, :] * LEAF + voxel_offsets[None]).reshape(-1, 3)
-        values = sample(origin + ijk * region.voxel).distance.reshape(-1, LEAF, LEAF, LEAF)
+        corners = (origin + blocks[first:last] * LEAF * region.voxel).astype(np.float32)
+        points = (corners[:, None, :] + offsets[None]).reshape(-1, 3)
+        values = sample(points).distance.reshape(-1, LEAF, LEAF, LEAF)
         values = np.clip(values, -background, background)
         for c in chunks:
             corner = chunk_of[starts[c]] * CHUNK * LEAF
@@ -227,14 +230,18 @@ def level_set(
             dense[at[0], :, at[1], :, at[2], :] = values[starts[c] - first : ends[c] - first]
             grid.copyFromArray(dense.reshape((CHUNK * LEAF,) * 3), tuple(int(v) for v in corner))
 
-    for c in range(len(starts)):
-        pending.append(c)
-        if ends[c] - starts[pending[0]] >= per_batch or c == len(starts) - 1:
+    for c in range(len(starts)):  # chunks into batches of at most BATCH points
+        if pending and ends[c] - starts[pending[0]] > per_batch:
             flush(pending)
             pending = []
             if cancelled():
                 return None
-            yield 0.1 + 0.6 * ends[c] / len(blocks), "Sampling the field"
+            yield 0.1 + 0.6 * starts[c] / len(blocks), "Sampling the field"
+        pending.append(c)
+    if pending:
+        flush(pending)
+    if cancelled():
+        return None
     grid.signedFloodFill()
     return grid
 

@@ -213,51 +213,64 @@ POINTS_WIDTH = 1024  # texels a row of the probe's point texture
 
 class PointSampler:
     """The field at arbitrary points, drawn by a probe program (codegen.generate(probe=True))
-    with the very code that renders: a bake.Sampler. Reads back only the targets asked for
-    (the distance and material index; the gradient; the base colour). Lives inside one GPU
-    context; keeps its targets by size (a bake draws a few sizes many times)."""
+    with the very code that renders: a bake.Sampler. One set of targets as large as a batch
+    (bake.BATCH): each call draws and reads back only the rows its points fill, and only the
+    targets asked for (the distance and material index; the gradient; the base colour).
+    Lives inside one GPU context."""
+
+    SLOTS = {name: TARGETS.index(name) for name in ("color", "normal", "position")}
 
     def __init__(self, compiled: CompiledShader, frame: Frame, params: np.ndarray):
+        from ..bake import BATCH
+
         self.compiled, self.frame = compiled, frame
         self.params = upload_params(params, compiled.n_param_slots)
-        self._targets: dict[tuple[int, int], Targets] = {}
+        self.rows = -(-BATCH // POINTS_WIDTH)
+        self._targets = Targets(POINTS_WIDTH, self.rows, ("color", "normal", "aux", "position"))
 
     def __call__(self, points: np.ndarray, gradient_step: float = 0.0, surface: bool = False):
-        import gpu
-
         from ..bake import Samples
 
         count = len(points)
-        height = max(1, -(-count // POINTS_WIDTH))
-        width = POINTS_WIDTH if height > 1 else max(count, 1)
-        texels = np.zeros((height * width, 4), dtype=np.float32)
+        if count > POINTS_WIDTH * self.rows:
+            raise ValueError(f"at most {POINTS_WIDTH * self.rows} points a call (bake.BATCH)")
+        rows = max(1, -(-count // POINTS_WIDTH))
+        texels = np.zeros((rows * POINTS_WIDTH, 4), dtype=np.float32)
         texels[:count, :3] = points
-        texture = gpu.types.GPUTexture((width, height), format='RGBA32F', data=_buffer(texels))
+        self._draw(texels, rows, gradient_step)
+        field = self._read("color", rows, count)
+        gradient = self._read("normal", rows, count)[:, :3] if gradient_step > 0.0 else None
+        color = self._read("position", rows, count)[:, :3] if surface else None
+        return Samples(field[:, 0].copy(), field[:, 1].astype(np.int32), color, gradient)
+
+    def _draw(self, texels: np.ndarray, rows: int, gradient_step: float) -> None:
+        import gpu
+
+        texture = gpu.types.GPUTexture((POINTS_WIDTH, rows), format='RGBA32F', data=_buffer(texels))
         settings = replace(
             self.frame.settings,
             probe_slices=-1,
             probe_max=(gradient_step, float(gradient_step > 0.0), 0.0),
         )
-        film = replace(self.frame.film, width=width, height=height)
+        film = replace(self.frame.film, width=POINTS_WIDTH, height=rows)
         block = pack(replace(self.frame, settings=settings, film=film))
-        frame_ubo = _uniform_buffer(block, len(block))
-        targets = self._targets.get((width, height))
-        if targets is None:
-            while len(self._targets) >= 4:  # (the oldest size goes first)
-                self._targets.pop(next(iter(self._targets)))
-            targets = Targets(width, height, ("color", "normal", "aux", "position"))
-            self._targets[(width, height)] = targets
-        with targets.framebuffer.bind():
+        with self._targets.framebuffer.bind():
             gpu.state.blend_set('NONE')
             gpu.state.depth_test_set('NONE')
-            draw_tracer(self.compiled, frame_ubo, self.params, points=texture)
-        field = targets.read("color").reshape(-1, 4)[:count]
-        gradient = color = None
-        if gradient_step > 0.0:
-            gradient = targets.read("normal").reshape(-1, 4)[:count, :3].copy()
-        if surface:
-            color = targets.read("position").reshape(-1, 4)[:count, :3].copy()
-        return Samples(field[:, 0].copy(), field[:, 1].astype(np.int32), color, gradient)
+            gpu.state.scissor_test_set(True)
+            gpu.state.scissor_set(0, 0, POINTS_WIDTH, rows)
+            draw_tracer(
+                self.compiled, _uniform_buffer(block, len(block)), self.params, points=texture
+            )
+            gpu.state.scissor_test_set(False)
+
+    def _read(self, name: str, rows: int, count: int) -> np.ndarray:
+        """The first `count` texels of a target's first `rows` rows, as (count, 4)."""
+        framebuffer = self._targets.framebuffer
+        with framebuffer.bind():
+            buffer = framebuffer.read_color(0, 0, POINTS_WIDTH, rows, 4, self.SLOTS[name], 'FLOAT')
+        buffer.dimensions = POINTS_WIDTH * rows * 4  # why: numpy misreads the 3-D Buffer
+        return np.array(buffer, dtype=np.float32).reshape(-1, 4)[:count]
 
 
 class Mask:
