@@ -157,11 +157,15 @@ def case_grid(n: int) -> dict:
     bpy.ops.mesh.primitive_torus_add(major_segments=256, minor_segments=200)  # (256 at most)
     obj = bpy.context.active_object
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    started = time.perf_counter()
-    placed = extract.grid_of(obj, depsgraph, n)
-    seconds = time.perf_counter() - started
+    times = []
+    for _ in range(3):  # the median of three builds, the grid cache emptied before each
+        extract._GRIDS.clear()
+        started = time.perf_counter()
+        placed = extract.grid_of(obj, depsgraph, n)
+        times.append(time.perf_counter() - started)
     return {
-        "seconds": seconds,
+        "seconds": sorted(times)[1],
+        "all_seconds": times,
         "triangles": sum(len(p.vertices) - 2 for p in obj.data.polygons),
         "voxels": list(placed.grid.values.shape),
         "peak_rss_mb": _peak_rss_mb(),

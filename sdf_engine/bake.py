@@ -220,7 +220,7 @@ def level_set(
         corners = (origin + blocks[first:last] * LEAF * region.voxel).astype(np.float32)
         points = (corners[:, None, :] + offsets[None]).reshape(-1, 3)
         values = sample(points).distance.reshape(-1, LEAF, LEAF, LEAF)
-        values = np.clip(values, -background, background)
+        np.clip(values, -background, background, out=values)
         for c in chunks:
             corner = chunk_of[starts[c]] * CHUNK * LEAF
             # the chunk as (block x, voxel x, block y, voxel y, block z, voxel z): its blocks

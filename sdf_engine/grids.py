@@ -117,9 +117,12 @@ def is_closed(triangles: np.ndarray) -> bool:
     """Every edge shared by exactly two triangles (a watertight surface)."""
     if len(triangles) == 0:
         return False
-    edges = np.sort(triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
-    return bool(np.all(counts == 2))
+    edges = np.sort(triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64), axis=1)
+    keys = np.sort(edges[:, 0] * (int(edges.max()) + 1) + edges[:, 1])
+    # sorted, each key exactly twice: pairs equal, and no pair equal to the next one
+    if len(keys) % 2:
+        return False
+    return bool(np.all(keys[0::2] == keys[1::2]) and np.all(keys[1:-1:2] != keys[2::2]))
 
 
 def from_triangles(vertices: np.ndarray, triangles: np.ndarray, resolution: int) -> Grid:
