@@ -67,6 +67,30 @@ def render_passes(scene, path: Path) -> dict[str, np.ndarray]:
     return read_exr(path)
 
 
+def silhouette_iou(scene, tmp_path: Path, name: str, hide=None) -> tuple[float, int]:
+    """Renders `scene` with this engine and with Cycles (pixel-centre samples, as ours at 1
+    sample), transparent film, and compares what each covers. `hide`: an object only Cycles
+    draws (a baked mesh). -> (IoU of the two masks, our pixel count); below 0.99 the masks
+    go to test_failures/<name>/."""
+    scene.render.film_transparent = True
+    if hide is not None:
+        hide.hide_render = True
+    ours = render_passes(scene, tmp_path / "ours.exr")["Combined"][..., 3] > 0.5
+    if hide is not None:
+        hide.hide_render = False
+    engine = scene.render.engine
+    scene.render.engine = 'CYCLES'
+    scene.cycles.samples = 2
+    scene.cycles.filter_width = 0.01  # why: our 1 sample is the pixel centre; so are these
+    scene.cycles.device = 'CPU'
+    theirs = render_passes(scene, tmp_path / "cycles.exr")["Combined"][..., 3] > 0.5
+    scene.render.engine = engine
+    iou = float(np.sum(ours & theirs) / np.sum(ours | theirs))
+    if iou < 0.99:  # evidence for a person to look at, should the caller's bar be missed
+        save_failure(name, {"ours": ours * 1.0, "cycles": theirs * 1.0})
+    return iou, int(ours.sum())
+
+
 def read_exr(path: Path) -> dict[str, np.ndarray]:
     import OpenImageIO as oiio
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from spheretracer.sdf_engine import bake, evaluate
 from spheretracer.sdf_engine.ir import node
-from support import new_scene, render_passes, save_failure
+from support import new_scene, render_passes, silhouette_iou
 
 RED, BLUE = (0.8, 0.2, 0.1), (0.1, 0.3, 0.9)
 
@@ -112,19 +112,8 @@ def test_cycles_renders_the_baked_mesh_with_the_silhouette_of_the_sdf_render(tmp
         k=0.2,
     )
     scene, obj = _baked(root, voxel_size=0.02)
-    scene.render.film_transparent = True
     scene.render.resolution_x = scene.render.resolution_y = 256
-    obj.hide_render = True
-    ours = render_passes(scene, tmp_path / "ours.exr")["Combined"][..., 3] > 0.5
-    obj.hide_render = False
-    scene.render.engine = 'CYCLES'
-    scene.cycles.samples = 2
-    scene.cycles.filter_width = 0.01  # why: our 1 sample is the pixel centre; so are these
-    scene.cycles.device = 'CPU'
-    theirs = render_passes(scene, tmp_path / "cycles.exr")["Combined"][..., 3] > 0.5
-    iou = np.sum(ours & theirs) / np.sum(ours | theirs)
-    if iou < 0.98:
-        save_failure("bake_silhouette", {"ours": ours * 1.0, "cycles": theirs * 1.0})
+    iou, _ = silhouette_iou(scene, tmp_path, "bake_silhouette", hide=obj)
     assert iou >= 0.98, iou
 
 

@@ -9,7 +9,7 @@ from spheretracer.node_tree.to_ir import TreeError, convert
 from spheretracer.sdf_engine import codegen, ir
 from spheretracer.sdf_engine.blender import extract
 from spheretracer.sdf_engine.ir import node
-from support import new_scene, render_passes, save_failure
+from support import new_scene, silhouette_iou
 
 VIEW = {"camera_location": (0.0, -6.0, 0.0), "camera_rotation": (1.5707963, 0.0, 0.0)}
 
@@ -47,18 +47,9 @@ def test_the_render_has_the_silhouette_cycles_draws_of_the_mesh(tmp_path, accele
     divides by its steepness (1.6 on the monkey, grids.bounded), so the silhouette grows by
     most of a pixel: a lower bar, measured 0.961."""
     scene, monkey, _ = _monkey_scene(size=(256, 256))
-    scene.render.film_transparent = True
     scene.sdf.accelerate = accelerate
-    ours = render_passes(scene, tmp_path / "ours.exr")["Combined"][..., 3] > 0.5
-    scene.render.engine = 'CYCLES'
-    scene.cycles.samples = 2
-    scene.cycles.filter_width = 0.01  # why: our 1 sample is the pixel centre; so are these
-    scene.cycles.device = 'CPU'
-    theirs = render_passes(scene, tmp_path / "cycles.exr")["Combined"][..., 3] > 0.5
-    iou = np.sum(ours & theirs) / np.sum(ours | theirs)
-    if iou < least:
-        save_failure("mesh_object_silhouette", {"ours": ours * 1.0, "cycles": theirs * 1.0})
-    assert ours.sum() > 5000 and iou >= least, iou
+    iou, covered = silhouette_iou(scene, tmp_path, "mesh_object_silhouette")
+    assert covered > 5000 and iou >= least, iou
 
 
 def test_a_bake_of_the_node_returns_the_mesh_within_one_and_a_half_voxels():
