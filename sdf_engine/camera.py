@@ -25,6 +25,14 @@ class Camera:
     # (xmin, xmax, ymin, ymax) given outright (a viewport's projection): lens, sensor and shift
     # are then ignored. On z = -1 for perspective, in scene units for orthographic.
     plane: tuple[float, float, float, float] | None = None
+    # Depth of field (a thin lens, as Cycles models it): the lens radius in scene units (0:
+    # a pinhole), the distance along the view axis that is in focus, the aperture's blades
+    # (under 3: round) and their rotation, and the anamorphic ratio (x shrinks by it)
+    aperture_radius: float = 0.0
+    focus_distance: float = 10.0
+    aperture_blades: int = 0
+    aperture_rotation: float = 0.0
+    aperture_ratio: float = 1.0
 
 
 @dataclass(frozen=True)

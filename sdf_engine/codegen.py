@@ -634,13 +634,18 @@ def _group_functions(
 
 
 def generate(
-    root: ir.Node, constants: dict[int, np.ndarray] | None = None, probe: bool = False
+    root: ir.Node,
+    constants: dict[int, np.ndarray] | None = None,
+    probe: bool = False,
+    path_tracing: bool = False,
 ) -> Program:
     """`constants`: op slots to write as literals (constant_slots()); None reads every value
     from the parameter block, so that a value edit needs no compile (the viewport). `probe`:
     the debug program that draws field slices (glsl/probe.glsl) instead of a picture; a
     program of its own, since the compiler inlines the field once more for it (measured: 0.7 s
-    of the demo's 2.4 s compile on llvmpipe)."""
+    of the demo's 2.4 s compile on llvmpipe). `path_tracing`: the Path Tracing integrator's
+    program; also one of its own, since its sampling code made every compile of the Direct
+    one 0.3 s slower on llvmpipe (measured: a sphere's first draw 0.23 -> 0.53 s)."""
     flat, plan = prepared(root)
     used: dict[str, Op] = {}
     for n in [*ir.walk(flat), *(g.template for g in plan.groups)]:
@@ -666,6 +671,7 @@ def generate(
 
     scene = (
         ("#define SDF_PROBE\n" if probe else "")
+        + ("#define SDF_PATH_TRACING\n" if path_tracing else "")
         + f"#define SDF_SCENE_BOX {scene_box}\n"
         + "".join(  # in walk order: a group in another one's input comes first
             _group_functions(g, headers, scene_args, materials, plan) + "\n" for g in plan.groups
@@ -674,7 +680,7 @@ def generate(
         + "\n"
         + _function("SdfSurface sdf_surface(vec3 p)", emitter(True), flat, DEFAULT_SURFACE)
     )
-    key = ir.topology_key(flat) + ("-probe" if probe else "")
+    key = ir.topology_key(flat) + ("-probe" if probe else "") + ("-path" if path_tracing else "")
     if constants:
         folded = b"".join(np.int32(i).tobytes() + v.tobytes() for i, v in sorted(constants.items()))
         key += "-" + hashlib.sha1(folded).hexdigest()[:12]

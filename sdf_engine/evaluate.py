@@ -17,6 +17,8 @@ DEFAULT_MATERIAL = {
     "roughness": 0.5,
     "specular": 0.5,
     "reflectivity": 0.0,
+    "transmission": 0.0,
+    "ior": 1.5,
     "emission": (0.0, 0.0, 0.0),
 }
 Surface = dict  # field name -> (N,) or (N, 3) array, plus "id" -> (N,) int

@@ -15,6 +15,8 @@ MAX_LIGHTS = (
     32  # why: the light loop has a fixed bound; more lights are reported, not dropped silently
 )
 LIGHT_TYPES = {'POINT': 0, 'SUN': 1, 'SPOT': 2, 'AREA': 3}
+LIGHT_ROWS = 5  # vec4s a light (see pack())
+INTEGRATORS = ('DIRECT', 'PATH')
 
 # fmt: off
 FIELDS = (                 # name, vec4 count
@@ -28,14 +30,18 @@ FIELDS = (                 # name, vec4 count
     ("world", 1),          # background (horizon) radiance rgb, ambient occlusion strength
     ("sky", 1),            # zenith radiance rgb, sky gradient (0/1)
     ("probe", 2),          # field probe: (min xyz, slack), (max xyz, slices); see probe.glsl
-    ("light", MAX_LIGHTS * 4),
+    ("paths", 2),          # bounces (max, diffuse, glossy, transmission), (clamp direct,
+                           # clamp indirect, -, -); the integrator is compiled in
+    ("aperture", 2),       # (lens radius, focus distance along the view axis, blades,
+                           # rotation), (ratio, -, -, -); see camera.glsl
+    ("light", MAX_LIGHTS * LIGHT_ROWS),
 )
 # fmt: on
 
 
 @dataclass(frozen=True)
 class Light:
-    type: str  # 'POINT', 'SUN' or 'SPOT'
+    type: str  # 'POINT', 'SUN', 'SPOT' or 'AREA'
     color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     power: float = 1000.0  # W for point and spot lights, W/m^2 (strength) for the sun
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -43,11 +49,29 @@ class Light:
     size: float = 0.0  # radius (point, spot, half the area's size) or angular diameter (sun)
     spot_size: float = math.pi  # full cone angle
     spot_blend: float = 0.15
+    # An area light's extent, for the path tracer: half its sides (or semi-axes) along its own
+    # X axis (`axis_x`) and the Y axis, and whether it is a disk or ellipse
+    half_size: tuple[float, float] = (0.0, 0.0)
+    axis_x: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    round: bool = False
+    visible_camera: bool = False  # seen by camera rays (path tracing; Blender's lights: off)
 
 
 @dataclass(frozen=True)
 class Settings:
     max_steps: int = 256
+    # 'DIRECT': direct light with soft shadows, AO, mirror reflections and one refracted ray
+    # (the fast preview). 'PATH': Monte Carlo path tracing of the BSDF (glsl/bsdf.glsl) with
+    # light sampling and multiple importance sampling; converges to Cycles.
+    integrator: str = 'DIRECT'  # (compiled in: codegen.generate(path_tracing=...))
+    # The path tracer's bounce limits, as Cycles' Light Paths names them; transmission also
+    # limits the Direct integrator's refractions
+    max_bounces: int = 12
+    diffuse_bounces: int = 4
+    glossy_bounces: int = 4
+    transmission_bounces: int = 12
+    clamp_direct: float = 0.0  # largest sample value of direct light; 0: no clamp
+    clamp_indirect: float = 10.0  # and of indirect light
     max_distance: float = 100.0
     epsilon: float = 1e-4  # hit threshold relative to the distance travelled
     bounces: int = 1
@@ -114,15 +138,17 @@ def pack(frame: Frame) -> np.ndarray:
     """(n_vec4(), 4) float32 in the order of FIELDS."""
     s, cam, film = frame.settings, frame.camera, frame.film
     lights = frame.lights[:MAX_LIGHTS]
-    light_rows = np.zeros((MAX_LIGHTS * 4, 4))
+    light_rows = np.zeros((MAX_LIGHTS * LIGHT_ROWS, 4))
     for i, light in enumerate(lights):
-        direction = np.asarray(light.direction, dtype=np.float64)
-        direction = direction / max(float(np.linalg.norm(direction)), 1e-12)
+        direction = _unit(light.direction)
         cos_outer = math.cos(min(light.spot_size, math.pi) * 0.5)
-        light_rows[4 * i + 0] = (*light.position, LIGHT_TYPES[light.type])
-        light_rows[4 * i + 1] = (*(np.asarray(light.color) * radiance_scale(light)), light.size)
-        light_rows[4 * i + 2] = (*direction, cos_outer)
-        light_rows[4 * i + 3] = (max(light.spot_blend, 1e-4) * (1.0 - cos_outer), 0, 0, 0)
+        blend = max(light.spot_blend, 1e-4) * (1.0 - cos_outer)
+        rows = light_rows[LIGHT_ROWS * i :]
+        rows[0] = (*light.position, LIGHT_TYPES[light.type])
+        rows[1] = (*(np.asarray(light.color) * radiance_scale(light)), light.size)
+        rows[2] = (*direction, cos_outer)
+        rows[3] = (blend, *light.half_size, float(light.round))
+        rows[4] = (*_unit(light.axis_x), float(light.visible_camera))
     parts = {
         "camera": camera_rows(cam),
         "view_plane": view_plane(cam, film),
@@ -139,10 +165,23 @@ def pack(frame: Frame) -> np.ndarray:
         "world": (*frame.world_color, s.ao_strength),
         "sky": (*(frame.zenith_color or frame.world_color), float(frame.zenith_color is not None)),
         "probe": ((*s.probe_min, s.probe_slack), (*s.probe_max, s.probe_slices)),
+        "paths": (
+            (s.max_bounces, s.diffuse_bounces, s.glossy_bounces, s.transmission_bounces),
+            (s.clamp_direct, s.clamp_indirect, 0.0, 0.0),
+        ),
+        "aperture": (
+            (cam.aperture_radius, cam.focus_distance, cam.aperture_blades, cam.aperture_rotation),
+            (cam.aperture_ratio, 0.0, 0.0, 0.0),
+        ),
         "light": light_rows,
     }
     rows = [np.asarray(parts[name], dtype=np.float64).reshape(count, 4) for name, count in FIELDS]
     return np.concatenate(rows).astype(np.float32)
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=np.float64)
+    return v / max(float(np.linalg.norm(v)), 1e-12)
 
 
 def pixel_angle(camera: Camera, film: Film) -> float:

@@ -12,10 +12,12 @@ from . import frame
 from .codegen import Program
 
 GLSL_DIR = Path(__file__).parent / "glsl"
-STAGES = ("camera", "march", "light", "probe", "main")  # order matters: each uses the ones before
+# order matters: each uses the ones before
+STAGES = ("random", "camera", "march", "bsdf", "light", "probe", "main")
 # Fragment outputs, in slot order (see glsl/main.glsl): colour; normal and AO; depth, steps,
-# material index and hit; position and shadow; emission (and the counting build's evaluations).
-OUTPUTS = ("color", "normal", "aux", "position", "emission")
+# material index and hit; position and shadow; emission (and the counting build's evaluations);
+# the first hit's albedo (the denoiser's guide).
+OUTPUTS = ("color", "normal", "aux", "position", "emission", "albedo")
 
 
 @cache

@@ -7,7 +7,7 @@ dependency, not the extension's)."""
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -144,6 +144,20 @@ class Runner:
         mask.release()
         images = adaptive.combine(first, rest, values)
         return {name: images[name] for name in outputs}, ms_first + ms_mask + ms_rest
+
+    def render_progressive(
+        self, compiled: StandaloneShader, f: frame.Frame, params: np.ndarray, samples: int
+    ) -> tuple[np.ndarray, float]:
+        """The colour of a frame as a progressive (path-traced) final render draws it: one
+        sample a draw, sample index 0, 1, ..., averaged. -> ((h, w, 4), milliseconds)."""
+        total, ms = None, 0.0
+        one = replace(f, settings=replace(f.settings, samples=1))
+        for k in range(samples):
+            block = frame.pack(replace(one, sample_index=k))
+            images, took = self.render(compiled, block, params, f.film.width, f.film.height)
+            total = images["color"] if total is None else total + images["color"]
+            ms += took
+        return total / samples, ms
 
     def _mask(self, first: dict[str, np.ndarray], threshold: float, width: int, height: int):
         """The mask texture (adaptive.MASK_FRAGMENT) of a first pass's images."""

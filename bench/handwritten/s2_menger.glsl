@@ -35,7 +35,7 @@ float sdf_map(vec3 p) {
 
 SdfSurface sdf_surface(vec3 p) {
     if (hw_lod_sponge(p) < p.z) {
-        return SdfSurface(SdfMaterial(vec3(0.9, 0.72, 0.5), 0.0, 0.6, 0.5, 0.0, vec3(0.0)), 2);
+        return SdfSurface(SdfMaterial(vec3(0.9, 0.72, 0.5), 0.0, 0.6, 0.5, 0.0, 0.0, 1.5, vec3(0.0)), 2);
     }
-    return SdfSurface(SdfMaterial(vec3(0.5, 0.5, 0.52), 0.0, 0.4, 0.5, 0.3, vec3(0.0)), 1);
+    return SdfSurface(SdfMaterial(vec3(0.5, 0.5, 0.52), 0.0, 0.4, 0.5, 0.3, 0.0, 1.5, vec3(0.0)), 1);
 }

@@ -248,6 +248,17 @@ def camera_of(depsgraph) -> Camera:
             f"camera \"{obj.name}\": {kind} cameras are not supported; "
             "use Perspective or Orthographic"
         )
+    dof = data.dof
+    radius, focus = 0.0, 10.0
+    if dof.use_dof and data.type == 'PERSP':
+        # Cycles' thin lens: the aperture's radius is half the focal length over the f-stop
+        radius = 0.5 * data.lens * 1e-3 / max(dof.aperture_fstop, 1e-6)
+        focus = dof.focus_distance
+        if dof.focus_object is not None:
+            target = dof.focus_object.evaluated_get(depsgraph).matrix_world.translation
+            view = -obj.matrix_world.col[2].xyz.normalized()
+            focus = abs(view.dot(target - obj.matrix_world.translation))
+        focus = max(focus, 1e-4)
     return Camera(
         matrix_world=tuple(tuple(row) for row in obj.matrix_world),
         type=data.type,
@@ -260,6 +271,11 @@ def camera_of(depsgraph) -> Camera:
         ortho_scale=data.ortho_scale,
         clip_start=data.clip_start,
         clip_end=data.clip_end,
+        aperture_radius=radius,
+        focus_distance=focus,
+        aperture_blades=dof.aperture_blades,
+        aperture_rotation=dof.aperture_rotation,
+        aperture_ratio=dof.aperture_ratio,
     )
 
 
@@ -272,9 +288,13 @@ def lights_of(depsgraph, warnings: list[str]) -> tuple[Light, ...]:
         data = obj.data
         m = instance.matrix_world
         kind = data.type
-        if kind == 'AREA':  # lit from its centre, one-sided; its extent sets the penumbra
+        half_size = (0.0, 0.0)
+        if kind == 'AREA':  # Direct: lit from its centre, one-sided; the extent sets the penumbra
             square = data.shape in ('SQUARE', 'DISK')
-            size = 0.5 * max(data.size, data.size if square else data.size_y)
+            half_size = (0.5 * data.size, 0.5 * (data.size if square else data.size_y))
+            scale = m.to_scale()  # why: an area light's object scale stretches it
+            half_size = (half_size[0] * abs(scale[0]), half_size[1] * abs(scale[1]))
+            size = max(half_size)
         else:
             size = data.angle if kind == 'SUN' else getattr(data, "shadow_soft_size", 0.0)
         lights.append(
@@ -287,6 +307,10 @@ def lights_of(depsgraph, warnings: list[str]) -> tuple[Light, ...]:
                 size=size,
                 spot_size=getattr(data, "spot_size", math.pi),
                 spot_blend=getattr(data, "spot_blend", 0.15),
+                half_size=half_size,
+                axis_x=tuple(m.col[0].xyz.normalized()),
+                round=kind == 'AREA' and data.shape in ('DISK', 'ELLIPSE'),
+                visible_camera=getattr(obj, "visible_camera", False),
             )
         )
     if len(lights) > MAX_LIGHTS:

@@ -20,6 +20,7 @@ SHADERS = gpu_runtime.ShaderCache()  # why: one per process; compiled shaders ou
 class FinalRender:
     def __init__(self, engine):
         self.engine = engine
+        self.samples_done = None  # path tracing: (fewest samples of a tile, most)
 
     def fail(self, message: str) -> None:
         # report(ERROR) makes bpy.ops.render.render() raise; error_set shows it over the image
@@ -57,7 +58,12 @@ class FinalRender:
         )
         ctx = frame_context(camera, film, settings)
         constants = codegen.constant_slots(root, ctx) if scene.sdf.fold_constants else None
-        program = codegen.generate(root, constants, probe=settings.probe_slices > 0)
+        program = codegen.generate(
+            root,
+            constants,
+            probe=settings.probe_slices > 0,
+            path_tracing=settings.integrator == 'PATH',
+        )
         self.engine.update_stats("", "Compiling shader")
         try:
             compiled = SHADERS.get(program)
@@ -66,6 +72,14 @@ class FinalRender:
             return
         params = codegen.pack_params(root, ctx)
         self._trace(compiled, frame, params, depsgraph.view_layer, scene)
+        cut = self.samples_done is not None and self.samples_done[0] < settings.samples
+        if cut and not self.engine.test_break():
+            fewest, _ = self.samples_done
+            self.engine.report(
+                {'INFO'},
+                f"Spheretracer: the time limit stopped the render at {fewest} of "
+                f"{settings.samples} samples",
+            )
 
     def _trace(self, compiled, frame: Frame, params: np.ndarray, view_layer, scene) -> None:
         film = frame.film
@@ -74,9 +88,30 @@ class FinalRender:
         specs = list(list_passes(view_layer))
         done = 0
         started = time.perf_counter()
+        samples = frame.settings.samples
+        # path tracing's time limit: each tile's share of it, by its pixels
+        limit = scene.sdf.time_limit
+        per_pixel = limit / (film.width * film.height) if limit > 0.0 else None
+        tile_started = [started]
+
+        def on_sample(tile: gpu_runtime.Tile, count: int) -> bool:
+            elapsed = time.perf_counter() - started
+            self.engine.update_progress((done + count / samples) / total)
+            self.engine.update_stats(
+                "", f"Sample {count}/{samples} | Tile {done + 1}/{total} | {elapsed:.2f} s"
+            )
+            spent = time.perf_counter() - tile_started[0]
+            going = not self.engine.test_break() and (
+                per_pixel is None or spent < per_pixel * tile.width * tile.height
+            )
+            if not going or count == samples:
+                fewest, most = self.samples_done or (count, count)
+                self.samples_done = (min(fewest, count), max(most, count))
+            return going
 
         def on_tile(tile: gpu_runtime.Tile, images: dict[str, np.ndarray]) -> bool:
             nonlocal done
+            tile_started[0] = time.perf_counter()
             result = self.engine.begin_result(
                 tile.x, tile.y, tile.width, tile.height, layer=view_layer.name
             )
@@ -95,4 +130,4 @@ class FinalRender:
 
         needed = {spec.target for spec in specs}
         outputs = tuple(name for name in gpu_runtime.TARGETS if name in needed)
-        gpu_runtime.draw_tiles(compiled, frame, params, tile_size, on_tile, outputs)
+        gpu_runtime.draw_tiles(compiled, frame, params, tile_size, on_tile, outputs, on_sample)

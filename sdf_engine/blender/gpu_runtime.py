@@ -317,6 +317,12 @@ class Mask:
         return np.array(buffer, dtype=np.float32).reshape(self.size[1], self.size[0])
 
 
+def is_progressive(frame: Frame) -> bool:
+    """Whether a final render draws the frame a sample at a time (path tracing: a thousand
+    samples in one draw would stall the GPU for minutes, with no progress and no cancel)."""
+    return frame.settings.integrator == 'PATH' and frame.settings.probe_slices == 0
+
+
 def draw_tiles(
     compiled: CompiledShader,
     frame: Frame,
@@ -324,13 +330,19 @@ def draw_tiles(
     tile_size: int,
     on_tile: Callable[[Tile, dict[str, np.ndarray]], bool],
     outputs: tuple[str, ...] = TARGETS,
+    on_sample: Callable[[Tile, int], bool] | None = None,
 ) -> None:
     """Draws the frame tile by tile; `on_tile(tile, {target: (h, w, 4) array})` returns False to
     stop (cancellation takes effect between tiles). Only `outputs` are read back (the
     Combined pass alone needs just the colour). An adaptive frame (adaptive.passes) draws each
-    tile twice, with an apron for its mask."""
+    tile twice, with an apron for its mask. A progressive one (is_progressive) draws each tile
+    once per sample, summed in its target; `on_sample(tile, samples done)` returns False to
+    end the tile there (the time limit, a cancel)."""
     import gpu
 
+    if is_progressive(frame):
+        _draw_progressive(compiled, frame, params, tile_size, on_tile, outputs, on_sample)
+        return
     width, height = frame.film.width, frame.film.height
     pair = adaptive.passes(frame)
     blocks = [pack(f) for f in (pair or (frame,))]
@@ -387,5 +399,41 @@ def draw_tiles(
             )
             rows, columns = slice(bottom, bottom + tile.height), slice(left, left + tile.width)
             images = {name: image[rows, columns] for name, image in whole.items()}
+        if not on_tile(tile, images):
+            return
+
+
+def _draw_progressive(compiled, frame, params, tile_size, on_tile, outputs, on_sample) -> None:
+    """draw_tiles for path tracing: sample k of every pixel in draw k (glsl/main.glsl: sample
+    0 also writes the passes, later ones add colour only), added onto the tile's target."""
+    import gpu
+
+    samples = max(frame.settings.samples, 1)
+    one = replace(frame, settings=replace(frame.settings, samples=1), masked=False)
+    param_ubo = upload_params(params, compiled.n_param_slots)
+    target = None
+    for tile in tiles(frame.film.width, frame.film.height, tile_size):
+        if target is None or (target.width, target.height) != (tile.width, tile.height):
+            target = None  # why first: the old textures go before the new ones come
+            target = Targets(tile.width, tile.height, outputs)
+        done = 0
+        with target.framebuffer.bind():
+            target.framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
+        # why kept: a block freed while its draw is still queued reads as garbage
+        ubos = []
+        while done < samples:
+            block = pack(replace(one, sample_index=done))
+            ubos.append(_uniform_buffer(block, len(block)))
+            with target.framebuffer.bind():
+                gpu.state.blend_set('ADDITIVE_PREMULT')
+                gpu.state.depth_test_set('NONE')
+                draw_tracer(compiled, ubos[-1], param_ubo, (tile.x, tile.y))
+                gpu.state.blend_set('NONE')
+            done += 1
+            if on_sample is not None and not on_sample(tile, done):
+                break
+        images = {name: target.read(name) for name in outputs}
+        if "color" in images:
+            images["color"] /= done
         if not on_tile(tile, images):
             return

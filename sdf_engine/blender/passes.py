@@ -32,6 +32,11 @@ PASSES = (
     PassSpec("Emit", "RGB", 'COLOR', "use_pass_emit", "emission", (0, 1, 2), "Emission"),
     PassSpec("Shadow", "X", 'VALUE', "sdf.use_pass_shadow", "position", (3,), "Shadow"),
     PassSpec("Steps", "X", 'VALUE', "sdf.use_pass_steps", "aux", (1,), "Steps (debug)"),
+    # Cycles' names, which the compositor's Denoise node takes as its guides
+    PassSpec("Denoising Normal", "XYZ", 'VECTOR', "sdf.use_pass_denoising", "normal", (0, 1, 2),
+             "Denoising Data"),
+    PassSpec("Denoising Albedo", "RGB", 'COLOR', "sdf.use_pass_denoising", "albedo", (0, 1, 2),
+             "Denoising Data"),
 )
 # fmt: on
 

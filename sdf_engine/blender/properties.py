@@ -106,9 +106,79 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         precision=6,
         step=0.001,
     )
+    integrator: bpy.props.EnumProperty(
+        name="Integrator",
+        description="How light is transported",
+        items=[
+            (
+                'DIRECT',
+                "Direct",
+                "Direct light with soft shadows, ambient occlusion, mirror reflections and one "
+                "refracted ray: fast, for previews and the viewport",
+            ),
+            (
+                'PATH',
+                "Path Tracing",
+                "Monte Carlo path tracing with light sampling: bounced light, colour bleeding, "
+                "glossy and rough glass, converging to Cycles as samples grow",
+            ),
+        ],
+        default=_DEFAULTS.integrator,
+    )
+    max_bounces: bpy.props.IntProperty(
+        name="Total",
+        description="Most bounces of a path (Path Tracing)",
+        default=_DEFAULTS.max_bounces,
+        min=0,
+        max=1024,
+    )
+    diffuse_bounces: bpy.props.IntProperty(
+        name="Diffuse",
+        description="Most diffuse bounces (Path Tracing)",
+        default=_DEFAULTS.diffuse_bounces,
+        min=0,
+        max=1024,
+    )
+    glossy_bounces: bpy.props.IntProperty(
+        name="Glossy",
+        description="Most glossy bounces (Path Tracing)",
+        default=_DEFAULTS.glossy_bounces,
+        min=0,
+        max=1024,
+    )
+    transmission_bounces: bpy.props.IntProperty(
+        name="Transmission",
+        description="Most refractions of a path (both integrators)",
+        default=_DEFAULTS.transmission_bounces,
+        min=0,
+        max=1024,
+    )
+    clamp_direct: bpy.props.FloatProperty(
+        name="Clamp Direct",
+        description="Largest value a sample of direct light may have, against fireflies "
+        "(0: no limit)",
+        default=_DEFAULTS.clamp_direct,
+        min=0.0,
+    )
+    clamp_indirect: bpy.props.FloatProperty(
+        name="Clamp Indirect",
+        description="Largest value a sample of indirect light may have, against fireflies "
+        "(0: no limit)",
+        default=_DEFAULTS.clamp_indirect,
+        min=0.0,
+    )
+    time_limit: bpy.props.FloatProperty(
+        name="Time Limit",
+        description="Path Tracing: stop adding samples to a frame after this long (0: no "
+        "limit); each tile gets its share of the time",
+        default=0.0,
+        min=0.0,
+        subtype='TIME_ABSOLUTE',
+        unit='TIME_ABSOLUTE',
+    )
     bounces: bpy.props.IntProperty(
         name="Reflection Bounces",
-        description="How many times a ray may follow mirror reflections",
+        description="How many times a ray may follow mirror reflections (Direct)",
         default=_DEFAULTS.bounces,
         min=0,
         max=16,
@@ -241,7 +311,15 @@ def settings_of(scene) -> Settings:
         ao_strength=s.ao_strength,
         ao_distance=s.ao_distance,
         samples=s.samples,
-        adaptive_threshold=s.adaptive_threshold,
+        # why not for path tracing: its noise is everywhere, not at edges the mask can find
+        adaptive_threshold=s.adaptive_threshold if s.integrator == 'DIRECT' else 0.0,
+        integrator=s.integrator,
+        max_bounces=s.max_bounces,
+        diffuse_bounces=s.diffuse_bounces,
+        glossy_bounces=s.glossy_bounces,
+        transmission_bounces=s.transmission_bounces,
+        clamp_direct=s.clamp_direct,
+        clamp_indirect=s.clamp_indirect,
         soft_shadows=s.soft_shadows,
         film_transparent=scene.render.film_transparent,
         lod_scale=s.lod_scale,
@@ -262,6 +340,12 @@ class SDFViewLayerSettings(bpy.types.PropertyGroup):
     use_pass_shadow: bpy.props.BoolProperty(
         name="Shadow",
         description="How much of the lights' irradiance reaches each point",
+        update=_passes_changed,
+    )
+    use_pass_denoising: bpy.props.BoolProperty(
+        name="Denoising Data",
+        description="The Denoising Normal and Denoising Albedo passes, the guides of the "
+        "compositor's Denoise node",
         update=_passes_changed,
     )
     use_pass_steps: bpy.props.BoolProperty(

@@ -54,6 +54,21 @@ class SDF_PT_render_tracing(SDFPanel, bpy.types.Panel):
             layout.prop(settings, name)
 
 
+class SDF_PT_render_sampling(SDFPanel, bpy.types.Panel):
+    bl_label = "Sampling"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        settings = context.scene.sdf
+        layout.prop(settings, "samples")
+        if settings.integrator == 'PATH':
+            layout.prop(settings, "time_limit")
+        else:
+            layout.prop(settings, "adaptive_threshold")
+        layout.prop(settings, "viewport_samples")
+
+
 class SDF_PT_render_light_paths(SDFPanel, bpy.types.Panel):
     bl_label = "Light Paths"
 
@@ -61,11 +76,20 @@ class SDF_PT_render_light_paths(SDFPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         settings = context.scene.sdf
+        layout.prop(settings, "integrator")
+        if settings.integrator == 'PATH':
+            column = layout.column(align=True, heading="Max Bounces")
+            for name in ("max_bounces", "diffuse_bounces", "glossy_bounces"):
+                column.prop(settings, name)
+            column.prop(settings, "transmission_bounces")
+            column = layout.column(align=True)
+            column.prop(settings, "clamp_direct")
+            column.prop(settings, "clamp_indirect")
+            layout.prop(settings, "shadows")
+            return
         for name in (
-            "samples",
-            "adaptive_threshold",
-            "viewport_samples",
             "bounces",
+            "transmission_bounces",
             "shadows",
             "soft_shadows",
             "ao_strength",
@@ -109,8 +133,10 @@ class SDF_PT_view_layer_passes(SDFPanel, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         layout.use_property_split = True
+        shown = set()  # (a switch may enable several passes)
         for spec in PASSES:
-            if spec.flag is not None:
+            if spec.flag is not None and spec.flag not in shown:
+                shown.add(spec.flag)
                 owner, name = owner_and_name(context.view_layer, spec.flag)
                 layout.prop(owner, name, text=spec.label)
 
@@ -152,6 +178,14 @@ class SDF_PT_light(SDFPanel, bpy.types.Panel):
         light = context.light
         if light.type == 'SUN':
             layout.prop(light, "angle")
+        elif light.type == 'AREA':
+            layout.prop(light, "shape")
+            column = layout.column(align=True)
+            if light.shape in {'SQUARE', 'DISK'}:
+                column.prop(light, "size")
+            else:
+                column.prop(light, "size", text="Size X")
+                column.prop(light, "size_y", text="Y")
         else:
             layout.prop(light, "shadow_soft_size", text="Radius")
         if light.type == 'SPOT':
@@ -163,6 +197,7 @@ CLASSES = (
     SDF_OT_scene_tree_new,
     SDF_PT_render_scene,
     SDF_PT_render_tracing,
+    SDF_PT_render_sampling,
     SDF_PT_render_light_paths,
     SDF_PT_render_performance,
     SDF_PT_render_debug,

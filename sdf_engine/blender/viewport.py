@@ -392,8 +392,9 @@ class ViewportSession:
             self.error = str(error)
             return
         root = conversion.root
-        key = ir.topology_key(root)
         settings = replace(settings_of(scene), samples=1)
+        # (the integrator is compiled in: switching it is a new program, as a topology is)
+        key = ir.topology_key(root) + ("-path" if settings.integrator == 'PATH' else "")
         zenith = extract.zenith_color_of(scene)
         tree = scene.sdf.node_tree
         data = _Scene(
@@ -434,7 +435,8 @@ class ViewportSession:
             return
         data, self.pending = self.pending, None
         try:
-            compiled = self.shaders.get(codegen.generate(data.root))
+            path_tracing = data.settings.integrator == 'PATH'
+            compiled = self.shaders.get(codegen.generate(data.root, path_tracing=path_tracing))
         except gpu_runtime.ShaderError as error:
             # The driver's log went to the console. Suspects: the nodes whose ops this shader
             # is the first to use, else the Scene Output node.

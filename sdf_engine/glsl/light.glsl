@@ -90,10 +90,175 @@ vec3 sdf_specular(vec3 n, vec3 v, vec3 l, float roughness, vec3 f0) {
     return distribution * masking * fresnel / (4.0 * nv);
 }
 
-// Radiance leaving p towards v. Light rows: (position, type), (radiance scale rgb, size),
-// (direction, cos outer cone), (cone blend width) as packed by frame.pack(). Also returns the
-// irradiance-weighted visibility of the lights (the Shadow pass) and the ambient occlusion.
-vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps, out float shadow, out float ao) {
+#define SDF_LIGHT_ROWS 5  // frame.LIGHT_ROWS
+
+// A direction in the cone of half-angle acos(cos_max) around axis, uniform over its solid
+// angle 2 pi (1 - cos_max); one_minus = 1 - cos_max, passed in to keep small cones exact.
+vec3 sdf_sample_cone(vec3 axis, float one_minus, vec2 u) {
+    float c = 1.0 - u.x * one_minus;
+    float s = sqrt(max(1.0 - c * c, 0.0));
+    float phi = 2.0 * SDF_PI * u.y;
+    vec3 t = normalize(abs(axis.z) < 0.9 ? cross(axis, vec3(0.0, 0.0, 1.0)) : cross(axis, vec3(1.0, 0.0, 0.0)));
+    vec3 b = cross(axis, t);
+    return normalize(t * (s * cos(phi)) + b * (s * sin(phi)) + axis * c);
+}
+
+// 1 - cos of the half-angle a sphere of radius r subtends at distance d (> r), exact for
+// small spheres (where 1 - cos loses its digits).
+float sdf_cone_of_sphere(float r, float d) {
+    float sin2 = r * r / (d * d);
+    return sin2 / (1.0 + sqrt(max(1.0 - sin2, 0.0)));
+}
+
+float sdf_spot_falloff(int i, vec3 from_light) {
+    vec4 c = F.light[SDF_LIGHT_ROWS * i + 2];
+    return smoothstep(c.w, c.w + F.light[SDF_LIGHT_ROWS * i + 3].x, dot(from_light, c.xyz));
+}
+
+// An area light's extent: its centre, half sides along axes x and y (scaled in), its normal
+// (where it shines), area and shape (true: a disk or ellipse).
+void sdf_area_of(int i, out vec3 centre, out vec3 x, out vec3 y, out vec3 normal, out float area,
+                 out bool round) {
+    vec4 d = F.light[SDF_LIGHT_ROWS * i + 3];
+    normal = F.light[SDF_LIGHT_ROWS * i + 2].xyz;
+    vec3 axis = F.light[SDF_LIGHT_ROWS * i + 4].xyz;
+    centre = F.light[SDF_LIGHT_ROWS * i].xyz;
+    x = axis * d.y;
+    y = cross(normal, axis) * d.z;
+    round = d.w > 0.5;
+    area = (round ? SDF_PI : 4.0) * max(d.y * d.z, 1e-12);
+}
+
+// Light sampling for the path tracer: a direction l from p towards light i, how far the light
+// is along it, and the light's radiance over the density of l (0 density: a point or a
+// direction, which only light sampling can find).
+vec3 sdf_sample_light(int i, vec3 p, vec2 u, out vec3 l, out float dist, out float pdf) {
+    vec4 a = F.light[SDF_LIGHT_ROWS * i];
+    vec4 b = F.light[SDF_LIGHT_ROWS * i + 1];
+    int type = int(a.w);
+    pdf = 0.0;
+    if (type == 1) {  // sun: irradiance b.rgb from a cone as wide as the angle b.w
+        vec3 axis = -F.light[SDF_LIGHT_ROWS * i + 2].xyz;
+        float one_minus = 1.0 - cos(0.5 * b.w);
+        dist = F.march.y;
+        l = axis;
+        if (one_minus > 1e-9) {
+            l = sdf_sample_cone(axis, one_minus, u);
+            pdf = 1.0 / (2.0 * SDF_PI * one_minus);
+        }
+        return b.rgb;
+    }
+    if (type == 3) {  // area: uniform over its extent; radiance P / (pi A) = b.rgb / A
+        vec3 centre, x, y, normal;
+        float area;
+        bool round;
+        sdf_area_of(i, centre, x, y, normal, area, round);
+        vec2 s = 2.0 * u - 1.0;
+        if (round) {
+            float r = sqrt(u.x);
+            s = r * vec2(cos(2.0 * SDF_PI * u.y), sin(2.0 * SDF_PI * u.y));
+        }
+        vec3 to_light = centre + x * s.x + y * s.y - p;
+        dist = length(to_light);
+        l = to_light / max(dist, 1e-9);
+        float cosine = -dot(l, normal);
+        if (cosine <= 0.0) {
+            return vec3(0.0);
+        }
+        pdf = dist * dist / (area * cosine);
+        return b.rgb / area / pdf;
+    }
+    // point and spot: a sphere of radius b.w of intensity b.rgb; radiance b.rgb / (pi r^2)
+    vec3 to_light = a.xyz - p;
+    float d = length(to_light);
+    vec3 axis = to_light / max(d, 1e-9);
+    float falloff = type == 2 ? sdf_spot_falloff(i, -axis) : 1.0;
+    float r = b.w;
+    if (r <= 0.0 || d <= r * 1.0001) {
+        l = axis;
+        dist = d;
+        return b.rgb * falloff / max(d * d, 1e-8);
+    }
+    float one_minus = sdf_cone_of_sphere(r, d);
+    l = sdf_sample_cone(axis, one_minus, u);
+    float along = dot(l, to_light);
+    dist = along - sqrt(max(r * r - (d * d - along * along), 0.0));
+    pdf = 1.0 / (2.0 * SDF_PI * one_minus);
+    return b.rgb * falloff / (SDF_PI * r * r) / pdf;
+}
+
+// Multiple importance sampling by the power heuristic (Veach 1997).
+float sdf_power_heuristic(float pdf, float other) {
+    return pdf * pdf / max(pdf * pdf + other * other, 1e-30);
+}
+
+// What a path-traced ray from o along d sees of the lights before t_max (1e30: it left the
+// scene, so the sun counts): their radiance, weighted against light sampling's chance of the
+// same direction where the ray's own density bsdf_pdf was drawn by a reflection lobe (0:
+// the camera or a refraction, which light sampling cannot reach: full weight). A camera ray
+// sees only lights visible to the camera (Object > Visibility > Camera, off for lights).
+vec3 sdf_light_hits(vec3 o, vec3 d, float t_max, float bsdf_pdf, bool camera) {
+    vec3 result = vec3(0.0);
+    int count = int(F.shading.w);
+    for (int i = 0; i < count; i++) {
+        if (camera && F.light[SDF_LIGHT_ROWS * i + 4].w < 0.5) {
+            continue;
+        }
+        vec4 a = F.light[SDF_LIGHT_ROWS * i];
+        vec4 b = F.light[SDF_LIGHT_ROWS * i + 1];
+        int type = int(a.w);
+        vec3 radiance = vec3(0.0);
+        float pdf = 0.0;
+        if (type == 1) {
+            float one_minus = 1.0 - cos(0.5 * b.w);
+            vec3 axis = -F.light[SDF_LIGHT_ROWS * i + 2].xyz;
+            if (t_max >= 1e30 && one_minus > 1e-9 && 1.0 - dot(d, axis) <= one_minus) {
+                pdf = 1.0 / (2.0 * SDF_PI * one_minus);
+                radiance = b.rgb * pdf;
+            }
+        } else if (type == 3) {
+            vec3 centre, x, y, normal;
+            float area;
+            bool round;
+            sdf_area_of(i, centre, x, y, normal, area, round);
+            float facing = -dot(d, normal);
+            float t = facing > 0.0 ? dot(o - centre, normal) / facing : -1.0;
+            if (t > 0.0 && t < t_max) {
+                vec3 q = o + d * t - centre;
+                vec2 s = vec2(dot(q, x) / dot(x, x), dot(q, y) / dot(y, y));
+                if (round ? dot(s, s) <= 1.0 : max(abs(s.x), abs(s.y)) <= 1.0) {
+                    radiance = b.rgb / area;
+                    pdf = t * t / (area * facing);
+                }
+            }
+        } else if (b.w > 0.0) {
+            vec3 to_light = a.xyz - o;
+            float along = dot(to_light, d);
+            float miss2 = dot(to_light, to_light) - along * along;
+            float r = b.w;
+            float dd = dot(to_light, to_light);
+            if (along > 0.0 && miss2 <= r * r && dd > r * r && along - sqrt(r * r - miss2) < t_max) {
+                float falloff = type == 2 ? sdf_spot_falloff(i, -normalize(to_light)) : 1.0;
+                radiance = b.rgb * falloff / (SDF_PI * r * r);
+                pdf = 1.0 / (2.0 * SDF_PI * sdf_cone_of_sphere(r, sqrt(dd)));
+            }
+        }
+        float weight = bsdf_pdf > 0.0 ? sdf_power_heuristic(bsdf_pdf, pdf) : 1.0;
+        result += radiance * weight;
+    }
+    return result;
+}
+
+// Radiance leaving p towards v by the lights. Light rows: (position, type), (radiance scale
+// rgb, size), (direction, cos outer cone), (cone blend width, half sides, round), (axis x) as
+// packed by frame.pack(). Direct (`path` false): every light's centre with a soft shadow, the
+// world as ambient light with AO, and the emission; also returns the irradiance-weighted
+// visibility of the lights (the Shadow pass) and the ambient occlusion. Path tracing: one
+// sample on every light with a hard shadow ray, weighted against the BSDF's sampling (the
+// world, emission and bounced light come from the path). One shadow call site for both: the
+// compiler inlines the field into each.
+vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, SdfLobes lobes, bool path, float eps,
+               out float shadow, out float ao) {
     vec3 albedo = m.base_color * (1.0 - m.metallic);
     vec3 f0 = mix(vec3(0.08 * m.specular), m.base_color, m.metallic);
     vec3 ro = p + n * (4.0 * eps);
@@ -102,15 +267,18 @@ vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps, out float shado
     float reaching = 0.0;
     int count = int(F.shading.w);
     for (int i = 0; i < count; i++) {
-        vec4 a = F.light[4 * i];
-        vec4 b = F.light[4 * i + 1];
-        vec4 c = F.light[4 * i + 2];
+        vec4 a = F.light[SDF_LIGHT_ROWS * i];
+        vec4 b = F.light[SDF_LIGHT_ROWS * i + 1];
+        vec4 c = F.light[SDF_LIGHT_ROWS * i + 2];
         int type = int(a.w);
         vec3 l;
         vec3 irradiance;
         float dist;
-        float tan_half;
-        if (type == 1) {  // sun: strength is irradiance; size is the angular diameter
+        float tan_half = 0.0;
+        float light_pdf = 0.0;
+        if (path) {
+            irradiance = sdf_sample_light(i, p, sdf_random2(), l, dist, light_pdf);
+        } else if (type == 1) {  // sun: strength is irradiance; size is the angular diameter
             l = -c.xyz;
             irradiance = b.rgb;
             dist = F.march.y;
@@ -122,8 +290,7 @@ vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps, out float shado
             irradiance = b.rgb / max(dist * dist, 1e-8);
             tan_half = b.w / max(dist, 1e-6);
             if (type == 2) {
-                float cos_angle = dot(-l, c.xyz);
-                irradiance *= smoothstep(c.w, c.w + F.light[4 * i + 3].x, cos_angle);
+                irradiance *= sdf_spot_falloff(i, -l);
             } else if (type == 3) {  // one-sided area light: Lambertian emitter
                 irradiance *= max(dot(-l, c.xyz), 0.0);
             }
@@ -134,12 +301,23 @@ vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, float eps, out float shado
             continue;
         }
         float visible = F.shading.y > 0.5 ? sdf_shadow(ro, l, dist, tan_half, eps) : 1.0;
-        vec3 brdf = albedo / SDF_PI + sdf_specular(n, v, l, m.roughness, f0) / nl;
-        result += brdf * irradiance * nl * visible;
+        if (path) {
+            float bsdf_pdf;
+            vec3 f = sdf_bsdf_reflect(lobes, n, v, l, bsdf_pdf);
+            float weight = light_pdf > 0.0 ? sdf_power_heuristic(light_pdf, bsdf_pdf) : 1.0;
+            result += f * irradiance * (visible * weight);
+        } else {
+            vec3 brdf = albedo / SDF_PI + sdf_specular(n, v, l, m.roughness, f0) / nl;
+            result += brdf * irradiance * nl * visible;
+        }
         lit += strength * nl * visible;
         reaching += strength * nl;
     }
     shadow = reaching > 0.0 ? lit / reaching : 1.0;
+    if (path) {
+        ao = 1.0;
+        return result;
+    }
     ao = F.world.w > 0.0 ? sdf_ambient_occlusion(p, n) : 1.0;
     vec3 ambient = sdf_world(vec3(0.0, 0.0, 0.5 + 0.5 * n.z));
     return result + albedo * ambient * ao + m.emission;

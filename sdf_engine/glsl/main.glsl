@@ -20,27 +20,69 @@ struct SdfFirstHit {
     int id;
     vec3 normal;
     vec3 position;
+    vec3 albedo;  // the Denoising Albedo pass: the surface's colour, or the world's on a miss
 };
 
+// The integrator is compiled in (codegen.generate): the Direct program carries none of the
+// path tracer's code, and compiles as fast as before it.
+bool sdf_path_tracing() {
+#ifdef SDF_PATH_TRACING
+    return true;
+#else
+    return false;
+#endif
+}
+
+// A path tracer's sample value, clamped as Cycles' Clamp Direct / Indirect do (0: off).
+vec3 sdf_clamped(vec3 value, bool direct) {
+    float limit = direct ? F.paths[1].x : F.paths[1].y;
+    float peak = max(value.r, max(value.g, value.b));
+    return limit > 0.0 && peak > limit ? value * (limit / peak) : value;
+}
+
 // Radiance along a camera ray through a full-frame pixel position; without `shade` only the
-// first hit's data (the passes' ray through the pixel centre).
+// first hit's data (the passes' ray through the pixel centre). One loop serves both
+// integrators, so the field is inlined at one site of each kind (march, normal, surface,
+// shadow): Direct follows a mirror or a refracted ray, Path Tracing a sampled BSDF direction.
 SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
     vec3 ro, rd;
     float t_start, t_end, depth_per_t;
     sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);
     SdfPath path = SdfPath(vec3(0.0), 1.0, 1.0, 1.0, vec3(0.0));
-    first = SdfFirstHit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0));
+    first = SdfFirstHit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0), vec3(0.0));
     vec3 throughput = vec3(1.0);
-    int bounces = int(F.shading.x);
+    bool tracing = sdf_path_tracing() && shade;
+    int bounces = int(F.shading.x);  // Direct: mirror bounces
+    int refractions = int(F.paths[0].w);
+    // Path tracing: bounces so far by lobe (diffuse, glossy, transmission) and in all; `last`:
+    // the limits are reached, so this ray only gathers light (the world, lights, emission),
+    // which is the last vertex's direct light as Cycles counts it.
+    ivec4 count = ivec4(0);
+    ivec4 limit = ivec4(ivec3(F.paths[0].yzw), int(F.paths[0].x));
+    bool last = false;
+    float bsdf_pdf = 0.0;  // the density the ray's direction was drawn with (0: no light sampling)
+    bool inside = false;  // inside a body, after a refraction
     float travelled = 0.0;  // from the camera to this ray's origin: the pixel cone's length
-    for (int bounce = 0; bounce <= bounces; bounce++) {
+    int most = tracing ? limit.w + 1 : bounces + refractions;
+    for (int bounce = 0; bounce <= most; bounce++) {
+        sdf_side = inside ? -1.0 : 1.0;
         SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(bounce == 0), travelled);
+        sdf_side = 1.0;
         if (bounce == 0) {
             first.steps = h.steps;
         }
+        if (tracing) {  // the lights this ray meets before the surface, or the sun on a miss
+            vec3 seen = sdf_light_hits(ro, rd, h.hit ? h.t : 1e30, bsdf_pdf, bounce == 0);
+            path.radiance += sdf_clamped(throughput * seen, bounce <= 1);
+        }
         if (!h.hit) {
+            if (bounce == 0) {
+                first.albedo = clamp(sdf_world(rd), 0.0, 1.0);
+            }
             if (bounce == 0 && F.shading.z > 0.5) {
                 path.alpha = 0.0;  // Film > Transparent: the background stays empty
+            } else if (tracing) {
+                path.radiance += sdf_clamped(throughput * sdf_world(rd), bounce <= 1);
             } else {
                 path.radiance += throughput * sdf_world(rd);
             }
@@ -51,38 +93,107 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         vec3 n = sdf_normal(p, eps);
         SdfSurface surface = sdf_surface_within(p, 2.0 * sdf_hit_epsilon() * (h.t + travelled) + 4.0 * eps);
         if (!shade) {
-            first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p);
+            first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p,
+                                surface.material.base_color);
             break;
         }
         SdfMaterial m = surface.material;
+        // The side the ray arrives on, and how far off the surface the next ray starts: past
+        // the hit threshold, which with acceleration is the pixel cone's footprint (a ray that
+        // started within it would hit its own surface at once).
+        vec3 facing = inside ? -n : n;
+        float lift = max(4.0 * eps, 2.0 * sdf_hit_epsilon() * (h.t + travelled));
+        travelled += h.t;
+        t_start = 0.0;
+        t_end = F.march.y;
+        SdfLobes lobes = sdf_lobes(m, clamp(dot(facing, -rd), 0.0, 1.0), inside);
+        if (tracing) {
+            path.radiance += sdf_clamped(throughput * m.emission, bounce == 0);
+            if (last) {
+                break;
+            }
+        }
         float shadow, ao;
-        vec3 direct = sdf_shade(p, n, -rd, m, eps, shadow, ao);
+        vec3 direct = vec3(0.0);
+        if (!tracing || !inside) {  // (light from inside a body comes through its surface)
+            direct = sdf_shade(p, facing, -rd, m, lobes, tracing, eps, shadow, ao);
+        }
         if (bounce == 0) {
-            first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p);
-            path.ao = ao;
+            first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p, m.base_color);
+            path.ao = tracing ? 1.0 : ao;
             path.shadow = shadow;
             path.emission = m.emission;
         }
-        // Mirror share: Schlick's Fresnel rises towards grazing angles; roughness blurs a
-        // reflection we cannot blur, so it fades it instead.
-        float cosine = clamp(dot(n, -rd), 0.0, 1.0);
+        if (tracing) {
+            path.radiance += sdf_clamped(throughput * direct, bounce == 0);
+            vec3 l;
+            int lobe;
+            vec2 u = sdf_random2();
+            vec2 pick = sdf_random2();
+            vec3 weight = sdf_sample_bsdf(lobes, facing, -rd, vec3(u, pick.x), l, bsdf_pdf, lobe);
+            if (lobe < 0 || max(weight.r, max(weight.g, weight.b)) <= 0.0) {
+                break;
+            }
+            count[lobe] += 1;
+            count.w += 1;
+            last = count[lobe] > limit[lobe] || count.w > limit.w;
+            throughput *= weight;
+            // Russian roulette after three bounces: a dim path ends with the chance it is dim
+            // by, and one that goes on carries the difference
+            float keep = min(max(throughput.r, max(throughput.g, throughput.b)), 1.0);
+            if (count.w >= 3 && !last) {
+                if (pick.y >= keep) {
+                    break;
+                }
+                throughput /= keep;
+            }
+            bool through = lobe == 2;
+            ro = p + facing * (through ? -lift : lift);
+            inside = inside != through;
+            rd = l;
+            continue;
+        }
+        // Direct: the opaque share takes the direct light; the rest follows one ray, the
+        // mirror's or (for glass) the refracted one, whose reflection then sees the world.
+        float cosine = clamp(dot(facing, -rd), 0.0, 1.0);
         float r = m.reflectivity;
         float mirror = r <= 0.0 ? 0.0
                      : (r + (1.0 - r) * pow(1.0 - cosine, 5.0)) * (1.0 - m.roughness) * (1.0 - m.roughness);
-        path.radiance += throughput * (1.0 - mirror) * direct;
+        float glass = lobes.glass;
+        path.radiance += throughput * (1.0 - glass) * (1.0 - mirror) * direct;
+        vec3 reflected = reflect(rd, facing);
+        if (glass > 0.0) {
+            float fresnel = sdf_fresnel_dielectric(cosine, lobes.eta);
+            path.radiance += throughput * (1.0 - glass) * mirror * sdf_world(reflected);
+            if (fresnel < 1.0) {
+                path.radiance += throughput * glass * fresnel * sdf_world(reflected);
+                throughput *= glass * (1.0 - fresnel) * m.base_color;
+                rd = refract(rd, facing, 1.0 / lobes.eta);
+                ro = p - facing * lift;
+                inside = !inside;
+            } else {  // total internal reflection
+                throughput *= glass;
+                rd = reflected;
+                ro = p + facing * lift;
+            }
+            if (refractions == 0 || bounce == most) {
+                path.radiance += throughput * sdf_world(rd);  // out of bounces
+                break;
+            }
+            refractions -= 1;
+            continue;
+        }
         if (mirror <= 0.0) {
             break;
         }
         throughput *= mirror * mix(vec3(1.0), m.base_color, m.metallic);
-        rd = reflect(rd, n);
-        ro = p + n * (4.0 * eps);
-        travelled += h.t;
-        if (bounce == bounces) {
+        rd = reflected;
+        ro = p + facing * lift;
+        if (bounces == 0 || bounce == most) {
             path.radiance += throughput * sdf_world(rd);  // out of bounces: the world stands in
             break;
         }
-        t_start = 0.0;
-        t_end = F.march.y;
+        bounces -= 1;
     }
     return path;
 }
@@ -129,10 +240,11 @@ void main() {
     sdf_probe(pixel, out_color, out_normal, out_position);
     out_aux = vec4(0.0);
     out_emission = vec4(0.0);
+    out_albedo = vec4(0.0);
     return;
 #endif
     int samples = max(int(F.sampling.x), 1);
-    SdfFirstHit first = SdfFirstHit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0));
+    SdfFirstHit first = SdfFirstHit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0), vec3(0.0));
     // why one call site of sdf_trace_path, the centre ray's too (s = -1, not shaded): the
     // compiler inlines each call, so two would double the code it optimises (the compile time
     // of a topology edit).
@@ -145,6 +257,7 @@ void main() {
                     : samples > 1 ? sdf_jitter(pixel, s, samples)
                                   : sdf_progressive_jitter(int(F.sampling.w));
         SdfFirstHit hit;
+        sdf_begin_sample(pixel, samples > 1 ? s : int(F.sampling.w));
         SdfPath path = sdf_trace_path(pixel + offset, !centre, hit);
         if (centre || samples == 1) {
             first = hit;
@@ -164,6 +277,7 @@ void main() {
     out_normal = vec4(first.normal, sum.ao);
     out_aux = vec4(first.depth, float(first.steps), float(first.id), first.hit ? 1.0 : 0.0);
     out_position = vec4(first.position, sum.shadow);
+    out_albedo = vec4(first.albedo, 1.0);
 #ifdef SDF_COUNT_EVALS
     out_emission = vec4(sum.emission, float(sdf_evals));
 #else
@@ -176,5 +290,6 @@ void main() {
         out_aux = vec4(0.0);
         out_position = vec4(0.0);
         out_emission = vec4(0.0);
+        out_albedo = vec4(0.0);
     }
 }

@@ -21,6 +21,10 @@ bool sdf_accelerated() {
     return F.lens.w > 0.5;
 }
 
+// -1 while a ray travels inside a body (refraction): it then traces -f, whose surface is the
+// same and whose outside is the body's inside.
+float sdf_side = 1.0;
+
 // The field at p, where the caller needs it exact to within `slack` (its own units, that is
 // after the step scale); the one entry point of the tracer stages, so the counting build sees
 // every evaluation.
@@ -29,7 +33,7 @@ float sdf_map_within(vec3 p, float slack) {
     sdf_evals++;
 #endif
     sdf_slack = sdf_accelerated() ? slack / F.march.w : 1e30;
-    return sdf_map(p) * F.march.w;
+    return sdf_side * sdf_map(p) * F.march.w;
 }
 
 // Clips [t0, t1] to the scene's bounding box (slab test; an unbounded side is 1e30 wide, which

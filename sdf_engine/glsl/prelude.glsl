@@ -8,6 +8,8 @@ struct SdfMaterial {
     float roughness;
     float specular;
     float reflectivity;
+    float transmission;
+    float ior;
     vec3 emission;  // radiance, W/(sr m^2)
 };
 
@@ -20,7 +22,7 @@ struct SdfSurface {
 
 // The surface of bodies under no Material node; evaluate.DEFAULT_MATERIAL is its twin.
 SdfMaterial sdf_default_material() {
-    return SdfMaterial(vec3(0.8), 0.0, 0.5, 0.5, 0.0, vec3(0.0));
+    return SdfMaterial(vec3(0.8), 0.0, 0.5, 0.5, 0.0, 0.0, 1.5, vec3(0.0));
 }
 
 // Blends two surfaces with weight w of the second (smooth unions blend, hard ones pick).
@@ -30,6 +32,8 @@ SdfSurface sdf_mix_surface(SdfSurface a, SdfSurface b, float w) {
                                 mix(a.material.roughness, b.material.roughness, w),
                                 mix(a.material.specular, b.material.specular, w),
                                 mix(a.material.reflectivity, b.material.reflectivity, w),
+                                mix(a.material.transmission, b.material.transmission, w),
+                                mix(a.material.ior, b.material.ior, w),
                                 mix(a.material.emission, b.material.emission, w));
     return SdfSurface(m, w > 0.5 ? b.id : a.id);
 }

@@ -208,6 +208,32 @@ def test_the_converged_viewport_matches_a_final_render_of_the_same_camera(tmp_pa
     assert np.quantile(np.abs(image["depth"][both] - want[both]), 0.99) < 1e-5
 
 
+def test_the_viewport_accumulates_path_traced_samples_as_the_final_render_does(tmp_path):
+    scene = new_scene(SIMPLE, size=SIZE, **VIEW)
+    scene.sdf.integrator = 'PATH'
+    scene.sdf.samples = scene.sdf.viewport_samples = 8
+    scene.sdf.fold_constants = False
+    expected = render_passes(scene, tmp_path / "final.exr")["Combined"]
+    view = camera_view(scene)
+
+    def job(engine):
+        session = viewport.ViewportSession(engine)
+        sync(session)
+        target = viewport.Offscreen(*SIZE)
+        converge(session, view, target, scene)
+        return session, target.read()
+
+    session, image = in_gpu_context(job)
+    assert session.samples == 8 and "Sample 8/8" in session.status
+    color = image["color"]
+    # the same sample sequences, summed in another order: equal to the half float's precision
+    close = np.all(np.abs(color - expected) <= 4e-3 + 4e-3 * np.abs(expected), axis=-1)
+    if close.mean() < 0.98:
+        save_failure("viewport_vs_final_path", {"viewport": color, "final": expected})
+    assert close.mean() >= 0.98
+    assert expected[..., :3].std() > 0.05  # a picture, not a flat colour
+
+
 def test_progressive_samples_anti_alias_edges_and_are_counted():
     scene = new_scene(SIMPLE, size=SIZE, **VIEW)
     view = camera_view(scene)
@@ -428,8 +454,8 @@ def test_a_shader_that_fails_to_compile_is_an_error_text_not_a_crash(monkeypatch
     tree = scene.sdf.node_tree
     generate = viewport.codegen.generate
 
-    def broken(root):
-        program = generate(root)
+    def broken(root, **options):
+        program = generate(root, **options)
         return type(program)(program.key, program.functions, "syntax error;", program.n_slots)
 
     def job(engine):

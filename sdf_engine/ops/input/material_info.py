@@ -9,6 +9,8 @@ INPUTS = {
     "metallic": "Metallic",
     "roughness": "Roughness",
     "specular": "Specular IOR Level",
+    "transmission": "Transmission Weight",
+    "ior": "IOR",
     "emission": "Emission Color",
     "emission_strength": "Emission Strength",
 }
@@ -34,6 +36,8 @@ def _principled(material):
         ("metallic", FLOAT),
         ("roughness", FLOAT),
         ("specular", FLOAT),
+        ("transmission", FLOAT),
+        ("ior", FLOAT),
         ("emission", COLOR),
         ("emission_strength", FLOAT),
     ),
@@ -50,6 +54,8 @@ def input_material_info(params, scene):
             "metallic": material.metallic,
             "roughness": material.roughness,
             "specular": 0.5,
+            "transmission": 0.0,
+            "ior": 1.5,
             "emission": (0.0, 0.0, 0.0),
             "emission_strength": 0.0,
         }

@@ -56,7 +56,27 @@ PATTERNS = (
             min=0.0,
             max=1.0,
             subtype='FACTOR',
-            description="Mirror reflection: the share of light that follows the reflected ray",
+            description="Mirror reflection: the share of light that follows the reflected ray "
+            "(Direct integrator; Path Tracing reflects by Roughness and Specular)",
+        ),
+        Param(
+            "transmission",
+            FLOAT,
+            0.0,
+            min=0.0,
+            max=1.0,
+            subtype='FACTOR',
+            description="Share of the non-metallic part that is glass: light refracts through "
+            "the body, as Principled BSDF's Transmission Weight",
+        ),
+        Param(
+            "ior",
+            FLOAT,
+            1.5,
+            min=1.0,
+            max=10.0,
+            label="IOR",
+            description="Index of refraction of the body (glass 1.5, water 1.33, diamond 2.42)",
         ),
         Param("emission", COLOR, (0.0, 0.0, 0.0), min=0.0, subtype='COLOR'),
         Param("emission_strength", FLOAT, 0.0, min=0.0),
@@ -65,8 +85,8 @@ PATTERNS = (
     glsl="""
 SdfMaterial opMaterial(vec3 p, vec3 q, vec3 base_color, int pattern, vec3 color_2,
                        float pattern_scale, bool object_space, float metallic, float roughness,
-                       float specular, float reflectivity, vec3 emission,
-                       float emission_strength) {
+                       float specular, float reflectivity, float transmission, float ior,
+                       vec3 emission, float emission_strength) {
     vec3 x = (object_space ? q : p) / max(pattern_scale, 1e-4);
     float t = 0.0;
     if (pattern == 1) {
@@ -78,7 +98,7 @@ SdfMaterial opMaterial(vec3 p, vec3 q, vec3 base_color, int pattern, vec3 color_
         t = clamp(0.5 + 0.5 * sdf_fbm(x, 4), 0.0, 1.0);
     }
     return SdfMaterial(mix(base_color, color_2, t), metallic, roughness, specular, reflectivity,
-                       emission * emission_strength);
+                       transmission, ior, emission * emission_strength);
 }""",
 )
 def op_material(
@@ -93,6 +113,8 @@ def op_material(
     roughness,
     specular,
     reflectivity,
+    transmission,
+    ior,
     emission,
     emission_strength,
 ):
@@ -112,5 +134,7 @@ def op_material(
         "roughness": np.full(n, roughness),
         "specular": np.full(n, specular),
         "reflectivity": np.full(n, reflectivity),
+        "transmission": np.full(n, transmission),
+        "ior": np.full(n, ior),
         "emission": np.broadcast_to(vec(emission) * emission_strength, (n, 3)).copy(),
     }

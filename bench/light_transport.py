@@ -1,0 +1,225 @@
+"""`make bench` (light transport part, issue 15): three scenes that mesh exactly
+(bench/light_scenes.py), each rendered by Cycles on the CPU as the reference, with enough samples
+that its own noise is below the target (checked against a render with twice the samples and
+another seed), then by Spheretracer's Path Tracing at 16, 64, 256 and 1,024 samples, by Cycles
+at the same counts, and by Direct. For each: PSNR against the reference, mean brightness and
+seconds (wall clock of bpy.ops.render.render, shader compiles excluded by a warm-up render).
+
+Also S2_menger (our 10 iterations against Cycles on the level-4 mesh of bench/cycles_mesh.py,
+small frames): samples and seconds each engine needs to reach the same noise level.
+
+References are cached in bench/cache/ under a hash of what makes them (this file's scenes,
+the Blender version, the size and the samples). Writes the "light_transport" section of
+bench/results.json. Usage: light_transport.py [--scenes outdoor ...] [--size W H] [--quick]"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+sys.path.insert(0, str(ROOT))
+from addon_loader import load_addon  # noqa: E402
+
+ADDON = load_addon()
+
+CACHE = ROOT / "bench" / "cache"
+COUNTS = (16, 64, 256, 1024)
+REFERENCE_SAMPLES = 4096
+SIZE = (128, 72)
+
+
+IMAGES: list[Path] = []  # --images: where each render also goes as a PNG, to look at
+
+
+def save_png(image: np.ndarray, path: Path) -> None:
+    import OpenImageIO as oiio
+
+    srgb = np.clip(image[::-1, :, :3], 0.0, 1.0) ** (1.0 / 2.2)
+    oiio.ImageBuf(np.ascontiguousarray((srgb * 255 + 0.5).astype(np.uint8))).write(str(path))
+
+
+def render(scene, path: Path) -> tuple[np.ndarray, float]:
+    """-> (linear RGBA (H, W, 4), seconds) of one render through bpy.ops.render.render()."""
+    import bpy
+    import OpenImageIO as oiio
+    from spheretracer.sdf_engine.blender.image_formats import use_multilayer_exr
+
+    use_multilayer_exr(scene.render.image_settings)
+    scene.render.filepath = str(path)
+    scene.render.use_file_extension = False
+    started = time.perf_counter()
+    bpy.ops.render.render(write_still=True)
+    seconds = time.perf_counter() - started
+    image = oiio.ImageBuf(str(path))
+    spec = image.spec()
+    names = list(spec.channelnames)
+    pixels = image.get_pixels(oiio.FLOAT).reshape(spec.height, spec.width, -1)
+    channels = [names.index(f"{layer}.Combined.{c}") for c in "RGBA" for layer in _layers(names)]
+    pixels = pixels[..., channels]
+    if IMAGES:
+        save_png(pixels, IMAGES[0] / (path.stem + ".png"))
+    return pixels, seconds
+
+
+def _layers(names: list[str]) -> list[str]:
+    for name in names:
+        if name.endswith(".Combined.R"):
+            return [name[: -len(".Combined.R")]]
+    raise ValueError(f"no Combined pass among {names}")
+
+
+def _key(name: str, size, samples: int, seed: int) -> str:
+    import bpy
+
+    text = (ROOT / "bench" / "light_scenes.py").read_bytes() + Path(__file__).read_bytes()
+    text += repr((name, tuple(size), samples, seed, bpy.app.version_string)).encode()
+    return hashlib.sha1(text).hexdigest()[:16]
+
+
+def cycles_reference(name: str, size, samples: int, seed: int, work: Path) -> np.ndarray:
+    """A Cycles render, from the cache when its inputs hash the same."""
+    from bench import light_scenes
+
+    CACHE.mkdir(exist_ok=True)
+    cached = CACHE / f"{name}-{_key(name, size, samples, seed)}.npy"
+    if cached.exists():
+        return np.load(cached)
+    scene = light_scenes.build(name, size)
+    light_scenes.use_cycles(scene, samples, seed)
+    image, _ = render(scene, work / f"{name}-reference-{samples}.exr")
+    np.save(cached, image)
+    return image
+
+
+def run_scene(name: str, size, work: Path, quick: bool) -> dict:
+    from bench import light_scenes
+    from bench.light_scenes import psnr
+
+    reference_samples = REFERENCE_SAMPLES // (8 if quick else 1)
+    reference = cycles_reference(name, size, reference_samples, 0, work)
+    check = cycles_reference(name, size, 2 * reference_samples, 1, work)
+    mean = float(reference[..., :3].mean())
+    out = {
+        "reference": {
+            "samples": reference_samples,
+            "psnr_against_twice_the_samples_db": round(psnr(reference, check), 2),
+            "mean": round(mean, 5),
+        },
+        "path": {},
+        "cycles": {},
+    }
+    counts = COUNTS[:2] if quick else COUNTS
+
+    def measure(image, seconds):
+        return {
+            "psnr_db": round(psnr(image, reference), 2),
+            "mean_ratio": round(float(image[..., :3].mean()) / max(mean, 1e-9), 4),
+            "seconds": round(seconds, 3),
+        }
+
+    scene = light_scenes.build(name, size)
+    scene.sdf.samples = 1
+    render(scene, work / f"{name}-warm.exr")  # the shader compiles here, not in the timings
+    for n in counts:
+        scene.sdf.samples = n
+        out["path"][str(n)] = measure(*render(scene, work / f"{name}-path-{n}.exr"))
+        print(f"{name} path {n}: {out['path'][str(n)]}", file=sys.stderr)
+    scene.sdf.integrator = 'DIRECT'
+    scene.sdf.samples = 16
+    render(scene, work / f"{name}-warm-direct.exr")
+    out["direct"] = measure(*render(scene, work / f"{name}-direct.exr"))
+    print(f"{name} direct: {out['direct']}", file=sys.stderr)
+    for n in counts:
+        scene = light_scenes.build(name, size)
+        light_scenes.use_cycles(scene, n, 2)
+        out["cycles"][str(n)] = measure(*render(scene, work / f"{name}-cycles-{n}.exr"))
+        print(f"{name} cycles {n}: {out['cycles'][str(n)]}", file=sys.stderr)
+    out["speedup_at_equal_error"] = equal_error_speedup(out["path"], out["cycles"])
+    return out
+
+
+def equal_error_speedup(ours: dict, theirs: dict) -> float | None:
+    """How much less time ours needs for Cycles' error at its largest count: our time at that
+    PSNR, interpolated in log time between our counts, against Cycles' time. None where our
+    largest count does not reach it."""
+    top = theirs[max(theirs, key=int)]
+    points = sorted((v["psnr_db"], v["seconds"]) for v in ours.values())
+    for (p0, s0), (p1, s1) in zip(points, points[1:], strict=False):
+        if p0 <= top["psnr_db"] <= p1 and p1 > p0:
+            f = (top["psnr_db"] - p0) / (p1 - p0)
+            seconds = float(np.exp(np.log(s0) + f * (np.log(s1) - np.log(s0))))
+            return round(top["seconds"] / seconds, 2)
+    if points and points[0][0] >= top["psnr_db"]:
+        return round(top["seconds"] / points[0][1], 2)  # (at least this much)
+    return None
+
+
+TARGETS = {
+    ">= 35 dB at 1,024 samples on each scene": lambda r: all(
+        s["path"].get("1024", {}).get("psnr_db", 0) >= 35 for s in r["scenes"].values()
+    ),
+    "mean brightness within 2% at 1,024 samples": lambda r: all(
+        abs(s["path"].get("1024", {}).get("mean_ratio", 0) - 1) <= 0.02
+        for s in r["scenes"].values()
+    ),
+    ">= 3x faster than Cycles at equal error (outdoor)": lambda r: (
+        r["scenes"]["outdoor"]["speedup_at_equal_error"] or 0
+    )
+    >= 3,
+}
+
+
+def main(argv: list[str]) -> int:
+    import tempfile
+
+    from bench.light_scenes import SCENES
+    from bench.machine import RESULTS, cpu_model, store
+
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--scenes", nargs="+", choices=sorted(SCENES), default=list(SCENES))
+    parser.add_argument("--size", nargs=2, type=int, default=SIZE)
+    parser.add_argument("--quick", action="store_true", help="fewer samples, for a look")
+    parser.add_argument("--images", type=Path, help="also write every render here as a PNG")
+    args = parser.parse_args(argv)
+    if args.images:
+        args.images.mkdir(parents=True, exist_ok=True)
+        IMAGES.append(args.images)
+    ADDON.register()
+    kept = {}
+    if RESULTS.exists():  # one scene alone keeps the others from the last run
+        kept = json.loads(RESULTS.read_text()).get("light_transport", {}).get("scenes", {})
+    result = {
+        "cpu": cpu_model(),
+        "cpu_count": os.cpu_count(),
+        "load_average_before": os.getloadavg()[0],
+        "date": time.strftime("%Y-%m-%d %H:%M"),
+        "size": list(args.size),
+        "scenes": dict(kept),
+    }
+    with tempfile.TemporaryDirectory() as work:
+        for name in args.scenes:
+            result["scenes"][name] = run_scene(name, args.size, Path(work), args.quick)
+    met = {}
+    for label, test in TARGETS.items():
+        try:
+            met[label] = bool(test(result))
+        except KeyError:
+            met[label] = None
+    result["targets_met"] = met
+    if not args.quick:
+        store("light_transport", result)
+    print(json.dumps(result, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,217 @@
+"""The Path Tracing integrator (issue 15): energy (white furnaces), depth of field against the
+thin-lens formula, progressive final renders (determinism, the time limit) and the denoiser's
+passes; against Cycles on scenes that mesh exactly."""
+
+import math
+import sys
+
+import bpy
+import numpy as np
+import pytest
+from spheretracer.sdf_engine.ir import node
+from support import ROOT, new_scene, render_passes, set_world_color
+
+sys.path.insert(0, str(ROOT))
+from bench import light_scenes  # noqa: E402
+
+
+def _furnace(material: dict, size=(40, 40)):
+    """A sphere filling the middle of the frame under a uniform world of 1 and no lights."""
+    root = node("material", node("sphere", radius=1.0), **material)
+    scene = new_scene(root, size=size, camera_location=(0.0, -4.0, 0.0))
+    bpy.data.objects.remove(scene.objects["Sun"])
+    set_world_color(scene, (1.0, 1.0, 1.0))
+    scene.sdf.integrator = 'PATH'
+    scene.sdf.samples = 64
+    return scene
+
+
+def _sphere_mean(passes) -> float:
+    on = passes["Depth"][..., 0] < 1e9
+    assert on.mean() > 0.2
+    return float(passes["Combined"][..., :3][on].mean())
+
+
+@pytest.mark.parametrize("bounces", [0, 1, 4])
+def test_white_furnace_a_diffuse_sphere_of_albedo_one_renders_one(bounces, tmp_path):
+    scene = _furnace({"base_color": (1.0, 1.0, 1.0), "roughness": 1.0, "specular": 0.0})
+    scene.sdf.max_bounces = bounces
+    scene.view_layers[0].use_pass_z = True
+    mean = _sphere_mean(render_passes(scene, tmp_path / "furnace.exr"))
+    assert abs(mean - 1.0) < 0.01, mean
+
+
+def test_white_furnace_energy_never_grows_with_roughness(tmp_path):
+    means = []
+    for roughness in (0.05, 0.35, 0.65, 1.0):
+        scene = _furnace({"base_color": (1.0, 1.0, 1.0), "metallic": 1.0, "roughness": roughness})
+        scene.view_layers[0].use_pass_z = True
+        means.append(_sphere_mean(render_passes(scene, tmp_path / f"{roughness}.exr")))
+    assert all(m <= 1.005 for m in means), means
+    assert all(b <= a + 0.005 for a, b in zip(means, means[1:], strict=False)), means
+    assert means[0] > 0.97, means  # a near-mirror conductor of reflectance 1 keeps it all
+
+
+def test_white_furnace_clear_glass_keeps_the_light(tmp_path):
+    glass = {"base_color": (1.0, 1.0, 1.0), "roughness": 0.0, "transmission": 1.0, "ior": 1.5}
+    scene = _furnace(glass)
+    scene.view_layers[0].use_pass_z = True
+    mean = _sphere_mean(render_passes(scene, tmp_path / "glass.exr"))
+    assert 0.96 < mean <= 1.005, mean
+
+
+def _point_scene(samples: int, integrator: str):
+    """A small bright sphere 4 m ahead of a camera with a wide-open lens, on black."""
+    root = node("material", node("sphere", radius=0.02), emission=(1, 1, 1), emission_strength=50.0)
+    scene = new_scene(root, size=(160, 160), camera_location=(0.0, -4.0, 0.0))
+    bpy.data.objects.remove(scene.objects["Sun"])
+    set_world_color(scene, (0.0, 0.0, 0.0))
+    scene.sdf.integrator = integrator
+    scene.sdf.samples = samples
+    scene.sdf.adaptive_threshold = 0.0
+    camera = scene.camera.data
+    camera.lens, camera.sensor_width, camera.sensor_fit = 50.0, 36.0, 'HORIZONTAL'
+    camera.dof.use_dof = True
+    camera.dof.aperture_fstop = 0.2
+    return scene
+
+
+def _blur_radius_px(image) -> float:
+    """The radius of a uniform disc with the image's energy-weighted second moment."""
+    energy = image[..., :3].sum(axis=-1)
+    h, w = energy.shape
+    y, x = np.mgrid[0:h, 0:w] + 0.5
+    total = energy.sum()
+    cx, cy = (energy * x).sum() / total, (energy * y).sum() / total
+    second = (energy * ((x - cx) ** 2 + (y - cy) ** 2)).sum() / total
+    return math.sqrt(2.0 * second)  # a disc of radius R: <r^2> = R^2 / 2
+
+
+def _thin_lens_radius_px(scene, subject: float, focus: float) -> float:
+    """Half the circle of confusion of a point at `subject`, by the thin-lens formula
+    c = A |S2 - S1| / S2 * f / (S1 - f), on a sensor of the camera's width in pixels."""
+    camera = scene.camera.data
+    f = camera.lens * 1e-3
+    aperture = f / camera.dof.aperture_fstop
+    c = aperture * abs(subject - focus) / subject * f / (focus - f)
+    return 0.5 * c / (camera.sensor_width * 1e-3 / scene.render.resolution_x)
+
+
+@pytest.mark.parametrize("integrator", ['DIRECT', 'PATH'])
+def test_depth_of_field_blurs_a_point_as_the_thin_lens_formula_says(integrator, tmp_path):
+    scene = _point_scene(256, integrator)
+    scene.camera.data.dof.focus_distance = 2.0
+    blurred = render_passes(scene, tmp_path / "blur.exr")["Combined"]
+    measured = _blur_radius_px(blurred)
+    expected = _thin_lens_radius_px(scene, 4.0, 2.0)
+    assert expected > 6.0  # a disc many pixels wide, so the measure means something
+    assert abs(measured / expected - 1.0) < 0.05, (measured, expected)
+    # focused on the point (here through a focus object), it is sharp again
+    target = bpy.data.objects.new("Target", None)
+    target.location = (0.3, 0.0, 0.2)  # 4 m along the view axis, off it sideways
+    scene.collection.objects.link(target)
+    scene.camera.data.dof.focus_object = target
+    sharp = render_passes(scene, tmp_path / "sharp.exr")["Combined"]
+    assert _blur_radius_px(sharp) < 0.25 * measured
+
+
+def test_path_traced_frames_are_identical_render_to_render(tmp_path):
+    scene = light_scenes.build("outdoor", (48, 27))
+    scene.sdf.samples = 8
+    first = render_passes(scene, tmp_path / "a.exr")["Combined"]
+    second = render_passes(scene, tmp_path / "b.exr")["Combined"]
+    assert first[..., :3].mean() > 0.05
+    assert np.array_equal(first, second)
+
+
+def test_the_time_limit_ends_a_render_early(tmp_path):
+    scene = light_scenes.build("outdoor", (48, 27))
+    scene.sdf.samples = 100000
+    scene.sdf.time_limit = 1.0
+    started = __import__("time").perf_counter()
+    image = render_passes(scene, tmp_path / "limited.exr")["Combined"]
+    took = __import__("time").perf_counter() - started
+    assert took < 20.0
+    assert image[..., :3].mean() > 0.05  # what it had sampled, averaged: not black
+
+
+def test_denoising_passes_hold_the_albedo_and_the_normal(tmp_path):
+    root = node("material", node("sphere", radius=1.0), base_color=(0.2, 0.5, 0.7))
+    scene = new_scene(root, size=(32, 32), camera_location=(0.0, -4.0, 0.0))
+    scene.sdf.integrator = 'PATH'
+    scene.view_layers[0].sdf.use_pass_denoising = True
+    passes = render_passes(scene, tmp_path / "denoise.exr")
+    albedo, normal = passes["Denoising Albedo"], passes["Denoising Normal"]
+    centre = albedo[16, 16]
+    assert np.allclose(centre, (0.2, 0.5, 0.7), atol=1e-4)
+    assert np.allclose(normal[16, 16], (0.0, -1.0, 0.0), atol=0.05)  # facing the camera
+
+
+def _against_cycles(name: str, size, samples: int, tmp_path):
+    """Our path-traced render and Cycles' of a light_scenes scene, and our material index."""
+    scene = light_scenes.build(name, size)
+    scene.sdf.samples = samples
+    scene.view_layers[0].use_pass_material_index = True
+    ours = render_passes(scene, tmp_path / "ours.exr")
+    light_scenes.use_cycles(scene, samples)
+    theirs = render_passes(scene, tmp_path / "cycles.exr")["Combined"]
+    return ours["Combined"], theirs, ours["IndexMA"][..., 0]
+
+
+def test_outdoor_light_matches_cycles_in_the_light_and_in_the_shade(tmp_path):
+    ours, theirs, _ = _against_cycles("outdoor", (96, 54), 64, tmp_path)
+    lum = lambda image: image[..., :3].mean(axis=-1)  # noqa: E731
+    assert abs(lum(ours).mean() / lum(theirs).mean() - 1.0) < 0.02
+    shade = lum(theirs) < np.percentile(lum(theirs), 22)  # shadows, faces away from the sun
+    assert abs(lum(ours)[shade].mean() / lum(theirs)[shade].mean() - 1.0) < 0.05
+    # the floor's red bleeding: the sphere's shadow is redder than grey in both
+    red = lambda image: image[..., 0][shade].mean() / image[..., 2][shade].mean()  # noqa: E731
+    assert abs(red(ours) / red(theirs) - 1.0) < 0.08
+    assert light_scenes.psnr(ours, theirs) > 25.0
+
+
+def test_a_glass_sphere_refracts_the_checker_floor_as_cycles_does(tmp_path):
+    ours, theirs, index = _against_cycles("glass", (96, 54), 64, tmp_path)
+    assert abs(ours[..., :3].mean() / theirs[..., :3].mean() - 1.0) < 0.07
+    # within the sphere (the material in the middle of the frame): the floor seen through
+    # it, upside down
+    sphere = index == index[index.shape[0] // 2, index.shape[1] // 2]
+    assert 0.03 < sphere.mean() < 0.3
+    inside = lambda image: image[sphere][..., :3]  # noqa: E731
+    assert light_scenes.psnr(inside(ours), inside(theirs)) > 20.0
+    # with no refraction (IOR 1) the pattern would be another
+    assert np.corrcoef(inside(ours).ravel(), inside(theirs).ravel())[0, 1] > 0.8
+
+
+def test_sample_sequences_are_stratified_per_pixel_and_differ_between_pixels():
+    """The numbers sdf_random2 gives a pixel over 64 samples: one in each 1/64 of [0, 1) in
+    every dimension (Sobol points are (0, m, 2)-nets), shuffled differently per pixel."""
+    pytest.importorskip("moderngl", reason="the standalone runner's development dependency")
+    from dataclasses import replace
+
+    from spheretracer.sdf_engine import codegen, shader, standalone
+    from spheretracer.sdf_engine import frame as fr
+    from spheretracer.sdf_engine.camera import Camera, Film
+
+    runner = standalone.Runner()
+    root = node("sphere")
+    source = shader.assemble(codegen.generate(root, None), False, runner.local_params)
+    probe = (
+        "sdf_begin_sample(pixel, int(F.sampling.w));"
+        "out_color = vec4(sdf_random2(), sdf_random2());"
+    )
+    fragment = source.fragment.replace("out_color = vec4(sum.radiance, sum.alpha);", probe)
+    assert fragment != source.fragment
+    compiled = runner.compile_source(replace(source, fragment=fragment))
+    camera, film = Camera(tuple(tuple(r) for r in np.eye(4))), Film(8, 8)
+    params = codegen.pack_params(root, fr.frame_context(camera, film, fr.Settings()))
+    draws = []
+    for k in range(64):
+        block = fr.pack(fr.Frame(camera, film, sample_index=k))
+        draws.append(runner.render(compiled, block, params, 8, 8)[0]["color"])
+    values = np.array(draws)  # (sample, y, x, dimension)
+    cells = np.floor(values * 64).astype(int)
+    for y, x, d in np.ndindex(8, 8, 4):
+        assert len(set(cells[:, y, x, d])) == 64  # every cell once
+    assert len({tuple(values[0, y, x]) for y, x in np.ndindex(8, 8)}) == 64  # no two pixels alike
+    assert abs(np.corrcoef(values[..., 0].ravel(), values[..., 2].ravel())[0, 1]) < 0.05
