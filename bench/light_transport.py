@@ -5,9 +5,6 @@ another seed), then by Spheretracer's Path Tracing at 16, 64, 256 and 1,024 samp
 at the same counts, and by Direct. For each: PSNR against the reference, mean brightness and
 seconds (wall clock of bpy.ops.render.render, shader compiles excluded by a warm-up render).
 
-Also S2_menger (our 10 iterations against Cycles on the level-4 mesh of bench/cycles_mesh.py,
-small frames): samples and seconds each engine needs to reach the same noise level.
-
 References are cached in bench/cache/ under a hash of what makes them (this file's scenes,
 the Blender version, the size and the samples). Writes the "light_transport" section of
 bench/results.json. Usage: light_transport.py [--scenes outdoor ...] [--size W H] [--quick]"""
@@ -33,8 +30,8 @@ ADDON = load_addon()
 
 CACHE = ROOT / "bench" / "cache"
 COUNTS = (16, 64, 256, 1024)
-REFERENCE_SAMPLES = 4096
-SIZE = (128, 72)
+REFERENCE_SAMPLES = 2048
+SIZE = (96, 54)
 
 
 IMAGES: list[Path] = []  # --images: where each render also goes as a PNG, to look at

@@ -47,6 +47,7 @@ class Program:
     n_slots: int  # vec4 slots in the parameter block
     # The block exceeds MAX_UNIFORM_SLOTS: the program reads it from the data texture.
     params_in_data: bool = False
+    motion: bool = False  # motion blur: values mixed between two blocks (shader.assemble)
 
     @property
     def source(self) -> str:
@@ -137,6 +138,26 @@ def block_size(root: ir.Node) -> int:
         + joins.GROUP_SLOTS * len(plan.groups)
         + bounds.SLOTS * (len(tested) + 1)
     )
+
+
+def box_rows(root: ir.Node) -> slice:
+    """The block's bounding boxes (bounds.SLOTS rows each: lo, then hi): its last rows."""
+    flat, plan = prepared(root)
+    start = op_slot_count(root) + joins.GROUP_SLOTS * len(plan.groups)
+    return slice(start, block_size(root))
+
+
+def motion_params(root: ir.Node, opened: np.ndarray, closed: np.ndarray) -> np.ndarray:
+    """Motion blur's two blocks, from pack_params at the shutter's open and close: the boxes
+    widened to hold both (a sample between them mixes the values, and its shapes lie in
+    between), so that no box clips a moving body. -> (open, close) of the same length."""
+    opened, closed = opened.copy(), closed.copy()
+    boxes = box_rows(root)
+    lo, hi = slice(boxes.start, boxes.stop, 2), slice(boxes.start + 1, boxes.stop, 2)
+    for rows, pick in ((lo, np.minimum), (hi, np.maximum)):
+        both = pick(opened[rows, :3], closed[rows, :3])
+        opened[rows, :3] = closed[rows, :3] = both
+    return opened, closed
 
 
 def _op_rows(layout, ctx: FrameContext, first: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -638,6 +659,7 @@ def generate(
     constants: dict[int, np.ndarray] | None = None,
     probe: bool = False,
     path_tracing: bool = False,
+    motion: bool = False,
 ) -> Program:
     """`constants`: op slots to write as literals (constant_slots()); None reads every value
     from the parameter block, so that a value edit needs no compile (the viewport). `probe`:
@@ -645,7 +667,8 @@ def generate(
     program of its own, since the compiler inlines the field once more for it (measured: 0.7 s
     of the demo's 2.4 s compile on llvmpipe). `path_tracing`: the Path Tracing integrator's
     program; also one of its own, since its sampling code made every compile of the Direct
-    one 0.3 s slower on llvmpipe (measured: a sphere's first draw 0.23 -> 0.53 s)."""
+    one 0.3 s slower on llvmpipe (measured: a sphere's first draw 0.23 -> 0.53 s). `motion`:
+    motion blur, which reads every value mixed between two blocks at the sample's time."""
     flat, plan = prepared(root)
     used: dict[str, Op] = {}
     for n in [*ir.walk(flat), *(g.template for g in plan.groups)]:
@@ -681,7 +704,9 @@ def generate(
         + _function("SdfSurface sdf_surface(vec3 p)", emitter(True), flat, DEFAULT_SURFACE)
     )
     key = ir.topology_key(flat) + ("-probe" if probe else "") + ("-path" if path_tracing else "")
+    key += "-motion" if motion else ""
     if constants:
         folded = b"".join(np.int32(i).tobytes() + v.tobytes() for i, v in sorted(constants.items()))
         key += "-" + hashlib.sha1(folded).hexdigest()[:12]
-    return Program(key, functions, scene, n_block, n_block > MAX_UNIFORM_SLOTS)
+    in_data = n_block > MAX_UNIFORM_SLOTS
+    return Program(key, functions, scene, n_block, in_data, motion and not in_data)

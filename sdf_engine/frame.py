@@ -21,6 +21,7 @@ INTEGRATORS = ('DIRECT', 'PATH')
 # fmt: off
 FIELDS = (                 # name, vec4 count
     ("camera", 3),         # camera-to-world rows: basis columns xyz, origin w
+    ("camera_end", 3),     # the same at the shutter's close (motion blur), else the same
     ("view_plane", 1),     # xmin, xmax, ymin, ymax
     ("lens", 1),           # ortho (0/1), clip_start, clip_end, acceleration (0/1)
     ("film", 1),           # width, height (pixels), pixel angle (radians; 0: ortho), masked (0/1)
@@ -113,6 +114,8 @@ class Frame:
     sample_index: int = 0
     # Trace only the pixels the bound mask texture marks (the adaptive pass, adaptive.py).
     masked: bool = False
+    # Motion blur: the camera at the shutter's close (`camera` is the one at its open)
+    camera_end: Camera | None = None
 
 
 def glsl_struct() -> str:
@@ -151,6 +154,7 @@ def pack(frame: Frame) -> np.ndarray:
         rows[4] = (*_unit(light.axis_x), float(light.visible_camera))
     parts = {
         "camera": camera_rows(cam),
+        "camera_end": camera_rows(frame.camera_end or cam),
         "view_plane": view_plane(cam, film),
         "lens": (
             1.0 if cam.type == 'ORTHO' else 0.0,

@@ -52,7 +52,12 @@ def assemble(
     evaluations of each pixel to the emission target's alpha. `local_params`: copy the
     parameter block into a private array first (for CPU rasterizers, is_software())."""
     return assemble_scene(
-        program.source, program.n_slots, count_evals, local_params, program.params_in_data
+        program.source,
+        program.n_slots,
+        count_evals,
+        local_params,
+        program.params_in_data,
+        program.motion,
     )
 
 
@@ -62,16 +67,19 @@ def assemble_scene(
     count_evals: bool = False,
     local_params: bool = False,
     params_in_data: bool = False,
+    motion: bool = False,
 ) -> ShaderSource:
     """The full program around scene code that defines sdf_map, sdf_surface and SDF_SCENE_BOX
     (generated, or written by hand for the benchmark). `params_in_data`: the block is too
     large for a uniform buffer and is read from the data texture (codegen.MAX_UNIFORM_SLOTS);
-    the uniform block then has one unused slot."""
+    the uniform block then has one unused slot. `motion`: motion blur, the values mixed
+    between block P (the shutter's open) and block Q (its close) at each sample's time."""
     slots = 1 if params_in_data else max(n_slots, 1)  # why: GLSL has no zero-length arrays
     typedefs = frame.glsl_struct() + f"struct SdfParams {{\n    vec4 v[{slots}];\n}};\n"
     defines = f"#define SDF_N_SLOTS {slots}\n"
     defines += "#define SDF_COUNT_EVALS\n" if count_evals else ""
     defines += "#define SDF_LOCAL_PARAMS\n" if local_params else ""
     defines += "#define SDF_PARAMS_IN_DATA\n" if params_in_data else ""
+    defines += "#define SDF_MOTION\n" if motion else ""
     parts = [defines + _stage("prelude"), _stage("noise"), scene] + [_stage(s) for s in STAGES]
     return ShaderSource(typedefs, "\n".join(parts), VERTEX, slots)

@@ -26,6 +26,7 @@ def fragment_source(src: shader.ShaderSource) -> str:
         + src.typedefs
         + "layout(std140) uniform SdfFrameBlock { SdfFrame F; };\n"
         + "layout(std140) uniform SdfParamsBlock { SdfParams P; };\n"
+        + "layout(std140) uniform SdfParamsEndBlock { SdfParams Q; };\n"
         + "uniform vec2 tile_offset;\n"
         + "uniform sampler2D sdf_mask;\n"
         + "uniform sampler2D sdf_data_tex;\n"
@@ -74,16 +75,20 @@ class Runner:
         width: int,
         height: int,
         outputs: tuple[str, ...] = ("color",),
+        params_end: np.ndarray | None = None,
     ) -> tuple[dict[str, np.ndarray], float]:
         """-> ({output: (h, w, 4) float32, rows bottom-up}, milliseconds until the GPU is
-        done). All five outputs are drawn; `outputs` are the ones read back. `params`: all of
-        codegen.pack_params, the block and the data texture's rows."""
+        done). All outputs are drawn; `outputs` are the ones read back. `params`: all of
+        codegen.pack_params, the block and the data texture's rows; `params_end` those at the
+        shutter's close (motion blur)."""
         ctx = self.ctx
         textures = [ctx.texture((width, height), 4, dtype="f4") for _ in shader.OUTPUTS]
         fbo = ctx.framebuffer(color_attachments=textures)
         frame_buf = ctx.buffer(_padded(frame_block, frame.n_vec4()).tobytes())
         block = params[: compiled.n_param_slots]
         param_buf = ctx.buffer(_padded(block, compiled.n_param_slots).tobytes())
+        closing = params_end[: compiled.n_param_slots] if params_end is not None else block
+        end_buf = ctx.buffer(_padded(closing, compiled.n_param_slots).tobytes())
         texels = data_texture(params)
         data = ctx.texture(texels.shape[1::-1], 4, texels.tobytes(), dtype="f4")
         data.filter = (ctx.NEAREST, ctx.NEAREST)
@@ -91,6 +96,8 @@ class Runner:
         prog = compiled.program
         prog["SdfFrameBlock"].binding = 0
         prog["SdfParamsBlock"].binding = 1
+        if "SdfParamsEndBlock" in prog:
+            prog["SdfParamsEndBlock"].binding = 2
         if "tile_offset" in prog:
             prog["tile_offset"].value = (0.0, 0.0)
         if "sdf_mask" in prog:
@@ -99,6 +106,7 @@ class Runner:
             prog["sdf_data_tex"].value = DATA_UNIT
         frame_buf.bind_to_uniform_block(0)
         param_buf.bind_to_uniform_block(1)
+        end_buf.bind_to_uniform_block(2)
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0)  # a masked pass leaves the pixels it discards
         ctx.finish()
@@ -112,7 +120,7 @@ class Runner:
             .copy()
             for name in outputs
         }
-        for resource in (*textures, fbo, frame_buf, param_buf, data):
+        for resource in (*textures, fbo, frame_buf, param_buf, end_buf, data):
             resource.release()
         return images, ms
 

@@ -3,7 +3,9 @@ data -> shader -> tiles -> render result passes, with progress, cancellation and
 
 from __future__ import annotations
 
+import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -57,12 +59,28 @@ class FinalRender:
             step_scale=1.0 / ir.lipschitz(root),
         )
         ctx = frame_context(camera, film, settings)
+        params = codegen.pack_params(root, ctx)
+        motion = None
+        if scene.render.use_motion_blur and settings.probe_slices == 0:
+            try:
+                motion = self._motion(depsgraph, root, film, settings)
+            except (TreeError, extract.SceneError) as error:
+                self.fail(f"at the shutter's open or close: {error}")
+                return
         constants = codegen.constant_slots(root, ctx) if scene.sdf.fold_constants else None
+        if motion is not None:
+            camera_open, camera_close, params, params_end = motion
+            frame = replace(frame, camera=camera_open, camera_end=camera_close)
+            if constants:  # only values that hold still fold
+                constants = {
+                    i: params[i] for i in constants if np.array_equal(params[i], params_end[i])
+                }
         program = codegen.generate(
             root,
             constants,
             probe=settings.probe_slices > 0,
             path_tracing=settings.integrator == 'PATH',
+            motion=motion is not None,
         )
         self.engine.update_stats("", "Compiling shader")
         try:
@@ -70,8 +88,8 @@ class FinalRender:
         except gpu_runtime.ShaderError as error:
             self.fail(f"internal error, please report it: {error}")
             return
-        params = codegen.pack_params(root, ctx)
-        self._trace(compiled, frame, params, depsgraph.view_layer, scene)
+        params_end = motion[3] if motion is not None and program.motion else None
+        self._trace(compiled, frame, params, depsgraph.view_layer, scene, params_end)
         cut = self.samples_done is not None and self.samples_done[0] < settings.samples
         if cut and not self.engine.test_break():
             fewest, _ = self.samples_done
@@ -81,7 +99,43 @@ class FinalRender:
                 f"{settings.samples} samples",
             )
 
-    def _trace(self, compiled, frame: Frame, params: np.ndarray, view_layer, scene) -> None:
+    def _motion(self, depsgraph, root, film, settings):
+        """Render Properties > Motion Blur: the scene at the shutter's open and close, as
+        (camera, camera, parameters, parameters), or None where the tree changes its shape
+        within the shutter (a warning; no blur). The engine's frame_set re-evaluates the
+        depsgraph at each time (animation, drivers, simulations) and puts the frame back."""
+        scene = depsgraph.scene
+        r = scene.render
+        start = {'START': 0.0, 'CENTER': -0.5, 'END': -1.0}.get(r.motion_blur_position, -0.5)
+        frame, subframe = scene.frame_current, scene.frame_subframe
+        found = []
+        try:
+            for offset in (start, start + 1.0):
+                time = frame + subframe + offset * r.motion_blur_shutter
+                whole = math.floor(time)
+                self.engine.frame_set(whole, time - whole)
+                camera = extract.camera_of(depsgraph)
+                shape = convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph)).root
+                ctx = frame_context(camera, film, settings)
+                found.append((camera, shape, codegen.pack_params(shape, ctx)))
+        finally:
+            self.engine.frame_set(frame, subframe)
+        (camera_open, opened, p_open), (camera_close, closed, p_close) = found
+        key = ir.topology_key(root)
+        if ir.topology_key(opened) != key or ir.topology_key(closed) != key or (
+            p_open.shape != p_close.shape
+        ):
+            self.engine.report(
+                {'WARNING'},
+                "Spheretracer: the node tree changes its shape within the shutter (nodes, "
+                "menus or instance counts): rendered without motion blur",
+            )
+            return None
+        return (camera_open, camera_close, *codegen.motion_params(root, p_open, p_close))
+
+    def _trace(
+        self, compiled, frame: Frame, params: np.ndarray, view_layer, scene, params_end=None
+    ) -> None:
         film = frame.film
         tile_size = scene.sdf.tile_size
         total = len(list(gpu_runtime.tiles(film.width, film.height, tile_size)))
@@ -130,4 +184,6 @@ class FinalRender:
 
         needed = {spec.target for spec in specs}
         outputs = tuple(name for name in gpu_runtime.TARGETS if name in needed)
-        gpu_runtime.draw_tiles(compiled, frame, params, tile_size, on_tile, outputs, on_sample)
+        gpu_runtime.draw_tiles(
+            compiled, frame, params, tile_size, on_tile, outputs, on_sample, params_end
+        )

@@ -46,6 +46,7 @@ class CompiledShader:
         info.typedef_source(src.typedefs)
         info.uniform_buf(0, "SdfFrame", "F")
         info.uniform_buf(1, "SdfParams", "P")
+        info.uniform_buf(2, "SdfParams", "Q")  # motion blur: the values at the shutter's close
         info.push_constant('VEC2', "tile_offset")
         info.sampler(0, 'FLOAT_2D', "sdf_mask")  # the adaptive pass's (adaptive.py)
         info.sampler(1, 'FLOAT_2D', "sdf_data_tex")  # groups, grids, a large block (joins.py)
@@ -92,7 +93,7 @@ class ShaderCache:
         return self._shaders.get(key)
 
     def get(self, program: Program) -> CompiledShader:
-        code = (program.source, program.n_slots, program.params_in_data)
+        code = (program.source, program.n_slots, program.params_in_data, program.motion)
         compiled = self._shaders.pop(program.key, None) or self._by_code.get(code)
         if compiled is None:
             compiled = CompiledShader(program)
@@ -134,16 +135,19 @@ class Params:
 
     block: object  # GPUUniformBuf
     data: object  # GPUTexture, RGBA32F
+    end: object = None  # motion blur: the block at the shutter's close (GPUUniformBuf)
 
 
-def upload_params(params: np.ndarray, n_slots: int) -> Params:
-    """All of codegen.pack_params: its first n_slots rows as the block, all as the texture."""
+def upload_params(params: np.ndarray, n_slots: int, end: np.ndarray | None = None) -> Params:
+    """All of codegen.pack_params: its first n_slots rows as the block, all as the texture;
+    `end`: the values at the shutter's close, for a motion-blurred program."""
     import gpu
 
     texels = data_texture(params)
     height, width = texels.shape[:2]
     texture = gpu.types.GPUTexture((width, height), format='RGBA32F', data=_buffer(texels))
-    return Params(_uniform_buffer(params, n_slots), texture)
+    closing = _uniform_buffer(end, n_slots) if end is not None else None
+    return Params(_uniform_buffer(params, n_slots), texture, closing)
 
 
 def _read(texture, width: int, height: int) -> np.ndarray:
@@ -201,6 +205,7 @@ def draw_tracer(
     compiled.shader.bind()
     compiled.shader.uniform_block("F", frame_ubo)
     compiled.shader.uniform_block("P", params.block)
+    compiled.shader.uniform_block("Q", params.end if params.end is not None else params.block)
     compiled.shader.uniform_sampler("sdf_data_tex", params.data)
     compiled.shader.uniform_float("tile_offset", (float(offset[0]), float(offset[1])))
     compiled.shader.uniform_sampler("sdf_mask", mask if mask is not None else _no_mask())
@@ -331,23 +336,25 @@ def draw_tiles(
     on_tile: Callable[[Tile, dict[str, np.ndarray]], bool],
     outputs: tuple[str, ...] = TARGETS,
     on_sample: Callable[[Tile, int], bool] | None = None,
+    params_end: np.ndarray | None = None,
 ) -> None:
     """Draws the frame tile by tile; `on_tile(tile, {target: (h, w, 4) array})` returns False to
     stop (cancellation takes effect between tiles). Only `outputs` are read back (the
     Combined pass alone needs just the colour). An adaptive frame (adaptive.passes) draws each
     tile twice, with an apron for its mask. A progressive one (is_progressive) draws each tile
     once per sample, summed in its target; `on_sample(tile, samples done)` returns False to
-    end the tile there (the time limit, a cancel)."""
+    end the tile there (the time limit, a cancel). `params_end`: the values at the shutter's
+    close, for motion blur."""
     import gpu
 
+    param_ubo = upload_params(params, compiled.n_param_slots, params_end)
     if is_progressive(frame):
-        _draw_progressive(compiled, frame, params, tile_size, on_tile, outputs, on_sample)
+        _draw_progressive(compiled, frame, param_ubo, tile_size, on_tile, outputs, on_sample)
         return
     width, height = frame.film.width, frame.film.height
     pair = adaptive.passes(frame)
     blocks = [pack(f) for f in (pair or (frame,))]
     frame_ubos = [_uniform_buffer(block, len(block)) for block in blocks]
-    param_ubo = upload_params(params, compiled.n_param_slots)
     # What each pass writes to: the outputs read back, and the first pass's colour and aux
     # for its mask (why not all five: the targets at a tile size of 8192 are 5 GB).
     names = {
@@ -403,14 +410,13 @@ def draw_tiles(
             return
 
 
-def _draw_progressive(compiled, frame, params, tile_size, on_tile, outputs, on_sample) -> None:
+def _draw_progressive(compiled, frame, param_ubo, tile_size, on_tile, outputs, on_sample) -> None:
     """draw_tiles for path tracing: sample k of every pixel in draw k (glsl/main.glsl: sample
     0 also writes the passes, later ones add colour only), added onto the tile's target."""
     import gpu
 
     samples = max(frame.settings.samples, 1)
     one = replace(frame, settings=replace(frame.settings, samples=1), masked=False)
-    param_ubo = upload_params(params, compiled.n_param_slots)
     target = None
     for tile in tiles(frame.film.width, frame.film.height, tile_size):
         if target is None or (target.width, target.height) != (tile.width, tile.height):

@@ -98,6 +98,22 @@ class SDF_PT_render_light_paths(SDFPanel, bpy.types.Panel):
             layout.prop(settings, name)
 
 
+class SDF_PT_render_motion_blur(SDFPanel, bpy.types.Panel):
+    bl_label = "Motion Blur"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw_header(self, context):
+        self.layout.prop(context.scene.render, "use_motion_blur", text="")
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        render = context.scene.render
+        layout.active = render.use_motion_blur
+        layout.prop(render, "motion_blur_position", text="Position")
+        layout.prop(render, "motion_blur_shutter")
+
+
 class SDF_PT_render_performance(SDFPanel, bpy.types.Panel):
     bl_label = "Performance"
     bl_options = {'DEFAULT_CLOSED'}
@@ -199,6 +215,7 @@ CLASSES = (
     SDF_PT_render_tracing,
     SDF_PT_render_sampling,
     SDF_PT_render_light_paths,
+    SDF_PT_render_motion_blur,
     SDF_PT_render_performance,
     SDF_PT_render_debug,
     SDF_PT_view_layer_passes,
@@ -206,7 +223,8 @@ CLASSES = (
     SDF_PT_light,
 )
 
-# Stock panels for features this engine does not have (Freestyle, light probes, stereo views).
+# Stock panels for features this engine does not have (Freestyle, light probes, stereo views);
+# motion blur has a panel of its own above.
 _EXCLUDED_PREFIXES = (
     "VIEWLAYER_PT_freestyle",
     "RENDER_PT_freestyle",
@@ -214,7 +232,6 @@ _EXCLUDED_PREFIXES = (
     "DATA_PT_context_lightprobe",
     "RENDER_PT_stereoscopy",
     "RENDER_PT_simplify",
-    "RENDER_PT_motion_blur",
 )
 
 

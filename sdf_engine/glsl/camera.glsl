@@ -39,9 +39,12 @@ void sdf_camera_ray(vec2 pixel, out vec3 ro, out vec3 rd, out float t_start, out
     }
     float norm = length(local_d);
     local_d /= norm;
-    ro = vec3(dot(F.camera[0].xyz, local_o), dot(F.camera[1].xyz, local_o), dot(F.camera[2].xyz, local_o))
-       + vec3(F.camera[0].w, F.camera[1].w, F.camera[2].w);
-    rd = vec3(dot(F.camera[0].xyz, local_d), dot(F.camera[1].xyz, local_d), dot(F.camera[2].xyz, local_d));
+    // a moving camera (motion blur): its rows mixed at the sample's time
+    vec4 c0 = mix(F.camera[0], F.camera_end[0], sdf_time);
+    vec4 c1 = mix(F.camera[1], F.camera_end[1], sdf_time);
+    vec4 c2 = mix(F.camera[2], F.camera_end[2], sdf_time);
+    ro = vec3(dot(c0.xyz, local_o), dot(c1.xyz, local_o), dot(c2.xyz, local_o)) + vec3(c0.w, c1.w, c2.w);
+    rd = normalize(vec3(dot(c0.xyz, local_d), dot(c1.xyz, local_d), dot(c2.xyz, local_d)));
     depth_per_t = 1.0 / norm;
     t_start = F.lens.y * norm;
     t_end = min(F.lens.z * norm, F.march.y);

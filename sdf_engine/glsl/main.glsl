@@ -258,6 +258,14 @@ void main() {
                                   : sdf_progressive_jitter(int(F.sampling.w));
         SdfFirstHit hit;
         sdf_begin_sample(pixel, samples > 1 ? s : int(F.sampling.w));
+#ifdef SDF_MOTION
+        sdf_time = sdf_random2().x;
+#if defined(SDF_LOCAL_PARAMS) && !defined(SDF_PARAMS_IN_DATA)
+        for (int i = 0; i < SDF_N_SLOTS; i++) {
+            sdf_p[i] = mix(P.v[i], Q.v[i], sdf_time);
+        }
+#endif
+#endif
         SdfPath path = sdf_trace_path(pixel + offset, !centre, hit);
         if (centre || samples == 1) {
             first = hit;

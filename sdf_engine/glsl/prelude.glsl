@@ -55,11 +55,16 @@ vec4 sdf_data(int i) {
 // The parameter block's slots, as SDF_P(i). On a CPU rasterizer (llvmpipe) main() first copies
 // the block into a private array: reading the block inside the tracing loops made the demo
 // scene three times slower there (measured), where a GPU reads its constant cache as fast.
+// With motion blur (SDF_MOTION) block Q holds the values at the shutter's close and P at its
+// open: each sample reads them mixed at its own time, so everything a value moves blurs.
+float sdf_time = 0.0;  // the sample's time within the shutter, 0 to 1
 #if defined(SDF_PARAMS_IN_DATA)
 #define SDF_P(i) sdf_data(i)
 #elif defined(SDF_LOCAL_PARAMS)
 vec4 sdf_p[SDF_N_SLOTS];
 #define SDF_P(i) sdf_p[i]
+#elif defined(SDF_MOTION)
+#define SDF_P(i) mix(P.v[i], Q.v[i], sdf_time)
 #else
 #define SDF_P(i) P.v[i]
 #endif

@@ -215,3 +215,76 @@ def test_sample_sequences_are_stratified_per_pixel_and_differ_between_pixels():
         assert len(set(cells[:, y, x, d])) == 64  # every cell once
     assert len({tuple(values[0, y, x]) for y, x in np.ndindex(8, 8)}) == 64  # no two pixels alike
     assert abs(np.corrcoef(values[..., 0].ravel(), values[..., 2].ravel())[0, 1]) < 0.05
+
+
+def _moving_scene(what: str):
+    """A ball of radius 0.3 before an orthographic camera 4 m wide (32 px a metre), moved by
+    an Empty through Object Info (or the camera moves), 2 m a frame along X."""
+    from spheretracer.node_tree.nodes import node_idname
+
+    scene = new_scene(node("material", node("sphere", radius=0.3)), size=(128, 64))
+    scene.camera.data.type, scene.camera.data.ortho_scale = 'ORTHO', 4.0
+    scene.render.film_transparent = True
+    scene.sdf.samples = 64
+    scene.sdf.adaptive_threshold = 0.0
+    mover = scene.camera
+    if what == "object":
+        tree = scene.sdf.node_tree
+        mover = bpy.data.objects.new("Mover", None)
+        scene.collection.objects.link(mover)
+        info = tree.nodes.new(node_idname("object_info"))
+        info.object = mover
+        moved = tree.nodes.new(node_idname("object_transform"))
+        output = tree.nodes["Scene Output"]
+        tree.links.new(output.inputs[0].links[0].from_socket, moved.inputs["shape"])
+        tree.links.new(info.outputs["matrix"], moved.inputs["matrix"])
+        tree.links.new(moved.outputs["shape"], output.inputs[0])
+    for frame, x in ((1, -2.0), (3, 2.0)):
+        mover.location.x = x
+        mover.keyframe_insert("location", index=0, frame=frame)
+    for curve in _fcurves(mover):
+        for key in curve.keyframe_points:
+            key.interpolation = 'LINEAR'
+    scene.frame_set(2)
+    return scene
+
+
+def _fcurves(obj):
+    """An object's animation curves: in its action's slot (layered actions, 4.4 on), else
+    the action's own."""
+    animation = obj.animation_data
+    slot = getattr(animation, "action_slot", None)
+    if slot is not None and getattr(animation.action, "layers", None):
+        from bpy_extras import anim_utils
+
+        return anim_utils.action_get_channelbag_for_slot(animation.action, slot).fcurves
+    return animation.action.fcurves
+
+
+def _spread_px(alpha) -> tuple[float, float]:
+    """Coverage in pixels and the variance of its horizontal position."""
+    x = np.arange(alpha.shape[1]) + 0.5
+    column = alpha.sum(axis=0)
+    mean = (column * x).sum() / column.sum()
+    return float(column.sum()), float((column * (x - mean) ** 2).sum() / column.sum())
+
+
+@pytest.mark.parametrize("what", ["object", "camera"])
+@pytest.mark.parametrize("integrator", ['DIRECT', 'PATH'])
+def test_motion_blur_smears_a_moving_body_over_its_travel_in_the_shutter(
+    what, integrator, tmp_path
+):
+    scene = _moving_scene(what)
+    scene.sdf.integrator = integrator
+    still = render_passes(scene, tmp_path / "still.exr")["Combined"][..., 3]
+    scene.render.use_motion_blur = True
+    scene.render.motion_blur_shutter = 0.5  # centred on frame 2: x from -0.5 m to +0.5 m
+    blurred = render_passes(scene, tmp_path / "blurred.exr")["Combined"][..., 3]
+    area, variance = _spread_px(still)
+    blurred_area, blurred_variance = _spread_px(blurred)
+    assert area > 50
+    assert abs(blurred_area / area - 1.0) < 0.05  # the ball's coverage, spread out
+    # a box of width w adds w^2 / 12 to the variance: the travel, 1 m = 32 px
+    travel = math.sqrt(12.0 * (blurred_variance - variance))
+    assert abs(travel / 32.0 - 1.0) < 0.05, travel
+    assert 0.1 < blurred.max() < 0.9  # no pixel is covered all the time
