@@ -122,8 +122,10 @@ class FinalRender:
             self.engine.frame_set(frame, subframe)
         (camera_open, opened, p_open), (camera_close, closed, p_close) = found
         key = ir.topology_key(root)
-        if ir.topology_key(opened) != key or ir.topology_key(closed) != key or (
-            p_open.shape != p_close.shape
+        if (
+            ir.topology_key(opened) != key
+            or ir.topology_key(closed) != key
+            or (p_open.shape != p_close.shape)
         ):
             self.engine.report(
                 {'WARNING'},
