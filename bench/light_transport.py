@@ -124,6 +124,7 @@ def run_scene(name: str, size, work: Path, quick: bool) -> dict:
         }
 
     scene = light_scenes.build(name, size)
+    scene.sdf.noise_threshold = 0.0  # every pixel every sample, as Cycles here
     scene.sdf.samples = 1
     render(scene, work / f"{name}-warm.exr")  # the shader compiles here, not in the timings
     for n in counts:

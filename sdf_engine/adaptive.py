@@ -68,6 +68,40 @@ def passes(frame: Frame) -> tuple[Frame, Frame] | None:
     return first, replace(frame, masked=True)
 
 
+# Path tracing's adaptive sampling: a pixel stops taking samples once its noise is below the
+# Noise Threshold, checked at these sample counts and each double of the last.
+FIRST_CHECK = 16
+
+
+def checkpoints(samples: int):
+    """The sample counts at which a progressive render checks which pixels are done."""
+    k = FIRST_CHECK
+    while k < samples:
+        yield k
+        k *= 2
+
+
+def still_noisy(
+    total: np.ndarray, count: np.ndarray, then: np.ndarray, count_then: np.ndarray, threshold
+) -> np.ndarray:
+    """(h, w) bool: the pixels that need more samples. `total`, `then`: (h, w, >= 3) colour
+    sums now and at the last check, over `count`, `count_then` samples. The samples since the
+    last check are an estimate independent of those before; where the two agree within the
+    threshold, relative to the square root of the brightness (noise grows like that), the
+    pixel is done. A pixel next to one that is not stays on (no seams between them)."""
+    early = then[..., :3] / np.maximum(count_then, 1)[..., None]
+    late = (total[..., :3] - then[..., :3]) / np.maximum(count - count_then, 1)[..., None]
+    mean = total[..., :3] / np.maximum(count, 1)[..., None]
+    error = np.abs(early - late).sum(axis=-1) * 0.5 / (1e-4 + np.sqrt(np.maximum(mean, 0).sum(-1)))
+    noisy = error > threshold
+    grown = noisy.copy()
+    grown[1:] |= noisy[:-1]
+    grown[:-1] |= noisy[1:]
+    grown[:, 1:] |= grown[:, :-1].copy()
+    grown[:, :-1] |= grown[:, 1:].copy()
+    return grown
+
+
 def apron(x: int, y: int, width: int, height: int, film: tuple[int, int]):
     """A tile grown by a pixel on each side inside the film, so that its mask sees every
     neighbour and a tiled image equals an untiled one; -> (x, y, width, height) of the grown

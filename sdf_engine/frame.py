@@ -73,6 +73,9 @@ class Settings:
     transmission_bounces: int = 12
     clamp_direct: float = 0.0  # largest sample value of direct light; 0: no clamp
     clamp_indirect: float = 10.0  # and of indirect light
+    # Path tracing's adaptive sampling: a pixel stops once its noise is below this (final
+    # renders; adaptive.still_noisy); 0 gives every pixel every sample
+    noise_threshold: float = 0.01
     max_distance: float = 100.0
     epsilon: float = 1e-4  # hit threshold relative to the distance travelled
     bounces: int = 1

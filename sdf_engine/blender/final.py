@@ -12,10 +12,11 @@ import numpy as np
 from ...node_tree.to_ir import TreeError, convert
 from .. import codegen, ir
 from ..frame import Frame, frame_context
-from . import extract, gpu_runtime
+from . import denoise, extract, gpu_runtime
 from .passes import list_passes
 from .properties import settings_of
 
+DENOISE_GUIDES = ("color", "normal", "albedo")  # the tracer outputs the denoiser reads
 SHADERS = gpu_runtime.ShaderCache()  # why: one per process; compiled shaders outlive a render
 
 
@@ -165,12 +166,12 @@ class FinalRender:
                 self.samples_done = (min(fewest, count), max(most, count))
             return going
 
-        def on_tile(tile: gpu_runtime.Tile, images: dict[str, np.ndarray]) -> bool:
-            nonlocal done
-            tile_started[0] = time.perf_counter()
-            result = self.engine.begin_result(
-                tile.x, tile.y, tile.width, tile.height, layer=view_layer.name
-            )
+        # Denoise: the whole frame's passes are kept, denoised once every tile is in, and
+        # written again (a result over a region replaces all of its passes)
+        kept: dict[str, np.ndarray] | None = {} if scene.sdf.use_denoising else None
+
+        def write(x, y, width, height, images) -> None:
+            result = self.engine.begin_result(x, y, width, height, layer=view_layer.name)
             layer = result.layers[0]
             for spec in specs:
                 rect = layer.passes.find_by_name(spec.name, "")
@@ -178,14 +179,43 @@ class FinalRender:
                     values = images[spec.target][..., list(spec.components)]
                     rect.rect.foreach_set(np.ascontiguousarray(values, dtype=np.float32).ravel())
             self.engine.end_result(result)
+
+        def on_tile(tile: gpu_runtime.Tile, images: dict[str, np.ndarray]) -> bool:
+            nonlocal done
+            tile_started[0] = time.perf_counter()
+            write(tile.x, tile.y, tile.width, tile.height, images)
+            if kept is not None:
+                for name, image in images.items():
+                    whole = kept.setdefault(
+                        name, np.zeros((film.height, film.width, 4), np.float32)
+                    )
+                    whole[tile.y : tile.y + tile.height, tile.x : tile.x + tile.width] = image
             done += 1
             self.engine.update_progress(done / total)
             elapsed = time.perf_counter() - started
             self.engine.update_stats("", f"Tile {done}/{total} | {elapsed:.2f} s")
             return not self.engine.test_break()
 
-        needed = {spec.target for spec in specs}
+        needed = {spec.target for spec in specs} | (
+            set(DENOISE_GUIDES) if kept is not None else set()
+        )
         outputs = tuple(name for name in gpu_runtime.TARGETS if name in needed)
         gpu_runtime.draw_tiles(
             compiled, frame, params, tile_size, on_tile, outputs, on_sample, params_end
         )
+        if kept is not None and done == total:
+            self.engine.update_stats("", "Denoising")
+            try:
+                count = self.samples_done[0] if self.samples_done else samples
+                kept["color"] = denoise.denoise(
+                    kept["color"],
+                    kept["normal"][..., :3],
+                    kept["albedo"][..., :3],
+                    count,
+                    scene,
+                    view_layer,
+                )
+            except denoise.DenoiseError as error:
+                self.engine.report({'WARNING'}, f"Spheretracer: not denoised: {error}")
+                return
+            write(0, 0, film.width, film.height, kept)

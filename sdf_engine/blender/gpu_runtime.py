@@ -412,10 +412,15 @@ def draw_tiles(
 
 def _draw_progressive(compiled, frame, param_ubo, tile_size, on_tile, outputs, on_sample) -> None:
     """draw_tiles for path tracing: sample k of every pixel in draw k (glsl/main.glsl: sample
-    0 also writes the passes, later ones add colour only), added onto the tile's target."""
+    0 also writes the passes, later ones add colour only), added onto the tile's target. With
+    a Noise Threshold, at each of adaptive.checkpoints() the pixels whose noise is below it
+    drop out (a mask the tracer discards them by); each pixel's sum is divided by its own
+    count."""
     import gpu
 
     samples = max(frame.settings.samples, 1)
+    threshold = frame.settings.noise_threshold
+    checks = set(adaptive.checkpoints(samples)) if threshold > 0.0 else set()
     one = replace(frame, settings=replace(frame.settings, samples=1), masked=False)
     target = None
     for tile in tiles(frame.film.width, frame.film.height, tile_size):
@@ -425,21 +430,43 @@ def _draw_progressive(compiled, frame, param_ubo, tile_size, on_tile, outputs, o
         done = 0
         with target.framebuffer.bind():
             target.framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
+        count = np.zeros((tile.height, tile.width))
+        active = np.ones((tile.height, tile.width), bool)
+        then = count_then = mask = None
         # why kept: a block freed while its draw is still queued reads as garbage
         ubos = []
         while done < samples:
-            block = pack(replace(one, sample_index=done))
+            block = pack(replace(one, sample_index=done, masked=mask is not None))
             ubos.append(_uniform_buffer(block, len(block)))
             with target.framebuffer.bind():
                 gpu.state.blend_set('ADDITIVE_PREMULT')
                 gpu.state.depth_test_set('NONE')
-                draw_tracer(compiled, ubos[-1], param_ubo, (tile.x, tile.y))
+                draw_tracer(compiled, ubos[-1], param_ubo, (tile.x, tile.y), mask)
                 gpu.state.blend_set('NONE')
             done += 1
+            count += active
+            if done in checks:
+                total = target.read("color")
+                if then is not None:
+                    active &= adaptive.still_noisy(total, count, then, count_then, threshold)
+                    mask = _mask_texture(active)
+                then, count_then = total, count.copy()
             if on_sample is not None and not on_sample(tile, done):
+                break
+            if not active.any():
                 break
         images = {name: target.read(name) for name in outputs}
         if "color" in images:
-            images["color"] /= done
+            images["color"] /= np.maximum(count, 1)[..., None]
         if not on_tile(tile, images):
             return
+
+
+def _mask_texture(active: np.ndarray):
+    """An R32F texture of 1 where `active`: the pixels a masked draw traces."""
+    import gpu
+
+    height, width = active.shape
+    return gpu.types.GPUTexture(
+        (width, height), format='R32F', data=_buffer(active.astype(np.float32))
+    )

@@ -167,6 +167,23 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         default=_DEFAULTS.clamp_indirect,
         min=0.0,
     )
+    noise_threshold: bpy.props.FloatProperty(
+        name="Noise Threshold",
+        description="Path Tracing: a pixel stops taking samples once its noise falls below "
+        "this, checked from 16 samples on, at each double; 0 gives every pixel every sample",
+        default=_DEFAULTS.noise_threshold,
+        min=0.0,
+        max=1.0,
+        soft_max=0.1,
+        precision=4,
+        step=0.1,
+    )
+    use_denoising: bpy.props.BoolProperty(
+        name="Denoise",
+        description="Denoise the final Combined pass with OpenImageDenoise (Cycles' "
+        "denoiser, with its settings), guided by the first hit's albedo and normal",
+        default=False,
+    )
     time_limit: bpy.props.FloatProperty(
         name="Time Limit",
         description="Path Tracing: stop adding samples to a frame after this long (0: no "
@@ -320,6 +337,7 @@ def settings_of(scene) -> Settings:
         transmission_bounces=s.transmission_bounces,
         clamp_direct=s.clamp_direct,
         clamp_indirect=s.clamp_indirect,
+        noise_threshold=s.noise_threshold,
         soft_shadows=s.soft_shadows,
         film_transparent=scene.render.film_transparent,
         lod_scale=s.lod_scale,

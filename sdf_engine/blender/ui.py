@@ -63,10 +63,12 @@ class SDF_PT_render_sampling(SDFPanel, bpy.types.Panel):
         settings = context.scene.sdf
         layout.prop(settings, "samples")
         if settings.integrator == 'PATH':
+            layout.prop(settings, "noise_threshold")
             layout.prop(settings, "time_limit")
         else:
             layout.prop(settings, "adaptive_threshold")
         layout.prop(settings, "viewport_samples")
+        layout.prop(settings, "use_denoising")
 
 
 class SDF_PT_render_light_paths(SDFPanel, bpy.types.Panel):

@@ -50,3 +50,28 @@ def test_marked_pixels_take_the_second_pass_averages_and_keep_the_centre_hit():
         if averaged:
             np.testing.assert_array_equal(out[name][1, 2, averaged], rest[name][1, 2, averaged])
     assert set(adaptive.SAMPLED) <= set(shader.OUTPUTS)
+
+
+def test_path_tracing_checks_noise_at_16_samples_and_each_double():
+    assert list(adaptive.checkpoints(256)) == [16, 32, 64, 128]
+    assert list(adaptive.checkpoints(16)) == []
+
+
+def test_a_pixel_is_done_when_its_two_halves_agree_and_its_neighbours_too():
+    rng = np.random.default_rng(1)
+    h, w = 12, 12
+    count_then, count = np.full((h, w), 16.0), np.full((h, w), 32.0)
+    truth = np.full((h, w, 3), 0.5)
+    spread = np.full((h, w, 1), 0.002)  # nearly converged everywhere ...
+    spread[6, 6] = 0.3  # ... but one pixel
+    then = (truth + spread * rng.standard_normal((h, w, 3))) * 16
+    late = (truth + spread * rng.standard_normal((h, w, 3))) * 16
+    noisy = adaptive.still_noisy(then + late, count, then, count_then, 0.01)
+    assert noisy[6, 6] and noisy[5:8, 5:8].all()  # the noisy pixel and its neighbours
+    assert noisy.sum() == 9
+    # as Monte Carlo noise, relative to the square root of brightness: 100 times as bright
+    # with 10 times the spread reads the same
+    bright_then = (100 * truth + 10 * (then / 16 - truth)) * 16
+    bright_late = (100 * truth + 10 * (late / 16 - truth)) * 16
+    bright = adaptive.still_noisy(bright_then + bright_late, count, bright_then, count_then, 0.01)
+    assert np.array_equal(bright, noisy)

@@ -288,3 +288,38 @@ def test_motion_blur_smears_a_moving_body_over_its_travel_in_the_shutter(
     travel = math.sqrt(12.0 * (blurred_variance - variance))
     assert abs(travel / 32.0 - 1.0) < 0.05, travel
     assert 0.1 < blurred.max() < 0.9  # no pixel is covered all the time
+
+
+def test_denoise_brings_a_few_samples_close_to_many(tmp_path):
+    scene = light_scenes.build("outdoor", (96, 54))
+    scene.sdf.samples = 256
+    reference = render_passes(scene, tmp_path / "reference.exr")["Combined"]
+    scene.sdf.samples = 8
+    noisy = render_passes(scene, tmp_path / "noisy.exr")["Combined"]
+    scene.sdf.use_denoising = True
+    scene.view_layers[0].use_pass_z = True  # the other passes are written again, unharmed
+    passes = render_passes(scene, tmp_path / "clean.exr")
+    clean = passes["Combined"]
+    assert (passes["Depth"][..., 0] < 1e9).mean() > 0.5
+    gain = light_scenes.psnr(clean, reference) - light_scenes.psnr(noisy, reference)
+    assert gain > 3.0, gain
+    assert abs(clean[..., :3].mean() / reference[..., :3].mean() - 1.0) < 0.02
+    assert np.array_equal(clean[..., 3], noisy[..., 3])  # alpha untouched
+
+
+def test_adaptive_sampling_stops_pixels_whose_noise_is_below_the_threshold(tmp_path):
+    scene = light_scenes.build("outdoor", (48, 27))
+    scene.sdf.noise_threshold = 0.0
+    scene.sdf.samples = 32
+    thirty_two = render_passes(scene, tmp_path / "32.exr")["Combined"]
+    scene.sdf.samples = 256
+    full = render_passes(scene, tmp_path / "full.exr")["Combined"]
+    # a threshold nothing is above: every pixel stops at the second check, 32 samples
+    scene.sdf.noise_threshold = 1.0
+    stopped = render_passes(scene, tmp_path / "stopped.exr")["Combined"]
+    assert np.array_equal(stopped, thirty_two)
+    # Cycles' default: the noisy pixels (edges, penumbrae, glossy) go on, the rest stop
+    scene.sdf.noise_threshold = 0.01
+    adaptive = render_passes(scene, tmp_path / "adaptive.exr")["Combined"]
+    assert not np.array_equal(adaptive, full) and not np.array_equal(adaptive, thirty_two)
+    assert light_scenes.psnr(adaptive, full) > light_scenes.psnr(thirty_two, full) + 3.0
