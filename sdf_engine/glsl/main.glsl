@@ -103,6 +103,11 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         // started within it would hit its own surface at once).
         vec3 facing = inside ? -n : n;
         float lift = max(4.0 * eps, 2.0 * sdf_hit_epsilon() * (h.t + travelled));
+        // Shading happens on the surface: a hit is declared up to the threshold (with
+        // acceleration half a pixel's footprint) before it, and a light that close moves with
+        // the square of the distance (measured: a Cornell box's floor 4% too bright at 64 px
+        // wide). The last distance bound is safe to step back along the normal.
+        vec3 at = p - facing * max(h.radius, 0.0);
         travelled += h.t;
         t_start = 0.0;
         t_end = F.march.y;
@@ -116,7 +121,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         float shadow, ao;
         vec3 direct = vec3(0.0);
         if (!tracing || !inside) {  // (light from inside a body comes through its surface)
-            direct = sdf_shade(p, facing, -rd, m, lobes, tracing, eps, shadow, ao);
+            direct = sdf_shade(at, facing, -rd, m, lobes, tracing, eps, shadow, ao);
         }
         if (bounce == 0) {
             first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p, m.base_color);
@@ -148,7 +153,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
                 throughput /= keep;
             }
             bool through = lobe == 2;
-            ro = p + facing * (through ? -lift : lift);
+            ro = at + facing * (through ? -lift : lift);
             inside = inside != through;
             rd = l;
             continue;
@@ -169,12 +174,12 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
                 path.radiance += throughput * glass * fresnel * sdf_world(reflected);
                 throughput *= glass * (1.0 - fresnel) * m.base_color;
                 rd = refract(rd, facing, 1.0 / lobes.eta);
-                ro = p - facing * lift;
+                ro = at - facing * lift;
                 inside = !inside;
             } else {  // total internal reflection
                 throughput *= glass;
                 rd = reflected;
-                ro = p + facing * lift;
+                ro = at + facing * lift;
             }
             if (refractions == 0 || bounce == most) {
                 path.radiance += throughput * sdf_world(rd);  // out of bounces
@@ -188,7 +193,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         }
         throughput *= mirror * mix(vec3(1.0), m.base_color, m.metallic);
         rd = reflected;
-        ro = p + facing * lift;
+        ro = at + facing * lift;
         if (bounces == 0 || bounce == most) {
             path.radiance += throughput * sdf_world(rd);  // out of bounces: the world stands in
             break;

@@ -66,7 +66,7 @@ SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps, fl
     bool fast = sdf_accelerated();
     float before = fast ? travelled : 0.0;
     if (fast && !sdf_clip(ro, rd, 2.0 * eps * (t_end + before) + 1e-4, t_start, t_end)) {
-        return SdfHit(t_end, 0, false);
+        return SdfHit(t_end, 0, false, 0.0);
     }
     float t = t_start;
     float step = 0.0;  // the last step
@@ -82,7 +82,7 @@ SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps, fl
             continue;
         }
         if (radius < eps * (t + before)) {
-            return SdfHit(t, i + 1, true);
+            return SdfHit(t, i + 1, true, radius);
         }
         float fall = step > 0.0 ? clamp((previous - radius) / step, 0.0, 1.0) : 1.0;
         float omega = fast ? max(SDF_RELAXATION * 2.0 / (1.0 + fall), 1.0) : 1.0;
@@ -94,10 +94,10 @@ SdfHit sdf_march(vec3 ro, vec3 rd, float t_start, float t_end, int max_steps, fl
             step = previous;
         }
         if (t > t_end) {
-            return SdfHit(t, i + 1, false);
+            return SdfHit(t, i + 1, false, radius);
         }
     }
-    return SdfHit(t, max_steps, false);
+    return SdfHit(t, max_steps, false, 0.0);
 }
 
 // The step budget of a ray: camera rays get all of it; reflected ones half when accelerated,

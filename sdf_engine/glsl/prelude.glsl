@@ -42,6 +42,7 @@ struct SdfHit {
     float t;
     int steps;
     bool hit;
+    float radius;  // the last distance bound: at a hit, how far the surface may be at most
 };
 
 // The data texture (joins.py): rows of vec4, 1 << SDF_DATA_SHIFT to a texel row. It holds the groups'
