@@ -23,15 +23,6 @@ struct SdfFirstHit {
     vec3 albedo;  // the Denoising Albedo pass: the surface's colour, or the world's on a miss
 };
 
-// The integrator is compiled in (codegen.generate): the Direct program carries none of the
-// path tracer's code, and compiles as fast as before it.
-bool sdf_path_tracing() {
-#ifdef SDF_PATH_TRACING
-    return true;
-#else
-    return false;
-#endif
-}
 
 // A path tracer's sample value, clamped as Cycles' Clamp Direct / Indirect do (0: off).
 vec3 sdf_clamped(vec3 value, bool direct) {

@@ -21,6 +21,17 @@ bool sdf_accelerated() {
     return F.lens.w > 0.5;
 }
 
+// The integrator is compiled in (codegen.generate): the Direct program carries none of the
+// path tracer's code, and compiles as fast as before it.
+bool sdf_path_tracing() {
+#ifdef SDF_PATH_TRACING
+    return true;
+#else
+    return false;
+#endif
+}
+
+
 // -1 while a ray travels inside a body (refraction): it then traces -f, whose surface is the
 // same and whose outside is the body's inside.
 float sdf_side = 1.0;
@@ -54,9 +65,11 @@ bool sdf_clip(vec3 ro, vec3 rd, float pad, inout float t0, inout float t1) {
 }
 
 // The hit threshold per unit of distance: the setting, or with acceleration at least half a
-// pixel's footprint (finer detail cannot show).
+// pixel's footprint (finer detail cannot show). Not for the path tracer: its samples cover
+// the pixel anyway, and hits half a pixel early widen every silhouette by as much, which
+// kept its images 10 dB from Cycles' (measured: 27.7 dB -> 38.1 dB, outdoor, 256 samples).
 float sdf_hit_epsilon() {
-    return sdf_accelerated() ? max(F.march.z, 0.5 * F.film.z) : F.march.z;
+    return sdf_accelerated() && !sdf_path_tracing() ? max(F.march.z, 0.5 * F.film.z) : F.march.z;
 }
 
 // `travelled`: how far the ray's pixel cone already reaches at ro (a reflected ray starts where
