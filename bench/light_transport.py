@@ -7,7 +7,8 @@ seconds (wall clock of bpy.ops.render.render, shader compiles excluded by a warm
 
 References are cached in bench/cache/ under a hash of what makes them (this file's scenes,
 the Blender version, the size and the samples). Writes the "light_transport" section of
-bench/results.json. Usage: light_transport.py [--scenes outdoor ...] [--size W H] [--quick]"""
+bench/results.json. Usage:
+light_transport.py [--scenes outdoor ...] [--size W H] [--quick] [--images DIR] [--rejudge]"""
 
 from __future__ import annotations
 
@@ -141,24 +142,30 @@ def run_scene(name: str, size, work: Path, quick: bool) -> dict:
         light_scenes.use_cycles(scene, n, 2)
         out["cycles"][str(n)] = measure(*render(scene, work / f"{name}-cycles-{n}.exr"))
         print(f"{name} cycles {n}: {out['cycles'][str(n)]}", file=sys.stderr)
-    out["speedup_at_equal_error"] = equal_error_speedup(out["path"], out["cycles"])
     return out
 
 
-def equal_error_speedup(ours: dict, theirs: dict) -> float | None:
-    """How much less time ours needs for Cycles' error at its largest count: our time at that
-    PSNR, interpolated in log time between our counts, against Cycles' time. None where our
-    largest count does not reach it."""
-    top = theirs[max(theirs, key=int)]
-    points = sorted((v["psnr_db"], v["seconds"]) for v in ours.values())
-    for (p0, s0), (p1, s1) in zip(points, points[1:], strict=False):
-        if p0 <= top["psnr_db"] <= p1 and p1 > p0:
-            f = (top["psnr_db"] - p0) / (p1 - p0)
-            seconds = float(np.exp(np.log(s0) + f * (np.log(s1) - np.log(s0))))
-            return round(top["seconds"] / seconds, 2)
-    if points and points[0][0] >= top["psnr_db"]:
-        return round(top["seconds"] / points[0][1], 2)  # (at least this much)
+EQUAL_ERROR_DB = 35.0  # the error both engines are timed to: the convergence target
+
+
+def seconds_to(points: dict, db: float = EQUAL_ERROR_DB) -> float | None:
+    """When an engine's renders reach `db`: interpolated between its sample counts, in log
+    time and linear PSNR (each doubling of samples gains about the same dB). None where its
+    largest count falls short."""
+    ordered = sorted((v["seconds"], v["psnr_db"]) for v in points.values())
+    for (s0, p0), (s1, p1) in zip(ordered, ordered[1:], strict=False):
+        if p0 <= db <= p1 and p1 > p0:
+            f = (db - p0) / (p1 - p0)
+            return float(np.exp(np.log(s0) + f * (np.log(s1) - np.log(s0))))
+    if ordered and ordered[0][1] >= db:
+        return ordered[0][0]  # (at most this)
     return None
+
+
+def equal_error_speedup(ours: dict, theirs: dict) -> float | None:
+    """Cycles' time to EQUAL_ERROR_DB over ours: above 1, ours gets there first."""
+    mine, cycles = seconds_to(ours), seconds_to(theirs)
+    return round(cycles / mine, 2) if mine and cycles else None
 
 
 TARGETS = {
@@ -169,11 +176,30 @@ TARGETS = {
         abs(s["path"].get("1024", {}).get("mean_ratio", 0) - 1) <= 0.02
         for s in r["scenes"].values()
     ),
-    ">= 3x faster than Cycles at equal error (outdoor)": lambda r: (
+    ">= 3x faster than Cycles at equal error (35 dB, outdoor)": lambda r: (
         r["scenes"]["outdoor"]["speedup_at_equal_error"] or 0
     )
     >= 3,
 }
+
+
+def judged(result: dict) -> dict:
+    """The speed-ups and the targets, from the measured points (--rejudge: anew, from the
+    stored section)."""
+    for scene in result["scenes"].values():
+        scene["speedup_at_equal_error"] = equal_error_speedup(scene["path"], scene["cycles"])
+        scene["seconds_to_35_db"] = {
+            "path": seconds_to(scene["path"]),
+            "cycles": seconds_to(scene["cycles"]),
+        }
+    met = {}
+    for label, test in TARGETS.items():
+        try:
+            met[label] = bool(test(result))
+        except KeyError:
+            met[label] = None
+    result["targets_met"] = met
+    return result
 
 
 def main(argv: list[str]) -> int:
@@ -187,6 +213,9 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--size", nargs=2, type=int, default=SIZE)
     parser.add_argument("--quick", action="store_true", help="fewer samples, for a look")
     parser.add_argument("--images", type=Path, help="also write every render here as a PNG")
+    parser.add_argument(
+        "--rejudge", action="store_true", help="recompute speed-ups and targets, no renders"
+    )
     args = parser.parse_args(argv)
     if args.images:
         args.images.mkdir(parents=True, exist_ok=True)
@@ -203,16 +232,15 @@ def main(argv: list[str]) -> int:
         "size": list(args.size),
         "scenes": dict(kept),
     }
+    if args.rejudge:
+        stored = json.loads(RESULTS.read_text())["light_transport"]
+        store("light_transport", judged(stored))
+        print(json.dumps(stored["targets_met"], indent=1))
+        return 0
     with tempfile.TemporaryDirectory() as work:
         for name in args.scenes:
             result["scenes"][name] = run_scene(name, args.size, Path(work), args.quick)
-    met = {}
-    for label, test in TARGETS.items():
-        try:
-            met[label] = bool(test(result))
-        except KeyError:
-            met[label] = None
-    result["targets_met"] = met
+    judged(result)
     if not args.quick:
         store("light_transport", result)
     print(json.dumps(result, indent=1))
