@@ -90,6 +90,13 @@ class FinalRender:
             self.fail(f"internal error, please report it: {error}")
             return
         params_end = motion[3] if motion is not None and program.motion else None
+        if motion is not None and not program.motion:  # (too large a block: codegen)
+            self.engine.report(
+                {'WARNING'},
+                f"Spheretracer: motion blur: the tree's {program.n_slots} value slots are read "
+                "from a texture, which holds one time only: the camera blurs, the bodies hold "
+                "still",
+            )
         self._trace(compiled, frame, params, depsgraph.view_layer, scene, params_end)
         cut = self.samples_done is not None and self.samples_done[0] < settings.samples
         if cut and not self.engine.test_break():

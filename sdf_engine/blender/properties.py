@@ -18,6 +18,23 @@ _SOURCE = [
 ]
 
 
+def _bounces(name: str, description: str, setting: str):
+    """A Light Paths bounce limit, as Cycles names them."""
+    return bpy.props.IntProperty(
+        name=name, description=description, default=getattr(_DEFAULTS, setting), min=0, max=1024
+    )
+
+
+def _clamp(name: str, light: str, setting: str):
+    return bpy.props.FloatProperty(
+        name=name,
+        description=f"Largest value a sample of {light} light may have, against fireflies "
+        "(0: no limit)",
+        default=getattr(_DEFAULTS, setting),
+        min=0.0,
+    )
+
+
 class BakeProps:
     """The bake operators' settings (blender/bake.py); one a call leaves unset is read from
     the scene's (Render Properties > Bake)."""
@@ -125,48 +142,14 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         ],
         default=_DEFAULTS.integrator,
     )
-    max_bounces: bpy.props.IntProperty(
-        name="Total",
-        description="Most bounces of a path (Path Tracing)",
-        default=_DEFAULTS.max_bounces,
-        min=0,
-        max=1024,
+    max_bounces: _bounces("Total", "Most bounces of a path (Path Tracing)", "max_bounces")
+    diffuse_bounces: _bounces("Diffuse", "Most diffuse bounces (Path Tracing)", "diffuse_bounces")
+    glossy_bounces: _bounces("Glossy", "Most glossy bounces (Path Tracing)", "glossy_bounces")
+    transmission_bounces: _bounces(
+        "Transmission", "Most refractions of a path (both integrators)", "transmission_bounces"
     )
-    diffuse_bounces: bpy.props.IntProperty(
-        name="Diffuse",
-        description="Most diffuse bounces (Path Tracing)",
-        default=_DEFAULTS.diffuse_bounces,
-        min=0,
-        max=1024,
-    )
-    glossy_bounces: bpy.props.IntProperty(
-        name="Glossy",
-        description="Most glossy bounces (Path Tracing)",
-        default=_DEFAULTS.glossy_bounces,
-        min=0,
-        max=1024,
-    )
-    transmission_bounces: bpy.props.IntProperty(
-        name="Transmission",
-        description="Most refractions of a path (both integrators)",
-        default=_DEFAULTS.transmission_bounces,
-        min=0,
-        max=1024,
-    )
-    clamp_direct: bpy.props.FloatProperty(
-        name="Clamp Direct",
-        description="Largest value a sample of direct light may have, against fireflies "
-        "(0: no limit)",
-        default=_DEFAULTS.clamp_direct,
-        min=0.0,
-    )
-    clamp_indirect: bpy.props.FloatProperty(
-        name="Clamp Indirect",
-        description="Largest value a sample of indirect light may have, against fireflies "
-        "(0: no limit)",
-        default=_DEFAULTS.clamp_indirect,
-        min=0.0,
-    )
+    clamp_direct: _clamp("Clamp Direct", "direct", "clamp_direct")
+    clamp_indirect: _clamp("Clamp Indirect", "indirect", "clamp_indirect")
     noise_threshold: bpy.props.FloatProperty(
         name="Noise Threshold",
         description="Path Tracing: a pixel stops taking samples once its noise falls below "
