@@ -104,7 +104,8 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         t_end = F.march.y;
         SdfLobes lobes = sdf_lobes(m, clamp(dot(facing, -rd), 0.0, 1.0), inside);
         if (tracing) {
-            path.radiance += sdf_clamped(throughput * m.emission, bounce == 0);
+            // (the first vertex's direct light, as the lights the same ray meets)
+            path.radiance += sdf_clamped(throughput * m.emission, bounce <= 1);
             if (last) {
                 break;
             }
