@@ -168,6 +168,90 @@ def equal_error_speedup(ours: dict, theirs: dict) -> float | None:
     return round(cycles / mine, 2) if mine and cycles else None
 
 
+MENGER_SIZE = (160, 90)
+MENGER_COUNTS = (4, 16, 64)
+MENGER_REFERENCE = 256
+MENGER_NOISE_DB = 30.0  # the noise level both engines are timed to, each against itself
+
+
+def menger_scene(engine: str):
+    """S2_menger (bench/scenes.py) as a bpy scene: our 10-iteration sponge on its reflective
+    floor, or for Cycles the level-4 mesh of bench/cycles_mesh.py (1.92 M triangles) on a
+    plane, under the same camera, sun and world, path traced with the same bounces."""
+    import bpy
+    from mathutils import Matrix, Vector
+    from spheretracer.node_tree.build import build_tree
+    from spheretracer.sdf_engine.blender.render_engine import ENGINE_ID
+
+    from bench import cycles_mesh, light_scenes
+    from bench import scenes as bench_scenes
+
+    data = bench_scenes.s2_menger(MENGER_SIZE)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = MENGER_SIZE
+    scene.render.resolution_percentage = 100
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    camera.matrix_world = Matrix(data.frame.camera.matrix_world)
+    camera.data.lens = data.frame.camera.lens
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    light = data.frame.lights[0]
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", 'SUN'))
+    sun.data.energy, sun.data.angle = light.power, light.size
+    sun.rotation_euler = Vector(-np.asarray(light.direction)).to_track_quat('Z', 'Y').to_euler()
+    scene.collection.objects.link(sun)
+    light_scenes._world(scene, data.frame.world_color)
+    if engine == 'CYCLES':
+        centres, half = cycles_mesh.menger_cubes(cycles_mesh.LEVEL)
+        verts, faces = cycles_mesh.cube_mesh(centres + (0.0, 0.0, 1.0), half)
+        mesh = bpy.data.meshes.new("Menger")
+        mesh.vertices.add(len(verts))
+        mesh.vertices.foreach_set("co", verts.astype(np.float32).ravel())
+        mesh.loops.add(faces.size)
+        mesh.loops.foreach_set("vertex_index", faces.astype(np.int32).ravel())
+        mesh.polygons.add(len(faces))
+        mesh.polygons.foreach_set("loop_start", (4 * np.arange(len(faces))).astype(np.int32))
+        mesh.update()
+        scene.collection.objects.link(bpy.data.objects.new("Menger", mesh))
+        bpy.ops.mesh.primitive_plane_add(size=200.0)
+        light_scenes.use_cycles(scene, 1)
+    else:
+        scene.sdf.node_tree = build_tree("Scene", data.root)
+        scene.render.engine = ENGINE_ID
+        scene.sdf.integrator = 'PATH'
+        scene.sdf.noise_threshold = 0.0
+    return scene
+
+
+def run_menger(work: Path) -> dict:
+    """Samples and seconds each engine needs for its own noise to fall to MENGER_NOISE_DB
+    (PSNR of N samples against the same engine at MENGER_REFERENCE): Cycles renders a
+    coarser sponge, so each is judged against itself."""
+    from bench.light_scenes import psnr
+
+    out = {"size": list(MENGER_SIZE), "reference_samples": MENGER_REFERENCE}
+    for engine in ('SPHERETRACER', 'CYCLES'):
+        scene = menger_scene(engine)
+        settings = scene.cycles if engine == 'CYCLES' else scene.sdf
+        at = {}  # samples -> (image, seconds)
+        for n in (1, MENGER_REFERENCE, *MENGER_COUNTS):  # 1: the compile, or Cycles' BVH
+            settings.samples = n
+            at[n] = render(scene, work / f"menger-{engine}-{n}.exr")
+        reference = at[MENGER_REFERENCE][0]
+        points = {}
+        for n in MENGER_COUNTS:
+            image, seconds = at[n]
+            points[str(n)] = {"psnr_db": round(psnr(image, reference), 2), "seconds": seconds}
+        out[engine.lower()] = points
+        print(f"menger {engine}: {points}", file=sys.stderr)
+    ours = seconds_to(out["spheretracer"], MENGER_NOISE_DB)
+    theirs = seconds_to(out["cycles"], MENGER_NOISE_DB)
+    out["seconds_to_noise"] = {"spheretracer": ours, "cycles": theirs}
+    out["speedup"] = round(theirs / ours, 2) if ours and theirs else None
+    return out
+
+
 TARGETS = {
     ">= 35 dB at 1,024 samples on each scene": lambda r: all(
         s["path"].get("1024", {}).get("psnr_db", 0) >= 35 for s in r["scenes"].values()
@@ -180,6 +264,10 @@ TARGETS = {
         r["scenes"]["outdoor"]["speedup_at_equal_error"] or 0
     )
     >= 3,
+    ">= 10x faster than Cycles on S2_menger to the same noise": lambda r: (
+        r["menger"]["speedup"] or 0
+    )
+    >= 10,
 }
 
 
@@ -209,7 +297,9 @@ def main(argv: list[str]) -> int:
     from bench.machine import RESULTS, cpu_model, store
 
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--scenes", nargs="+", choices=sorted(SCENES), default=list(SCENES))
+    parser.add_argument(
+        "--scenes", nargs="+", choices=sorted(SCENES) + ["menger"], default=[*SCENES, "menger"]
+    )
     parser.add_argument("--size", nargs=2, type=int, default=SIZE)
     parser.add_argument("--quick", action="store_true", help="fewer samples, for a look")
     parser.add_argument("--images", type=Path, help="also write every render here as a PNG")
@@ -221,16 +311,17 @@ def main(argv: list[str]) -> int:
         args.images.mkdir(parents=True, exist_ok=True)
         IMAGES.append(args.images)
     ADDON.register()
-    kept = {}
+    last = {}
     if RESULTS.exists():  # one scene alone keeps the others from the last run
-        kept = json.loads(RESULTS.read_text()).get("light_transport", {}).get("scenes", {})
+        last = json.loads(RESULTS.read_text()).get("light_transport", {})
     result = {
         "cpu": cpu_model(),
         "cpu_count": os.cpu_count(),
         "load_average_before": os.getloadavg()[0],
         "date": time.strftime("%Y-%m-%d %H:%M"),
         "size": list(args.size),
-        "scenes": dict(kept),
+        "scenes": dict(last.get("scenes", {})),
+        **({"menger": last["menger"]} if "menger" in last else {}),
     }
     if args.rejudge:
         stored = json.loads(RESULTS.read_text())["light_transport"]
@@ -239,7 +330,10 @@ def main(argv: list[str]) -> int:
         return 0
     with tempfile.TemporaryDirectory() as work:
         for name in args.scenes:
-            result["scenes"][name] = run_scene(name, args.size, Path(work), args.quick)
+            if name == "menger":
+                result["menger"] = run_menger(Path(work))
+            else:
+                result["scenes"][name] = run_scene(name, args.size, Path(work), args.quick)
     judged(result)
     if not args.quick:
         store("light_transport", result)
