@@ -55,6 +55,25 @@ def cube_mesh(centres: np.ndarray, half: float) -> tuple[np.ndarray, np.ndarray]
     return verts, faces
 
 
+def menger_object(scene):
+    """The level-LEVEL sponge as a mesh object in `scene`, where S2's sponge stands."""
+    import bpy
+
+    centres, half = menger_cubes(LEVEL)
+    verts, faces = cube_mesh(centres + (0.0, 0.0, 1.0), half)
+    mesh = bpy.data.meshes.new("Menger")
+    mesh.vertices.add(len(verts))
+    mesh.vertices.foreach_set("co", verts.astype(np.float32).ravel())
+    mesh.loops.add(faces.size)
+    mesh.loops.foreach_set("vertex_index", faces.astype(np.int32).ravel())
+    mesh.polygons.add(len(faces))
+    mesh.polygons.foreach_set("loop_start", (4 * np.arange(len(faces))).astype(np.int32))
+    mesh.update()
+    sponge = bpy.data.objects.new("Menger", mesh)
+    scene.collection.objects.link(sponge)
+    return sponge
+
+
 def main() -> int:
     import bpy
 
@@ -70,19 +89,8 @@ def main() -> int:
     scene.render.resolution_percentage = 100
 
     built = time.perf_counter()
-    centres, half = menger_cubes(LEVEL)
-    verts, faces = cube_mesh(centres + (0.0, 0.0, 1.0), half)
-    mesh = bpy.data.meshes.new("Menger")
-    mesh.vertices.add(len(verts))
-    mesh.vertices.foreach_set("co", verts.astype(np.float32).ravel())
-    mesh.loops.add(faces.size)
-    mesh.loops.foreach_set("vertex_index", faces.astype(np.int32).ravel())
-    mesh.polygons.add(len(faces))
-    mesh.polygons.foreach_set("loop_start", (4 * np.arange(len(faces))).astype(np.int32))
-    mesh.update()
+    sponge = menger_object(scene)
     build_s = time.perf_counter() - built
-    sponge = bpy.data.objects.new("Menger", mesh)
-    scene.collection.objects.link(sponge)
     bpy.ops.mesh.primitive_plane_add(size=200.0)
 
     cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
@@ -111,7 +119,7 @@ def main() -> int:
             {
                 "ms_median": statistics.median(times),
                 "ms_all": times,
-                "triangles": int(2 * len(faces)),
+                "triangles": 2 * len(sponge.data.polygons),  # quads
                 "samples": scene.cycles.samples,
                 "size": list(bench_scenes.SIZE),
                 "mesh_build_s": build_s,

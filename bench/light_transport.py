@@ -203,17 +203,7 @@ def menger_scene(engine: str):
     scene.collection.objects.link(sun)
     light_scenes._world(scene, data.frame.world_color)
     if engine == 'CYCLES':
-        centres, half = cycles_mesh.menger_cubes(cycles_mesh.LEVEL)
-        verts, faces = cycles_mesh.cube_mesh(centres + (0.0, 0.0, 1.0), half)
-        mesh = bpy.data.meshes.new("Menger")
-        mesh.vertices.add(len(verts))
-        mesh.vertices.foreach_set("co", verts.astype(np.float32).ravel())
-        mesh.loops.add(faces.size)
-        mesh.loops.foreach_set("vertex_index", faces.astype(np.int32).ravel())
-        mesh.polygons.add(len(faces))
-        mesh.polygons.foreach_set("loop_start", (4 * np.arange(len(faces))).astype(np.int32))
-        mesh.update()
-        scene.collection.objects.link(bpy.data.objects.new("Menger", mesh))
+        cycles_mesh.menger_object(scene)
         bpy.ops.mesh.primitive_plane_add(size=200.0)
         light_scenes.use_cycles(scene, 1)
     else:
