@@ -55,6 +55,24 @@ def cube_mesh(centres: np.ndarray, half: float) -> tuple[np.ndarray, np.ndarray]
     return verts, faces
 
 
+def camera_and_sun(scene, frame) -> None:
+    """A bench frame's camera and its first light (a sun) as Blender objects in `scene`."""
+    import bpy
+    from mathutils import Matrix, Vector
+
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    camera.matrix_world = Matrix(frame.camera.matrix_world)
+    camera.data.lens = frame.camera.lens
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    light = frame.lights[0]
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", 'SUN'))
+    sun.data.energy, sun.data.angle = light.power, light.size
+    direction = Vector(-np.asarray(light.direction))
+    sun.rotation_euler = direction.to_track_quat('Z', 'Y').to_euler()  # it shines down -Z
+    scene.collection.objects.link(sun)
+
+
 def menger_object(scene):
     """The level-LEVEL sponge as a mesh object in `scene`, where S2's sponge stands."""
     import bpy
@@ -93,20 +111,7 @@ def main() -> int:
     build_s = time.perf_counter() - built
     bpy.ops.mesh.primitive_plane_add(size=200.0)
 
-    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    from mathutils import Matrix, Vector
-
-    cam.matrix_world = Matrix(scene_data.frame.camera.matrix_world)
-    cam.data.lens = scene_data.frame.camera.lens
-    scene.collection.objects.link(cam)
-    scene.camera = cam
-    light = scene_data.frame.lights[0]
-    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", 'SUN'))
-    sun.data.energy = light.power
-    sun.data.angle = light.size
-    direction = -np.asarray(light.direction)
-    sun.rotation_euler = Vector(direction).to_track_quat('Z', 'Y').to_euler()  # shines down -Z
-    scene.collection.objects.link(sun)
+    camera_and_sun(scene, scene_data.frame)
     scene.render.filepath = str(ROOT / "out" / "bench" / "cycles_mesh.png")
 
     times = []

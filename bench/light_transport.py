@@ -179,7 +179,6 @@ def menger_scene(engine: str):
     floor, or for Cycles the level-4 mesh of bench/cycles_mesh.py (1.92 M triangles) on a
     plane, under the same camera, sun and world, path traced with the same bounces."""
     import bpy
-    from mathutils import Matrix, Vector
     from spheretracer.node_tree.build import build_tree
     from spheretracer.sdf_engine.blender.render_engine import ENGINE_ID
 
@@ -191,16 +190,7 @@ def menger_scene(engine: str):
     scene = bpy.context.scene
     scene.render.resolution_x, scene.render.resolution_y = MENGER_SIZE
     scene.render.resolution_percentage = 100
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    camera.matrix_world = Matrix(data.frame.camera.matrix_world)
-    camera.data.lens = data.frame.camera.lens
-    scene.collection.objects.link(camera)
-    scene.camera = camera
-    light = data.frame.lights[0]
-    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", 'SUN'))
-    sun.data.energy, sun.data.angle = light.power, light.size
-    sun.rotation_euler = Vector(-np.asarray(light.direction)).to_track_quat('Z', 'Y').to_euler()
-    scene.collection.objects.link(sun)
+    cycles_mesh.camera_and_sun(scene, data.frame)
     light_scenes._world(scene, data.frame.world_color)
     if engine == 'CYCLES':
         cycles_mesh.menger_object(scene)
