@@ -91,6 +91,14 @@ def silhouette_iou(scene, tmp_path: Path, name: str, hide=None) -> tuple[float, 
     return iou, int(ours.sum())
 
 
+# The tests name passes as Blender 5.0 does; 4.5 writes these under their old names
+CURRENT_NAMES = {
+    "Material Index": "Material Index",
+    "Ambient Occlusion": "Ambient Occlusion",
+    "Emission": "Emission",
+}
+
+
 def read_exr(path: Path) -> dict[str, np.ndarray]:
     import OpenImageIO as oiio
 
@@ -107,7 +115,7 @@ def read_exr(path: Path) -> dict[str, np.ndarray]:
             for index, channel in enumerate(image.spec().channelnames):
                 groups.setdefault(channel.split(".")[-2], []).append(index)
             for name, indices in groups.items():
-                passes[name] = pixels[..., indices].copy()
+                passes[CURRENT_NAMES.get(name, name)] = pixels[..., indices].copy()
             subimage += 1
     finally:
         image.close()

@@ -3,12 +3,12 @@ its values come from in the tracer's outputs (see glsl/main.glsl)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 
 @dataclass(frozen=True)
 class PassSpec:
-    name: str  # Blender's pass name
+    name: str  # Blender's pass name (5.0's; `PASSES` holds the running Blender's)
     chan_id: str  # channel letters
     type: str  # 'COLOR', 'VECTOR', 'VALUE'
     flag: str | None  # ViewLayer property that enables it; None: always on
@@ -26,10 +26,12 @@ PASSES = (
     PassSpec("Combined", "RGBA", 'COLOR', None, "color", (0, 1, 2, 3), "Combined"),
     PassSpec("Depth", "Z", 'VALUE', "use_pass_z", "aux", (0,), "Depth"),
     PassSpec("Normal", "XYZ", 'VECTOR', "use_pass_normal", "normal", (0, 1, 2), "Normal"),
-    PassSpec("IndexMA", "X", 'VALUE', "use_pass_material_index", "aux", (2,), "Material Index"),
+    PassSpec("Material Index", "X", 'VALUE', "use_pass_material_index", "aux", (2,),
+             "Material Index"),
     PassSpec("Position", "XYZ", 'VECTOR', "use_pass_position", "position", (0, 1, 2), "Position"),
-    PassSpec("AO", "RGB", 'COLOR', "use_pass_ambient_occlusion", "normal", (3, 3, 3), "AO"),
-    PassSpec("Emit", "RGB", 'COLOR', "use_pass_emit", "emission", (0, 1, 2), "Emission"),
+    PassSpec("Ambient Occlusion", "RGB", 'COLOR', "use_pass_ambient_occlusion", "normal",
+             (3, 3, 3), "AO"),
+    PassSpec("Emission", "RGB", 'COLOR', "use_pass_emit", "emission", (0, 1, 2), "Emission"),
     PassSpec("Shadow", "X", 'VALUE', "sdf.use_pass_shadow", "position", (3,), "Shadow"),
     PassSpec("Steps", "X", 'VALUE', "sdf.use_pass_steps", "aux", (1,), "Steps (debug)"),
     # Cycles' names, which the compositor's Denoise node takes as its guides
@@ -39,6 +41,23 @@ PASSES = (
              "Denoising Data"),
 )
 # fmt: on
+
+# Blender 5.0 renamed three of its passes; 4.5's compositor and files know the old names
+LEGACY_NAMES = {"Material Index": "IndexMA", "Ambient Occlusion": "AO", "Emission": "Emit"}
+
+
+def _named_for(version: tuple[int, ...]) -> tuple[PassSpec, ...]:
+    if version >= (5, 0, 0):
+        return PASSES
+    return tuple(replace(spec, name=LEGACY_NAMES.get(spec.name, spec.name)) for spec in PASSES)
+
+
+try:
+    import bpy
+
+    PASSES = _named_for(bpy.app.version)
+except ImportError:  # (the core's tests, without Blender)
+    pass
 
 
 def owner_and_name(view_layer, flag: str):

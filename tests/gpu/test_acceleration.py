@@ -40,7 +40,7 @@ def test_accelerated_and_plain_tracing_see_the_same_scene(tmp_path):
     # The material pass skips far bodies too: the floor beside the sponge stays the floor.
     # Edge pixels may hit the body behind at the footprint: measured 0.969, the same with the
     # material pass's skipping taken out.
-    index_fast, index_plain = fast["IndexMA"][..., 0], plain["IndexMA"][..., 0]
+    index_fast, index_plain = fast["Material Index"][..., 0], plain["Material Index"][..., 0]
     assert len(np.unique(index_plain[hit_plain])) == 3
     assert (index_fast == index_plain)[hit_fast & hit_plain].mean() >= 0.95
     colour = np.clip(fast["Combined"][..., :3], 0, 1) - np.clip(plain["Combined"][..., :3], 0, 1)

@@ -68,11 +68,11 @@ def test_adaptive_pixels_are_their_centre_sample_or_fully_sampled(tmp_path):
     assert _psnr(adaptive, reference) > _psnr(one, reference) + 3.0
     # the averaged passes follow the colour's choice; the first-hit ones are the centre ray's
     marked, unmarked = ~as_one, ~as_full  # (where both colours agree, the pixel can be either)
-    for name in ("AO", "Shadow"):
+    for name in ("Ambient Occlusion", "Shadow"):
         got = images["adaptive"][name]
         assert np.array_equal(got[unmarked], images["one"][name][unmarked])
         assert np.array_equal(got[marked], images["all"][name][marked])
-    for name in ("Depth", "Normal", "IndexMA"):
+    for name in ("Depth", "Normal", "Material Index"):
         assert np.array_equal(images["adaptive"][name], images["one"][name])
 
 

@@ -69,7 +69,9 @@ def test_make_demo_writes_png_exr_and_blend(tmp_path):
     assert {spec.name for spec in PASSES} == set(passes)  # demo.exr carries every pass
     combined = passes["Combined"][..., :3]
     assert combined.mean() > 0.05 and combined.std() > 0.05  # lit, varied, not black
-    assert len(np.unique(passes["IndexMA"])) >= 5  # the demo's bodies have their own materials
+    assert (
+        len(np.unique(passes["Material Index"])) >= 5
+    )  # the demo's bodies have their own materials
 
 
 def test_the_packed_extension_installs_and_renders_a_saved_file(tmp_path):

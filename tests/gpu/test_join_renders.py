@@ -101,7 +101,7 @@ def _assert_same_picture(a, b, name):
     assert a["Combined"][..., :3].std() > 0.05  # a lit picture with bodies, not a flat colour
     assert np.array_equal(hit_a, hit_b)
     assert colour.max() <= 1e-4  # float32 rounding of the same field
-    assert np.array_equal(a["IndexMA"], b["IndexMA"])
+    assert np.array_equal(a["Material Index"], b["Material Index"])
 
 
 @pytest.mark.parametrize("accelerate", [False, True], ids=["plain", "accelerated"])
@@ -118,7 +118,9 @@ def test_grouped_bodies_render_as_the_same_bodies_inlined(tmp_path, monkeypatch,
     hit_a, hit_b = grouped["Depth"][..., 0] < 1e9, inline["Depth"][..., 0] < 1e9
     assert (hit_a == hit_b).mean() >= 0.98
     both = hit_a & hit_b
-    assert (grouped["IndexMA"][..., 0] == inline["IndexMA"][..., 0])[both].mean() >= 0.95
+    assert (grouped["Material Index"][..., 0] == inline["Material Index"][..., 0])[
+        both
+    ].mean() >= 0.95
     colour = np.abs(grouped["Combined"][..., :3] - inline["Combined"][..., :3])
     assert np.mean(colour) < 0.02
 
@@ -174,7 +176,7 @@ def test_bodies_chained_in_the_node_editor_render_each_with_its_material(tmp_pat
     passes = _render(root, tmp_path, "chained")
     hit = passes["Depth"][..., 0] < 1e9
     assert hit.mean() > 0.5 and passes["Combined"][..., :3].std() > 0.05
-    assert len(np.unique(passes["IndexMA"][hit])) > 60  # each body its own material
+    assert len(np.unique(passes["Material Index"][hit])) > 60  # each body its own material
 
 
 def test_a_thousand_and_twenty_four_bodies_draw_from_one_small_program():

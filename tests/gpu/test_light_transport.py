@@ -155,7 +155,7 @@ def _against_cycles(name: str, size, samples: int, tmp_path):
     ours = render_passes(scene, tmp_path / "ours.exr")
     light_scenes.use_cycles(scene, samples)
     theirs = render_passes(scene, tmp_path / "cycles.exr")["Combined"]
-    return ours["Combined"], theirs, ours["IndexMA"][..., 0]
+    return ours["Combined"], theirs, ours["Material Index"][..., 0]
 
 
 def test_outdoor_light_matches_cycles_in_the_light_and_in_the_shade(tmp_path):

@@ -17,10 +17,10 @@ CHANNELS = {
     "Combined": 4,
     "Depth": 1,
     "Normal": 3,
-    "IndexMA": 1,
+    "Material Index": 1,
     "Position": 3,
-    "AO": 3,
-    "Emit": 3,
+    "Ambient Occlusion": 3,
+    "Emission": 3,
     "Shadow": 1,
     "Steps": 1,
 }
@@ -65,8 +65,10 @@ def test_every_pass_is_written_with_blenders_channel_layout(tmp_path):
     forward = np.array([0.0, np.sin(1.45), -np.cos(1.45)])
     planar = (passes["Position"][hit] - camera) @ forward
     assert np.allclose(planar, passes["Depth"][..., 0][hit], rtol=1e-3)
-    assert passes["Emit"][..., 2].max() == pytest.approx(2.0, rel=1e-3)  # the blue body glows
-    assert passes["AO"][hit].min() < 0.8 < passes["AO"][hit].max() <= 1.0  # creases darken
+    assert passes["Emission"][..., 2].max() == pytest.approx(2.0, rel=1e-3)  # the blue body glows
+    assert (
+        passes["Ambient Occlusion"][hit].min() < 0.8 < passes["Ambient Occlusion"][hit].max() <= 1.0
+    )  # creases darken
     assert passes["Shadow"][hit].min() < 0.5 < passes["Shadow"][hit].max()
     assert passes["Steps"].max() > passes["Steps"].min() >= 1
 
@@ -83,7 +85,7 @@ def test_the_material_index_pass_matches_the_numpy_material_algebra(combine, tmp
         root, extract.camera_of(depsgraph), extract.film_of(scene), settings_of(scene)
     )
     both = expected.hit & (passes["Depth"][..., 0] < 1e9)
-    index = passes["IndexMA"][..., 0][both]
+    index = passes["Material Index"][..., 0][both]
     assert set(np.unique(expected.material[both])) == {1, 2}  # both bodies are seen
     assert (index == expected.material[both]).mean() >= 0.99
 
