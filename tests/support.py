@@ -92,11 +92,7 @@ def silhouette_iou(scene, tmp_path: Path, name: str, hide=None) -> tuple[float, 
 
 
 # The tests name passes as Blender 5.0 does; 4.5 writes these under their old names
-CURRENT_NAMES = {
-    "Material Index": "Material Index",
-    "Ambient Occlusion": "Ambient Occlusion",
-    "Emission": "Emission",
-}
+CURRENT_NAMES = {"IndexMA": "Material Index", "AO": "Ambient Occlusion", "Emit": "Emission"}
 
 
 def read_exr(path: Path) -> dict[str, np.ndarray]:
