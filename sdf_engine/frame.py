@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera import Camera, Film, camera_rows, view_plane
+from .camera import PANORAMA_TYPES, Camera, Film, camera_rows, panorama_directions, view_plane
 from .registry import FrameContext
 
 MAX_LIGHTS = (
@@ -23,8 +23,11 @@ FIELDS = (                 # name, vec4 count
     ("camera", 3),         # camera-to-world rows: basis columns xyz, origin w
     ("camera_end", 3),     # the same at the shutter's close (motion blur), else the same
     ("view_plane", 1),     # xmin, xmax, ymin, ymax
-    ("lens", 1),           # ortho (0/1), clip_start, clip_end, acceleration (0/1)
+    ("lens", 1),           # projection (0 perspective, 1 orthographic, else camera.
+                           # PANORAMA_TYPES), clip_start, clip_end, acceleration (0/1)
     ("film", 1),           # width, height (pixels), pixel angle (radians; 0: ortho), masked (0/1)
+    ("panorama", 2),       # (fisheye fov, equisolid lens, cylinder radius, k0), (k1..k4)
+    ("stereo", 1),         # spherical stereo: eye offset, convergence, pole merge from, to
     ("march", 1),          # max_steps, max_distance, epsilon, step scale (1 / Lipschitz bound)
     ("shading", 1),        # bounces, shadows (0/1), film transparent (0/1), light count
     ("sampling", 1),       # samples per pixel, soft shadows (0/1), AO distance, sample index
@@ -143,6 +146,7 @@ def radiance_scale(light: Light) -> float:
 def pack(frame: Frame) -> np.ndarray:
     """(n_vec4(), 4) float32 in the order of FIELDS."""
     s, cam, film = frame.settings, frame.camera, frame.film
+    pano, stereo = cam.panorama, cam.stereo if cam.type == 'PANO' else None
     lights = frame.lights[:MAX_LIGHTS]
     light_rows = np.zeros((MAX_LIGHTS * LIGHT_ROWS, 4))
     for i, light in enumerate(lights):
@@ -160,12 +164,17 @@ def pack(frame: Frame) -> np.ndarray:
         "camera_end": camera_rows(frame.camera_end or cam),
         "view_plane": view_plane(cam, film),
         "lens": (
-            1.0 if cam.type == 'ORTHO' else 0.0,
+            projection(cam),
             cam.clip_start,
             cam.clip_end,
             float(s.accelerate),
         ),
         "film": (film.width, film.height, pixel_angle(cam, film), float(frame.masked)),
+        "panorama": (
+            (pano.fisheye_fov, pano.fisheye_lens, pano.cylinder_radius, pano.polynomial[0]),
+            pano.polynomial[1:5],
+        ),
+        "stereo": (stereo.offset, stereo.convergence, *stereo.pole_merge) if stereo else (0,) * 4,
         "march": (s.max_steps, s.max_distance, s.epsilon, frame.step_scale),
         "shading": (s.bounces, float(s.shadows), float(s.film_transparent), len(lights)),
         "sampling": (s.samples, float(s.soft_shadows), s.ao_distance, frame.sample_index),
@@ -191,9 +200,24 @@ def _unit(v) -> np.ndarray:
     return v / max(float(np.linalg.norm(v)), 1e-12)
 
 
+def projection(camera: Camera) -> float:
+    """The lens row's projection code (see FIELDS)."""
+    if camera.type == 'PANO':
+        return float(PANORAMA_TYPES[camera.panorama.type])
+    return 1.0 if camera.type == 'ORTHO' else 0.0
+
+
 def pixel_angle(camera: Camera, film: Film) -> float:
-    """Radians one pixel covers at the image centre (0 for orthographic cameras)."""
-    xmin, xmax, _, _ = view_plane(camera, film)
+    """Radians one pixel covers at the image centre (0 for orthographic cameras). A panorama's
+    rays take their own (glsl/camera.glsl); this one, at the centre, is the LOD operator's."""
+    xmin, xmax, ymin, ymax = view_plane(camera, film)
+    if camera.type == 'PANO':
+        centre = np.array([0.5 * (xmin + xmax), 0.5 * (ymin + ymax)])
+        step = np.array([(xmax - xmin) / film.width, (ymax - ymin) / film.height])
+        half = np.array([[-0.5, 0.0], [0.5, 0.0], [0.0, -0.5], [0.0, 0.5]]) * step
+        d = panorama_directions(camera.panorama, centre + half)
+        spread = [float(np.linalg.norm(d[i] - d[i + 1])) for i in (0, 2)]
+        return max(spread) if max(spread) < 1.0 else float(step.max())
     return 0.0 if camera.type == 'ORTHO' else (xmax - xmin) / film.width
 
 

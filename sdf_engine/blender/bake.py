@@ -94,7 +94,9 @@ def _camera_box(camera: Camera, film: Film, reach: float) -> tuple[np.ndarray, n
     """The box around the camera's view up to `reach` (clip end at most)."""
     xmin, xmax, ymin, ymax = view_plane(camera, film)
     far = min(camera.clip_end, reach)
-    if camera.type == 'ORTHO':
+    if camera.type == 'PANO':  # (a panorama may look every way)
+        corners = [(x, y, z) for x in (-far, far) for y in (-far, far) for z in (-far, far)]
+    elif camera.type == 'ORTHO':
         corners = [(x, y, -z) for x in (xmin, xmax) for y in (ymin, ymax) for z in (0.0, far)]
     else:
         corners = [(0.0, 0.0, 0.0)] + [

@@ -9,7 +9,7 @@ from warnings import catch_warnings, simplefilter
 import numpy as np
 
 from .. import points
-from ..camera import Camera, Film
+from ..camera import Camera, Film, Panorama, Stereo
 from ..frame import MAX_LIGHTS, Light
 from ..registry import SceneContext
 
@@ -234,20 +234,26 @@ def film_of(scene) -> Film:
     return Film(width, height, r.pixel_aspect_x, r.pixel_aspect_y)
 
 
-def camera_of(depsgraph) -> Camera:
+def camera_of(depsgraph, engine=None) -> Camera:
+    """The render's camera. With `engine`, the camera of the view being rendered, as Blender's
+    multiview sets it (RenderEngine.active_view_set): the view's own camera object (Multi-View)
+    or the stereo eye's matrix and shift (Stereo 3D); a spherical stereo eye offsets each ray
+    instead (`Camera.stereo`)."""
     scene = depsgraph.scene
-    if scene.camera is None:
+    original = (engine.camera_override if engine is not None else None) or scene.camera
+    if original is None:
         raise SceneError("the scene has no active camera (Scene Properties > Camera)")
-    obj = scene.camera.evaluated_get(depsgraph)
+    obj = original.evaluated_get(depsgraph)
     if obj.type != 'CAMERA':
         raise SceneError(f"the active camera \"{obj.name}\" is a {obj.type.lower()}, not a camera")
     data = obj.data
-    if data.type not in ('PERSP', 'ORTHO'):
-        kind = {'PANO': "panoramic"}.get(data.type, data.type.lower())
-        raise SceneError(
-            f"camera \"{obj.name}\": {kind} cameras are not supported; "
-            "use Perspective or Orthographic"
-        )
+    matrix, shift_x, stereo = obj.matrix_world, data.shift_x, None
+    if engine is not None and scene.render.use_multiview:
+        spherical = engine.use_spherical_stereo(original)
+        matrix = engine.camera_model_matrix(original, use_spherical_stereo=spherical)
+        shift_x = engine.camera_shift_x(original, use_spherical_stereo=spherical)
+        if spherical and data.type == 'PANO':
+            stereo = _spherical_eye(data.stereo, engine.active_view_get())
     dof = data.dof
     radius, focus = 0.0, 10.0
     if dof.use_dof and data.type == 'PERSP':
@@ -256,17 +262,17 @@ def camera_of(depsgraph) -> Camera:
         focus = dof.focus_distance
         if dof.focus_object is not None:
             target = dof.focus_object.evaluated_get(depsgraph).matrix_world.translation
-            view = -obj.matrix_world.col[2].xyz.normalized()
-            focus = abs(view.dot(target - obj.matrix_world.translation))
+            view = -matrix.col[2].xyz.normalized()
+            focus = abs(view.dot(target - matrix.translation))
         focus = max(focus, 1e-4)
     return Camera(
-        matrix_world=tuple(tuple(row) for row in obj.matrix_world),
+        matrix_world=tuple(tuple(row) for row in matrix),
         type=data.type,
         lens=data.lens,
         sensor_width=data.sensor_width,
         sensor_height=data.sensor_height,
         sensor_fit=data.sensor_fit,
-        shift_x=data.shift_x,
+        shift_x=shift_x,
         shift_y=data.shift_y,
         ortho_scale=data.ortho_scale,
         clip_start=data.clip_start,
@@ -276,6 +282,39 @@ def camera_of(depsgraph) -> Camera:
         aperture_blades=dof.aperture_blades,
         aperture_rotation=dof.aperture_rotation,
         aperture_ratio=dof.aperture_ratio,
+        panorama=_panorama_of(data),
+        stereo=stereo,
+    )
+
+
+def _panorama_of(data) -> Panorama:
+    return Panorama(
+        type=data.panorama_type,
+        longitude=(data.longitude_min, data.longitude_max),
+        latitude=(data.latitude_min, data.latitude_max),
+        fisheye_fov=data.fisheye_fov,
+        fisheye_lens=data.fisheye_lens,
+        polynomial=tuple(getattr(data, f"fisheye_polynomial_k{i}") for i in range(5)),
+        cylinder_u=(data.central_cylindrical_range_u_min, data.central_cylindrical_range_u_max),
+        cylinder_v=(data.central_cylindrical_range_v_min, data.central_cylindrical_range_v_max),
+        cylinder_radius=data.central_cylindrical_radius,
+    )
+
+
+def _spherical_eye(stereo, view: str) -> Stereo:
+    """Camera > Stereoscopy of a spherical stereo eye ('left' or 'right'): the interocular
+    distance split about the pivot, the convergence plane unless Parallel, the pole merge."""
+    distance = stereo.interocular_distance
+    left, right = {'LEFT': (0.0, distance), 'RIGHT': (-distance, 0.0)}.get(
+        stereo.pivot, (-0.5 * distance, 0.5 * distance)
+    )
+    merge = (math.pi, math.pi)
+    if stereo.use_pole_merge:
+        merge = (stereo.pole_merge_angle_from, stereo.pole_merge_angle_to)
+    return Stereo(
+        offset=right if view == "right" else left,
+        convergence=0.0 if stereo.convergence_mode == 'PARALLEL' else stereo.convergence_distance,
+        pole_merge=merge,
     )
 
 

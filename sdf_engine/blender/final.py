@@ -35,7 +35,6 @@ class FinalRender:
         warnings: list[str] = []
         try:
             film = extract.film_of(scene)
-            camera = extract.camera_of(depsgraph)
             used: set[str] = set()
             conversion = convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph, used))
             lights = extract.lights_of(depsgraph, warnings)
@@ -48,17 +47,52 @@ class FinalRender:
         warnings += [undrawn] if undrawn else []
         for warning in warnings:
             self.engine.report({'WARNING'}, f"Spheretracer: {warning}")
-        root = conversion.root
         settings = settings_of(scene)
-        frame = Frame(
-            camera,
-            film,
-            settings,
-            lights,
-            world,
-            extract.zenith_color_of(scene),
-            step_scale=1.0 / ir.lipschitz(root),
-        )
+        root = conversion.root
+        program = None
+        views = self._views(depsgraph.view_layer)
+        for index, view in enumerate(views):
+            if len(views) > 1 or view:  # (Output Properties > Views: each its own camera)
+                self.engine.active_view_set(view)
+            try:
+                camera = extract.camera_of(depsgraph, self.engine)
+            except extract.SceneError as error:
+                self.fail(f"view \"{view}\": {error}" if view else str(error))
+                return
+            frame = Frame(
+                camera,
+                film,
+                settings,
+                lights,
+                world,
+                extract.zenith_color_of(scene),
+                step_scale=1.0 / ir.lipschitz(root),
+            )
+            program = self._render_view(depsgraph, root, frame, (view, index, len(views)), program)
+            if program is None or self.engine.test_break():
+                return
+        cut = self.samples_done is not None and self.samples_done[0] < settings.samples
+        if cut and not self.engine.test_break():
+            fewest, _ = self.samples_done
+            self.engine.report(
+                {'INFO'},
+                f"Spheretracer: the time limit stopped the render at {fewest} of "
+                f"{settings.samples} samples",
+            )
+
+    def _views(self, view_layer) -> list[str]:
+        """The views the render result holds: Stereo 3D's left and right, Multi-View's own,
+        else one unnamed view (Output Properties > Views), as Cycles finds them."""
+        result = self.engine.begin_result(0, 0, 1, 1, layer=view_layer.name)
+        names = [view.name for view in result.views]
+        self.engine.end_result(result, cancel=True)
+        return names or [""]
+
+    def _render_view(self, depsgraph, root, frame: Frame, view: tuple, program=None):
+        """One view's frame: its parameters (the LOD operator reads the camera), motion and
+        shader, traced into the result. -> the program (a later view with no motion and the
+        same folded constants reuses it), or None after an error was reported."""
+        scene, settings, camera, film = depsgraph.scene, frame.settings, frame.camera, frame.film
         ctx = frame_context(camera, film, settings)
         params = codegen.pack_params(root, ctx)
         motion = None
@@ -67,7 +101,7 @@ class FinalRender:
                 motion = self._motion(depsgraph, root, film, settings)
             except (TreeError, extract.SceneError) as error:
                 self.fail(f"at the shutter's open or close: {error}")
-                return
+                return None
         constants = codegen.constant_slots(root, ctx) if scene.sdf.fold_constants else None
         if motion is not None:
             camera_open, camera_close, params, params_end = motion
@@ -88,7 +122,7 @@ class FinalRender:
             compiled = SHADERS.get(program)
         except gpu_runtime.ShaderError as error:
             self.fail(f"internal error, please report it: {error}")
-            return
+            return None
         params_end = motion[3] if motion is not None and program.motion else None
         if motion is not None and not program.motion:  # (too large a block: codegen)
             self.engine.report(
@@ -97,15 +131,8 @@ class FinalRender:
                 "from a texture, which holds one time only: the camera blurs, the bodies hold "
                 "still",
             )
-        self._trace(compiled, frame, params, depsgraph.view_layer, scene, params_end)
-        cut = self.samples_done is not None and self.samples_done[0] < settings.samples
-        if cut and not self.engine.test_break():
-            fewest, _ = self.samples_done
-            self.engine.report(
-                {'INFO'},
-                f"Spheretracer: the time limit stopped the render at {fewest} of "
-                f"{settings.samples} samples",
-            )
+        self._trace(compiled, frame, params, depsgraph.view_layer, scene, params_end, view)
+        return program
 
     def _motion(self, depsgraph, root, film, settings):
         """Render Properties > Motion Blur: the scene at the shutter's open and close, as
@@ -122,7 +149,7 @@ class FinalRender:
                 time = frame + subframe + offset * r.motion_blur_shutter
                 whole = math.floor(time)
                 self.engine.frame_set(whole, time - whole)
-                camera = extract.camera_of(depsgraph)
+                camera = extract.camera_of(depsgraph, self.engine)
                 shape = convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph)).root
                 ctx = frame_context(camera, film, settings)
                 found.append((camera, shape, codegen.pack_params(shape, ctx)))
@@ -144,9 +171,20 @@ class FinalRender:
         return (camera_open, camera_close, *codegen.motion_params(root, p_open, p_close))
 
     def _trace(
-        self, compiled, frame: Frame, params: np.ndarray, view_layer, scene, params_end=None
+        self,
+        compiled,
+        frame: Frame,
+        params: np.ndarray,
+        view_layer,
+        scene,
+        params_end=None,
+        view: tuple = ("", 0, 1),
     ) -> None:
+        """Draws the frame tile by tile into the render result's view `view` = (name, index,
+        count), with progress over all views, cancellation and the time limit."""
         film = frame.film
+        view_name, index, views = view
+        label = f"View {view_name} | " if view_name else ""
         tile_size = scene.sdf.tile_size
         total = len(list(gpu_runtime.tiles(film.width, film.height, tile_size)))
         specs = list(list_passes(view_layer))
@@ -160,9 +198,10 @@ class FinalRender:
 
         def on_sample(tile: gpu_runtime.Tile, count: int) -> bool:
             elapsed = time.perf_counter() - started
-            self.engine.update_progress((done + count / samples) / total)
+            self.engine.update_progress((index + (done + count / samples) / total) / views)
             self.engine.update_stats(
-                "", f"Sample {count}/{samples} | Tile {done + 1}/{total} | {elapsed:.2f} s"
+                "",
+                f"{label}Sample {count}/{samples} | Tile {done + 1}/{total} | {elapsed:.2f} s",
             )
             spent = time.perf_counter() - tile_started[0]
             going = not self.engine.test_break() and (
@@ -178,10 +217,12 @@ class FinalRender:
         kept: dict[str, np.ndarray] | None = {} if scene.sdf.use_denoising else None
 
         def write(x, y, width, height, images) -> None:
-            result = self.engine.begin_result(x, y, width, height, layer=view_layer.name)
+            result = self.engine.begin_result(
+                x, y, width, height, layer=view_layer.name, view=view_name
+            )
             layer = result.layers[0]
             for spec in specs:
-                rect = layer.passes.find_by_name(spec.name, "")
+                rect = layer.passes.find_by_name(spec.name, view_name)
                 if rect is not None:
                     values = images[spec.target][..., list(spec.components)]
                     rect.rect.foreach_set(np.ascontiguousarray(values, dtype=np.float32).ravel())
@@ -198,9 +239,9 @@ class FinalRender:
                     )
                     whole[tile.y : tile.y + tile.height, tile.x : tile.x + tile.width] = image
             done += 1
-            self.engine.update_progress(done / total)
+            self.engine.update_progress((index + done / total) / views)
             elapsed = time.perf_counter() - started
-            self.engine.update_stats("", f"Tile {done}/{total} | {elapsed:.2f} s")
+            self.engine.update_stats("", f"{label}Tile {done}/{total} | {elapsed:.2f} s")
             return not self.engine.test_break()
 
         needed = {spec.target for spec in specs} | (

@@ -15,6 +15,7 @@ class SDFRenderEngine(bpy.types.RenderEngine):
     bl_use_gpu_context = True  # why: the gpu module works in background mode only inside this
     bl_use_preview = False
     bl_use_postprocess = True
+    bl_use_spherical_stereo = True  # why: panoramic stereo eyes offset each ray (camera.glsl)
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)  # why: required since Blender 4.4

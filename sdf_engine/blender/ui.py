@@ -211,6 +211,54 @@ class SDF_PT_light(SDFPanel, bpy.types.Panel):
             layout.prop(light, "spot_blend")
 
 
+# A panoramic camera's settings by type, as (property, label) rows; aligned pairs share a block
+_PANORAMA_ROWS = {
+    'EQUIRECTANGULAR': (
+        (("latitude_min", "Latitude Min"), ("latitude_max", "Max")),
+        (("longitude_min", "Longitude Min"), ("longitude_max", "Max")),
+    ),
+    'FISHEYE_EQUIDISTANT': ((("fisheye_fov", None),),),
+    'FISHEYE_EQUISOLID': ((("fisheye_lens", "Lens"), ("fisheye_fov", None)),),
+    'FISHEYE_LENS_POLYNOMIAL': (
+        (("fisheye_fov", None),),
+        tuple((f"fisheye_polynomial_k{i}", f"K{i}") for i in range(5)),
+    ),
+    'CENTRAL_CYLINDRICAL': (
+        (("central_cylindrical_range_v_min", "Height Min"),
+         ("central_cylindrical_range_v_max", "Max")),
+        (("central_cylindrical_range_u_min", "Longitude Min"),
+         ("central_cylindrical_range_u_max", "Max")),
+        (("central_cylindrical_radius", "Cylinder Radius"),),
+    ),
+}  # fmt: skip
+
+
+class SDF_PT_camera_panorama(SDFPanel, bpy.types.Panel):
+    """Camera > Lens of a panoramic camera: Blender's stock panel draws its type and settings
+    for Cycles alone; this engine renders all of them as Cycles does."""
+
+    bl_label = "Panorama"
+    bl_context = "data"
+    bl_parent_id = "DATA_PT_lens"
+    bl_options = {'HIDE_HEADER'}
+
+    @classmethod
+    def poll(cls, context):
+        return (
+            super().poll(context) and context.camera is not None and context.camera.type == 'PANO'
+        )
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        camera = context.camera
+        layout.prop(camera, "panorama_type")
+        for block in _PANORAMA_ROWS.get(camera.panorama_type, ()):
+            column = layout.column(align=True)
+            for prop, label in block:
+                column.prop(camera, prop, text=label) if label else column.prop(camera, prop)
+
+
 CLASSES = (
     SDF_OT_scene_tree_new,
     SDF_PT_render_scene,
@@ -223,16 +271,16 @@ CLASSES = (
     SDF_PT_view_layer_passes,
     SDF_PT_world,
     SDF_PT_light,
+    SDF_PT_camera_panorama,
 )
 
-# Stock panels for features this engine does not have (Freestyle, light probes, stereo views);
+# Stock panels for features this engine does not have (Freestyle, light probes, simplify);
 # motion blur has a panel of its own above.
 _EXCLUDED_PREFIXES = (
     "VIEWLAYER_PT_freestyle",
     "RENDER_PT_freestyle",
     "DATA_PT_lightprobe",
     "DATA_PT_context_lightprobe",
-    "RENDER_PT_stereoscopy",
     "RENDER_PT_simplify",
 )
 

@@ -38,9 +38,13 @@ vec3 sdf_clamped(vec3 value, bool direct) {
 SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
     vec3 ro, rd;
     float t_start, t_end, depth_per_t;
-    sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);
+    bool seeing = sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);
     SdfPath path = SdfPath(vec3(0.0), 1.0, 1.0, 1.0, vec3(0.0));
     first = SdfFirstHit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0), vec3(0.0));
+    if (!seeing) {  // outside a panorama's image: black, and empty on a transparent film
+        path.alpha = F.shading.z > 0.5 ? 0.0 : 1.0;
+        return path;
+    }
     vec3 throughput = vec3(1.0);
     bool tracing = sdf_path_tracing() && shade;
     int bounces = int(F.shading.x);  // Direct: mirror bounces

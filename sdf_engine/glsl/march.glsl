@@ -69,7 +69,7 @@ bool sdf_clip(vec3 ro, vec3 rd, float pad, inout float t0, inout float t1) {
 // the pixel anyway, and hits half a pixel early widen every silhouette by as much, which
 // kept its images 10 dB from Cycles' (measured: 27.7 dB -> 38.1 dB, outdoor, 256 samples).
 float sdf_hit_epsilon() {
-    return sdf_accelerated() && !sdf_path_tracing() ? max(F.march.z, 0.5 * F.film.z) : F.march.z;
+    return sdf_accelerated() && !sdf_path_tracing() ? max(F.march.z, 0.5 * sdf_cone) : F.march.z;
 }
 
 // `travelled`: how far the ray's pixel cone already reaches at ro (a reflected ray starts where

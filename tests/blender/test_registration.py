@@ -82,10 +82,26 @@ def test_stock_render_panels_show_for_the_engine():
         "RENDER_PT_frame_range",
         "DATA_PT_light",
         "DATA_PT_lens",
+        "RENDER_PT_stereoscopy",  # Output Properties > Views
+        "DATA_PT_camera_stereoscopy",
     ):
         assert ENGINE_ID in getattr(bpy.types, panel).COMPAT_ENGINES, panel
     for panel in ("SDF_PT_render_scene", "SDF_PT_render_tracing", "SDF_PT_render_light_paths"):
         assert getattr(bpy.types, panel).is_registered
+    assert bpy.types.SDF_PT_camera_panorama.is_registered
+
+
+def test_the_panorama_panel_offers_each_types_own_settings():
+    from spheretracer.sdf_engine.blender.ui import _PANORAMA_ROWS
+    from spheretracer.sdf_engine.camera import PANORAMA_TYPES
+
+    camera = bpy.data.cameras.new("Panoramic")
+    kinds = {item.identifier for item in camera.bl_rna.properties["panorama_type"].enum_items}
+    assert kinds == set(PANORAMA_TYPES)  # every type Blender has is rendered
+    for rows in _PANORAMA_ROWS.values():
+        for block in rows:
+            for prop, _ in block:
+                assert prop in camera.bl_rna.properties, prop
 
 
 def test_the_new_scene_tree_operator_makes_a_tree_with_an_output():
