@@ -46,6 +46,10 @@ class View:
     height: int
     border: tuple[int, int, int, int] | None = None  # (x, y, w, h) in framebuffer pixels
     pixel_size: int = 1
+    # Looking through a panoramic camera: that camera, and its frame (x0, y0, x1, y1) in
+    # framebuffer pixels, which its image fills as a final render's; the pixels around the
+    # frame continue its mapping (as Cycles draws them). The matrices then only place overlays.
+    panorama: tuple | None = None
 
     @property
     def rect(self) -> tuple[int, int, int, int]:
@@ -86,20 +90,34 @@ def _camera_frame(scene, rv3d, size) -> tuple[float, float, float, float]:
     return min(xs), min(ys), max(xs), max(ys)
 
 
+def panorama_region_plane(camera, frame, size) -> tuple[float, float, float, float]:
+    """The view plane over a region of `size` pixels of a panoramic camera whose image fills
+    the region's rectangle `frame` = (x0, y0, x1, y1): the image's plane, extended linearly."""
+    x0, y0, x1, y1 = frame
+    film = Film(max(1, round(x1 - x0)), max(1, round(y1 - y0)))
+    xmin, xmax, ymin, ymax = view_plane(camera, film)
+    sx, sy = (xmax - xmin) / max(x1 - x0, 1e-9), (ymax - ymin) / max(y1 - y0, 1e-9)
+    return (xmin - x0 * sx, xmin + (size[0] - x0) * sx, ymin - y0 * sy, ymin + (size[1] - y0) * sy)
+
+
 def view_from_context(context, scene, pixel_size: int = 1) -> View:
     """The View of a 3D viewport region: its matrices; a render border in camera view (the
-    scene's Render Region) or in other views (the viewport's own)."""
+    scene's Render Region) or in other views (the viewport's own); a panoramic camera looked
+    through."""
     region, rv3d, space = context.region, context.region_data, context.space_data
     size = (region.width, region.height)
-    border = None
-    if rv3d.view_perspective == 'CAMERA':
+    border = panorama = None
+    if rv3d.view_perspective == 'CAMERA' and scene.camera is not None:
         r = scene.render
-        if r.use_border and scene.camera is not None:
-            frame = _camera_frame(scene, rv3d, size)
+        pano = scene.camera.type == 'CAMERA' and scene.camera.data.type == 'PANO'
+        frame = _camera_frame(scene, rv3d, size) if r.use_border or pano else None
+        if r.use_border:
             border = border_rect(
                 frame, (r.border_min_x, r.border_min_y, r.border_max_x, r.border_max_y), size
             )
-    elif space.use_render_border:
+        if pano:
+            panorama = (extract.camera_of(context.evaluated_depsgraph_get()), frame)
+    elif rv3d.view_perspective != 'CAMERA' and space.use_render_border:
         border = border_rect(
             (0, 0, *size),
             (
@@ -111,7 +129,12 @@ def view_from_context(context, scene, pixel_size: int = 1) -> View:
             size,
         )
     return View(
-        _rows(rv3d.view_matrix), _rows(rv3d.window_matrix), *size, border, max(1, pixel_size)
+        _rows(rv3d.view_matrix),
+        _rows(rv3d.window_matrix),
+        *size,
+        border,
+        max(1, pixel_size),
+        panorama,
     )
 
 
@@ -461,10 +484,14 @@ class ViewportSession:
     # Frames ----------------------------------------------------------------------------------
     def _camera_of(self, view: View):
         if self._camera is None or self._camera[0] != view:
-            cam = camera_from_matrices(view.view_matrix, view.projection)
             size = (view.width, view.height)
-            plane = crop_plane(view_plane(cam, Film(*size)), size, view.rect)
-            self._camera = (view, replace(cam, plane=plane))
+            if view.panorama is not None:
+                cam, frame = view.panorama
+                plane = panorama_region_plane(cam, frame, size)
+            else:
+                cam = camera_from_matrices(view.view_matrix, view.projection)
+                plane = view_plane(cam, Film(*size))
+            self._camera = (view, replace(cam, plane=crop_plane(plane, size, view.rect)))
         return self._camera[1]
 
     def _blocks(self, view: View, size, settings: Settings, sample: int, masked=False):
@@ -649,7 +676,10 @@ class ViewportSession:
         gpu.state.blend_set('ALPHA_PREMULT')
         present.bind()
         present.uniform_float("rect", (x, y, w, h))
-        present.uniform_float("projection_z", (p[2][2], p[2][3], p[3][2], p[3][3]))
+        # (a panorama's depth is no planar depth: the far plane, so overlays draw over it)
+        far = view.panorama is not None
+        z_rows = (0.0, 1.0, 0.0, 1.0) if far else (p[2][2], p[2][3], p[3][2], p[3][3])
+        present.uniform_float("projection_z", z_rows)
         present.uniform_sampler("depth_tex", depth)
         present.uniform_sampler("color_tex", color)
         self._batch(present, "present", {"pos": corners}).draw(present)

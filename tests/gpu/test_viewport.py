@@ -208,6 +208,48 @@ def test_the_converged_viewport_matches_a_final_render_of_the_same_camera(tmp_pa
     assert np.quantile(np.abs(image["depth"][both] - want[both]), 0.99) < 1e-5
 
 
+@pytest.mark.parametrize("kind", ["EQUIRECTANGULAR", "FISHEYE_EQUISOLID"])
+def test_looking_through_a_panoramic_camera_draws_its_final_render(tmp_path, kind):
+    scene = new_scene(SIMPLE, size=SIZE, **VIEW)
+    scene.camera.data.type, scene.camera.data.panorama_type = 'PANO', kind
+    scene.sdf.viewport_samples = 1
+    scene.sdf.fold_constants = False
+    expected = render_passes(scene, tmp_path / "final.exr")["Combined"]
+    # camera view, as view_from_context finds it: the panorama fills the camera's frame
+    base = camera_view(scene)
+    rv3d = SimpleNamespace(
+        view_perspective='CAMERA',
+        view_matrix=Matrix(base.view_matrix),
+        window_matrix=Matrix(base.projection),
+        perspective_matrix=Matrix(base.projection) @ Matrix(base.view_matrix),
+    )
+    context = SimpleNamespace(
+        region=SimpleNamespace(width=SIZE[0], height=SIZE[1]),
+        region_data=rv3d,
+        space_data=SimpleNamespace(use_render_border=False),
+        evaluated_depsgraph_get=bpy.context.evaluated_depsgraph_get,
+    )
+    view = viewport.view_from_context(context, scene)
+    assert view.panorama is not None
+    assert np.allclose(view.panorama[1], (0, 0, *SIZE), atol=1e-3)
+
+    def job(engine):
+        session = viewport.ViewportSession(engine)
+        sync(session)
+        target = viewport.Offscreen(*SIZE)
+        converge(session, view, target, scene)
+        return target.read()
+
+    image = in_gpu_context(job)
+    color = image["color"]
+    close = np.all(np.abs(color - expected) <= 2e-3 + 2e-3 * np.abs(expected), axis=-1)
+    if close.mean() < 0.99:
+        save_failure(f"viewport_panorama_{kind}", {"viewport": color, "final": expected})
+    assert close.mean() >= 0.99
+    assert expected[..., :3].std() > 0.02  # a picture, not a flat colour
+    assert np.all(image["depth"] == 1.0)  # overlays draw over a panorama
+
+
 def test_the_viewport_accumulates_path_traced_samples_as_the_final_render_does(tmp_path):
     scene = new_scene(SIMPLE, size=SIZE, **VIEW)
     scene.sdf.integrator = 'PATH'
