@@ -71,7 +71,8 @@ class Camera:
     # are then ignored. On z = -1 for perspective, in scene units for orthographic.
     plane: tuple[float, float, float, float] | None = None
     # Depth of field (a thin lens, as Cycles models it): the lens radius in scene units (0:
-    # a pinhole), the distance along the view axis that is in focus, the aperture's blades
+    # a pinhole), the distance along the view axis that is in focus (a panorama's lens faces
+    # each ray, and the distance is along it), the aperture's blades
     # (under 3: round) and their rotation, and the anamorphic ratio (x shrinks by it)
     aperture_radius: float = 0.0
     focus_distance: float = 10.0

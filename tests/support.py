@@ -4,6 +4,7 @@ and reading its passes back through OpenImageIO, and saving failure evidence."""
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -289,3 +290,34 @@ def random_params(op, draw):
         elif p.type is ParamType.FLOAT:
             params[p.name] = draw(st.floats(lo, hi))
     return params
+
+
+def point_scene(samples: int, integrator: str):
+    """A small bright sphere 4 m ahead of a camera with a wide-open lens, on black (depth of
+    field tests)."""
+    import bpy
+    from spheretracer.sdf_engine.ir import node
+
+    root = node("material", node("sphere", radius=0.02), emission=(1, 1, 1), emission_strength=50.0)
+    scene = new_scene(root, size=(160, 160), camera_location=(0.0, -4.0, 0.0))
+    bpy.data.objects.remove(scene.objects["Sun"])
+    set_world_color(scene, (0.0, 0.0, 0.0))
+    scene.sdf.integrator = integrator
+    scene.sdf.samples = samples
+    scene.sdf.adaptive_threshold = 0.0
+    camera = scene.camera.data
+    camera.lens, camera.sensor_width, camera.sensor_fit = 50.0, 36.0, 'HORIZONTAL'
+    camera.dof.use_dof = True
+    camera.dof.aperture_fstop = 0.2
+    return scene
+
+
+def blur_radius_px(image) -> float:
+    """The radius of a uniform disc with the image's energy-weighted second moment."""
+    energy = image[..., :3].sum(axis=-1)
+    h, w = energy.shape
+    y, x = np.mgrid[0:h, 0:w] + 0.5
+    total = energy.sum()
+    cx, cy = (energy * x).sum() / total, (energy * y).sum() / total
+    second = (energy * ((x - cx) ** 2 + (y - cy) ** 2)).sum() / total
+    return math.sqrt(2.0 * second)  # a disc of radius R: <r^2> = R^2 / 2

@@ -256,7 +256,7 @@ def camera_of(depsgraph, engine=None) -> Camera:
             stereo = _spherical_eye(data.stereo, engine.active_view_get())
     dof = data.dof
     radius, focus = 0.0, 10.0
-    if dof.use_dof and data.type == 'PERSP':
+    if dof.use_dof and data.type in ('PERSP', 'PANO'):
         # Cycles' thin lens: the aperture's radius is half the focal length over the f-stop
         radius = 0.5 * data.lens * 1e-3 / max(dof.aperture_fstop, 1e-6)
         focus = dof.focus_distance

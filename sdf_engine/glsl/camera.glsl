@@ -99,7 +99,15 @@ bool sdf_camera_ray(vec2 pixel, out vec3 ro, out vec3 rd, out float t_start, out
     vec3 origin = vec3(c0.w, c1.w, c2.w);
     if (F.lens.x > 1.5) {  // panoramic
         vec3 local_d = sdf_panorama_direction(xy);
-        ro = origin;
+        vec3 local_o = vec3(0.0);
+        if (F.aperture[0].x > 0.0 && dot(local_d, local_d) > 0.5) {
+            // depth of field: a thin lens facing the ray, in focus at the focus distance on it
+            vec3 across = normalize(cross(abs(local_d.y) < 0.99 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0), local_d));
+            vec2 a = sdf_aperture_point(sdf_random2()) * F.aperture[0].x;
+            local_o = a.x * across + a.y * cross(local_d, across);
+            local_d = normalize(local_d * F.aperture[0].y - local_o);
+        }
+        ro = origin + vec3(dot(c0.xyz, local_o), dot(c1.xyz, local_o), dot(c2.xyz, local_o));
         rd = vec3(dot(c0.xyz, local_d), dot(c1.xyz, local_d), dot(c2.xyz, local_d));
         // the pixel's own cone: its neighbours' directions half a pixel away on each axis
         vec2 half_pixel = 0.5 * vec2(F.view_plane.y - F.view_plane.x, F.view_plane.w - F.view_plane.z) / F.film.xy;

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from spheretracer.sdf_engine.camera import Camera, Film, Stereo, rays
 from spheretracer.sdf_engine.ir import node
-from support import ROOT, new_scene, render_passes
+from support import ROOT, blur_radius_px, new_scene, point_scene, render_passes
 
 sys.path.insert(0, str(ROOT))
 from bench import light_scenes  # noqa: E402
@@ -263,3 +263,48 @@ def test_multi_view_renders_each_view_with_the_camera_of_its_suffix(tmp_path):
     assert centre["_R"] == pytest.approx(23.5, abs=0.5)  # the scene camera, looking at it
     assert centre["_L"] < 23.5 - 3.0  # the camera moved right sees the sphere to the left
     assert centre["_M"] == pytest.approx(centre["_R"], abs=0.01)
+
+
+def test_a_panorama_renders_the_same_in_one_tile_or_many_and_every_time(tmp_path):
+    # tiles draw full-frame pixel positions, so a panorama's mapping, its adaptive
+    # anti-aliasing and its passes do not see where a tile begins
+    scene = light_scenes.build("outdoor", (96, 48))
+    _views(scene, 'FISHEYE_EQUISOLID', {"fisheye_lens": 6.0})
+    scene.sdf.integrator = 'DIRECT'
+    scene.sdf.samples = 4  # adaptive: the second pass only where the first differs
+    scene.view_layers[0].use_pass_z = True
+    scene.view_layers[0].use_pass_normal = True
+    scene.sdf.tile_size = 1024
+    whole = render_passes(scene, tmp_path / "whole.exr")
+    scene.sdf.tile_size = 32
+    tiled = render_passes(scene, tmp_path / "tiled.exr")
+    again = render_passes(scene, tmp_path / "again.exr")
+    for name in ("Combined", "Depth", "Normal"):
+        assert np.array_equal(tiled[name], again[name]), name
+        assert np.allclose(whole[name], tiled[name], atol=1e-6), name
+    hit = whole["Depth"][..., 0] < 1e9
+    assert 0.1 < hit.mean() < 0.9  # the floor and bodies; sky, and the rim without rays
+
+
+def test_a_panoramas_depth_of_field_blurs_as_a_lens_facing_each_ray(tmp_path):
+    # a bright point 4 m ahead through a narrow equirectangular window, focused at 2 m: the
+    # lens of radius R facing the ray spreads it over R |1/4 - 1/2| radians
+    from spheretracer.sdf_engine.blender import extract
+
+    scene = point_scene(256, 'DIRECT')
+    window = {
+        "longitude_min": -0.3,
+        "longitude_max": 0.3,
+        "latitude_min": -0.3,
+        "latitude_max": 0.3,
+    }
+    _panoramic(scene.camera, 'EQUIRECTANGULAR', window)
+    scene.camera.data.dof.focus_distance = 2.0
+    blurred = blur_radius_px(render_passes(scene, tmp_path / "blur.exr")["Combined"])
+    radius = extract.camera_of(bpy.context.evaluated_depsgraph_get()).aperture_radius
+    expected = radius * (1 / 2.0 - 1 / 4.0) / (0.6 / 160)  # radians over radians a pixel
+    assert expected > 6.0
+    assert abs(blurred / expected - 1.0) < 0.05, (blurred, expected)
+    scene.camera.data.dof.focus_distance = 4.0
+    sharp = blur_radius_px(render_passes(scene, tmp_path / "sharp.exr")["Combined"])
+    assert sharp < 0.25 * blurred

@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 import pytest
 from spheretracer.sdf_engine.ir import node
-from support import ROOT, new_scene, render_passes, set_world_color
+from support import ROOT, blur_radius_px, new_scene, point_scene, render_passes, set_world_color
 
 sys.path.insert(0, str(ROOT))
 from bench import light_scenes  # noqa: E402
@@ -60,33 +60,6 @@ def test_white_furnace_clear_glass_keeps_the_light(tmp_path):
     assert 0.96 < mean <= 1.005, mean
 
 
-def _point_scene(samples: int, integrator: str):
-    """A small bright sphere 4 m ahead of a camera with a wide-open lens, on black."""
-    root = node("material", node("sphere", radius=0.02), emission=(1, 1, 1), emission_strength=50.0)
-    scene = new_scene(root, size=(160, 160), camera_location=(0.0, -4.0, 0.0))
-    bpy.data.objects.remove(scene.objects["Sun"])
-    set_world_color(scene, (0.0, 0.0, 0.0))
-    scene.sdf.integrator = integrator
-    scene.sdf.samples = samples
-    scene.sdf.adaptive_threshold = 0.0
-    camera = scene.camera.data
-    camera.lens, camera.sensor_width, camera.sensor_fit = 50.0, 36.0, 'HORIZONTAL'
-    camera.dof.use_dof = True
-    camera.dof.aperture_fstop = 0.2
-    return scene
-
-
-def _blur_radius_px(image) -> float:
-    """The radius of a uniform disc with the image's energy-weighted second moment."""
-    energy = image[..., :3].sum(axis=-1)
-    h, w = energy.shape
-    y, x = np.mgrid[0:h, 0:w] + 0.5
-    total = energy.sum()
-    cx, cy = (energy * x).sum() / total, (energy * y).sum() / total
-    second = (energy * ((x - cx) ** 2 + (y - cy) ** 2)).sum() / total
-    return math.sqrt(2.0 * second)  # a disc of radius R: <r^2> = R^2 / 2
-
-
 def _thin_lens_radius_px(scene, subject: float, focus: float) -> float:
     """Half the circle of confusion of a point at `subject`, by the thin-lens formula
     c = A |S2 - S1| / S2 * f / (S1 - f), on a sensor of the camera's width in pixels."""
@@ -99,10 +72,10 @@ def _thin_lens_radius_px(scene, subject: float, focus: float) -> float:
 
 @pytest.mark.parametrize("integrator", ['DIRECT', 'PATH'])
 def test_depth_of_field_blurs_a_point_as_the_thin_lens_formula_says(integrator, tmp_path):
-    scene = _point_scene(256, integrator)
+    scene = point_scene(256, integrator)
     scene.camera.data.dof.focus_distance = 2.0
     blurred = render_passes(scene, tmp_path / "blur.exr")["Combined"]
-    measured = _blur_radius_px(blurred)
+    measured = blur_radius_px(blurred)
     expected = _thin_lens_radius_px(scene, 4.0, 2.0)
     assert expected > 6.0  # a disc many pixels wide, so the measure means something
     assert abs(measured / expected - 1.0) < 0.05, (measured, expected)
@@ -112,7 +85,7 @@ def test_depth_of_field_blurs_a_point_as_the_thin_lens_formula_says(integrator, 
     scene.collection.objects.link(target)
     scene.camera.data.dof.focus_object = target
     sharp = render_passes(scene, tmp_path / "sharp.exr")["Combined"]
-    assert _blur_radius_px(sharp) < 0.25 * measured
+    assert blur_radius_px(sharp) < 0.25 * measured
 
 
 def test_path_traced_frames_are_identical_render_to_render(tmp_path):
