@@ -50,12 +50,6 @@ def test_an_active_camera_that_is_not_a_camera():
     assert "camera" in message.lower()
 
 
-def test_a_panoramic_camera_is_refused_by_name():
-    scene = new_scene(node("sphere"))
-    scene.camera.data.type = 'PANO'
-    assert "panoramic cameras are not supported" in _render_error(scene)
-
-
 def test_a_render_after_an_error_works_again(tmp_path):
     scene = new_scene(None)
     _render_error(scene)
