@@ -208,17 +208,32 @@ def projection(camera: Camera) -> float:
 
 
 def pixel_angle(camera: Camera, film: Film) -> float:
-    """Radians one pixel covers at the image centre (0 for orthographic cameras). A panorama's
-    rays take their own (glsl/camera.glsl); this one, at the centre, is the LOD operator's."""
+    """Radians one pixel covers at the image centre (0 for orthographic cameras). For a
+    panorama, whose pixels cover different angles, the widest pixel's: the LOD operator's p
+    is packed for it, and each ray takes its own share (glsl/prelude.glsl, sdf_cone_share)."""
     xmin, xmax, ymin, ymax = view_plane(camera, film)
     if camera.type == 'PANO':
-        centre = np.array([0.5 * (xmin + xmax), 0.5 * (ymin + ymax)])
-        step = np.array([(xmax - xmin) / film.width, (ymax - ymin) / film.height])
-        half = np.array([[-0.5, 0.0], [0.5, 0.0], [0.0, -0.5], [0.0, 0.5]]) * step
-        d = panorama_directions(camera.panorama, centre + half)
-        spread = [float(np.linalg.norm(d[i] - d[i + 1])) for i in (0, 2)]
-        return max(spread) if max(spread) < 1.0 else float(step.max())
+        return panorama_pixel_angle(camera, film, (xmin, xmax, ymin, ymax))
     return 0.0 if camera.type == 'ORTHO' else (xmax - xmin) / film.width
+
+
+def panorama_pixel_angle(camera: Camera, film: Film, plane, samples: int = 65) -> float:
+    """The widest pixel of a panorama, over a grid of pixels across the image: the angle
+    between the directions half a pixel either side of its centre, on either axis."""
+    xmin, xmax, ymin, ymax = plane
+    step = np.array([(xmax - xmin) / film.width, (ymax - ymin) / film.height])
+    u = (np.linspace(0.0, film.width - 1, samples) + 0.5) / film.width
+    v = (np.linspace(0.0, film.height - 1, samples) + 0.5) / film.height
+    uu, vv = np.meshgrid(xmin + u * (xmax - xmin), ymin + v * (ymax - ymin))
+    centre = np.stack([uu, vv], axis=-1)
+    widest = 0.0
+    for axis in (np.array([0.5, 0.0]), np.array([0.0, 0.5])):
+        a = panorama_directions(camera.panorama, centre - axis * step)
+        b = panorama_directions(camera.panorama, centre + axis * step)
+        valid = (np.linalg.norm(a, axis=-1) > 0.5) & (np.linalg.norm(b, axis=-1) > 0.5)
+        chord = np.minimum(0.5 * np.linalg.norm(a - b, axis=-1)[valid], 1.0)
+        widest = max(widest, float(2.0 * np.arcsin(chord).max(initial=0.0)))
+    return widest if widest > 0.0 else float(step.max())
 
 
 def frame_context(camera: Camera, film: Film, settings: Settings) -> FrameContext:

@@ -26,10 +26,6 @@ vec2 sdf_aperture_point(vec2 u) {
     return point * vec2(1.0 / max(F.aperture[1].x, 1e-6), 1.0);
 }
 
-// The pixel cone's angle per unit of distance (radians): the frame's for perspective cameras,
-// each ray's own for panoramas, whose pixels cover different angles across the image
-float sdf_cone = 0.0;
-
 // A panoramic camera's direction (camera space: -Z ahead) of the view plane point `xy`, or
 // zero where its mapping has none (outside a fisheye's field of view or a mirror ball's disc).
 vec3 sdf_panorama_direction(vec2 xy) {

@@ -59,6 +59,15 @@ vec4 sdf_data(int i) {
 // With motion blur (SDF_MOTION) block Q holds the values at the shutter's close and P at its
 // open: each sample reads them mixed at its own time, so everything a value moves blurs.
 float sdf_time = 0.0;  // the sample's time within the shutter, 0 to 1
+// The pixel cone's angle per unit of distance (radians) of the ray being traced: the frame's
+// for perspective cameras, each ray's own for panoramas (set by camera.glsl; 0 in the probe)
+float sdf_cone = 0.0;
+// The LOD operator's p is packed for the frame's widest pixel (F.film.z): a ray whose pixel is
+// narrower (in a panorama) filters by its own share of it. Per ray, so the field each ray
+// marches keeps its Lipschitz bound, and the boxes packed for the widest stay conservative.
+float sdf_cone_share() {
+    return sdf_cone > 0.0 && F.film.z > 0.0 ? min(sdf_cone / F.film.z, 1.0) : 1.0;
+}
 #if defined(SDF_PARAMS_IN_DATA)
 #define SDF_P(i) sdf_data(i)
 #elif defined(SDF_LOCAL_PARAMS)

@@ -308,3 +308,28 @@ def test_a_panoramas_depth_of_field_blurs_as_a_lens_facing_each_ray(tmp_path):
     scene.camera.data.dof.focus_distance = 4.0
     sharp = blur_radius_px(render_passes(scene, tmp_path / "sharp.exr")["Combined"])
     assert sharp < 0.25 * blurred
+
+
+def test_the_lod_operator_takes_each_panoramic_rays_own_pixel(tmp_path):
+    # A LOD node of p = 40 pixels over a sphere straight ahead of a fisheye, whose pixels
+    # are narrower at its centre than at its rim: along the centre ray the LOD field
+    # (|x - c| - R - k t) / (1 + k) meets zero at t = (D - R) / (1 + k), with k the centre
+    # pixel's angle times 40, not the widest pixel's
+    from spheretracer.sdf_engine.frame import pixel_angle
+
+    distance, radius, factor = 6.0, 1.0, 40.0
+    root = node("lod", node("sphere", radius=radius), factor=factor)
+    scene = new_scene(root, size=(65, 65), camera_location=(0.0, -distance, 0.0))
+    _panoramic(scene.camera, 'FISHEYE_EQUISOLID', {"fisheye_fov": 2 * math.pi, "fisheye_lens": 6.0,
+                                                   "sensor_fit": 'HORIZONTAL'})  # fmt: skip
+    scene.sdf.accelerate = False
+    scene.view_layers[0].use_pass_z = True
+    depth = render_passes(scene, tmp_path / "lod.exr")["Depth"][32, 32, 0]
+    camera = _our_camera(scene)
+    _, dirs, _, _ = rays(camera, Film(65, 65))
+    # the centre pixel's own angle, from its neighbours' rays (one pixel apart)
+    own = float(np.arccos(np.clip(np.dot(dirs[32, 31], dirs[32, 33]), -1, 1))) / 2.0
+    widest = pixel_angle(camera, Film(65, 65))
+    assert widest > 1.5 * own  # (a test that can tell the two apart)
+    expected = (distance - radius) / (1.0 + factor * own)
+    assert depth == pytest.approx(expected, rel=0.01), (depth, expected, widest)
