@@ -9,7 +9,7 @@ import textwrap
 import bpy
 import numpy as np
 from spheretracer.sdf_engine.ir import node
-from support import ROOT, new_scene, read_exr, render_passes
+from support import CURRENT_NAMES, ROOT, new_scene, read_exr, render_passes
 
 
 def test_save_reload_render_gives_the_same_image(tmp_path):
@@ -66,7 +66,8 @@ def test_make_demo_writes_png_exr_and_blend(tmp_path):
     passes = read_exr(tmp_path / "demo.exr")
     from spheretracer.sdf_engine.blender.passes import PASSES
 
-    assert {spec.name for spec in PASSES} == set(passes)  # demo.exr carries every pass
+    # demo.exr carries every pass (read under 5.0's names, as the tests name them)
+    assert {CURRENT_NAMES.get(spec.name, spec.name) for spec in PASSES} == set(passes)
     combined = passes["Combined"][..., :3]
     assert combined.mean() > 0.05 and combined.std() > 0.05  # lit, varied, not black
     assert (
