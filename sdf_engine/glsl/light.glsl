@@ -300,7 +300,11 @@ vec3 sdf_shade(vec3 p, vec3 n, vec3 v, SdfMaterial m, SdfLobes lobes, bool path,
         if (nl <= 0.0 || strength <= 0.0) {
             continue;
         }
-        float visible = F.shading.y > 0.5 ? sdf_shadow(ro, l, dist, tan_half, eps) : 1.0;
+        // Direct: the shadow ray aims at the light's centre and ends where its extent begins
+        // (a radius short of it): what lies behind the light (an area light's ceiling) is no
+        // occluder, yet the penumbra estimate would count it as one as the ray passed by
+        float reach = path || type == 1 ? dist : dist - min(b.w, 0.5 * dist);
+        float visible = F.shading.y > 0.5 ? sdf_shadow(ro, l, reach, tan_half, eps) : 1.0;
         if (path) {
             float bsdf_pdf;
             vec3 f = sdf_bsdf_reflect(lobes, n, v, l, bsdf_pdf);

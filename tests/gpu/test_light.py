@@ -101,3 +101,27 @@ def test_a_larger_light_angle_widens_the_penumbra(tmp_path):
     hard = _penumbra_width(scene, 0.25, tmp_path)
     assert wide > 2 * narrow > 0
     assert hard < narrow  # soft shadows off: only the pixels the edge crosses
+
+
+def test_what_lies_behind_an_area_light_casts_no_shadow(tmp_path):
+    # Direct: an area light 2 cm under a ceiling lights the floor as it does with no ceiling
+    # (a shadow ray passing the ceiling on its way to the light counted it as an occluder:
+    # a Cornell box rendered nearly black)
+    floor = node("material", node("plane"), base_color=(0.8, 0.8, 0.8), roughness=1.0)
+    ceiling = node("transform", node("box", half_size=(3.0, 3.0, 0.05)), location=(0, 0, 2.05))
+    lit = {}
+    for name, root in (("open", floor), ("ceiling", node("union", floor, ceiling))):
+        scene = new_scene(root, size=(48, 27), camera_location=(0.0, -4.0, 1.0))
+        scene.camera.rotation_euler = (1.2, 0.0, 0.0)
+        bpy.data.objects.remove(scene.objects["Sun"])
+        set_world_color(scene, (0.0, 0.0, 0.0))
+        light = bpy.data.objects.new("Area", bpy.data.lights.new("Area", 'AREA'))
+        light.data.energy, light.data.size = 60.0, 0.5
+        light.location = (0.0, 0.0, 1.98)
+        scene.collection.objects.link(light)
+        scene.view_layers[0].use_pass_z = True
+        passes = render_passes(scene, tmp_path / f"{name}.exr")
+        on_floor = passes["Depth"][..., 0] < 1e9
+        lit[name] = float(passes["Combined"][..., :3][on_floor].mean())
+    assert lit["open"] > 0.05
+    assert lit["ceiling"] == pytest.approx(lit["open"], rel=0.03)
