@@ -660,6 +660,7 @@ def generate(
     probe: bool = False,
     path_tracing: bool = False,
     motion: bool = False,
+    coverage: bool = False,
 ) -> Program:
     """`constants`: op slots to write as literals (constant_slots()); None reads every value
     from the parameter block, so that a value edit needs no compile (the viewport). `probe`:
@@ -668,7 +669,9 @@ def generate(
     of the demo's 2.4 s compile on llvmpipe). `path_tracing`: the Path Tracing integrator's
     program; also one of its own, since its sampling code made every compile of the Direct
     one 0.3 s slower on llvmpipe (measured: a sphere's first draw 0.23 -> 0.53 s). `motion`:
-    motion blur, which reads every value mixed between two blocks at the sample's time."""
+    motion blur, which reads every value mixed between two blocks at the sample's time.
+    `coverage`: coverage tracing of camera rays (Direct; glsl/main.glsl, sdf_coverage), a
+    program of its own since it inlines the field once more."""
     flat, plan = prepared(root)
     used: dict[str, Op] = {}
     for n in [*ir.walk(flat), *(g.template for g in plan.groups)]:
@@ -695,6 +698,7 @@ def generate(
     scene = (
         ("#define SDF_PROBE\n" if probe else "")
         + ("#define SDF_PATH_TRACING\n" if path_tracing else "")
+        + ("#define SDF_COVERAGE\n" if coverage and not path_tracing else "")
         + f"#define SDF_SCENE_BOX {scene_box}\n"
         + "".join(  # in walk order: a group in another one's input comes first
             _group_functions(g, headers, scene_args, materials, plan) + "\n" for g in plan.groups
@@ -705,6 +709,7 @@ def generate(
     )
     key = ir.topology_key(flat) + ("-probe" if probe else "") + ("-path" if path_tracing else "")
     key += "-motion" if motion else ""
+    key += "-coverage" if coverage and not path_tracing else ""
     if constants:
         folded = b"".join(np.int32(i).tobytes() + v.tobytes() for i, v in sorted(constants.items()))
         key += "-" + hashlib.sha1(folded).hexdigest()[:12]

@@ -95,6 +95,10 @@ class Settings:
     # Over-relaxed steps, bounding boxes, pixel-footprint hits, shorter secondary rays (see
     # glsl/march.glsl). Off: plain sphere tracing (Hart 1996), the benchmark's baseline.
     accelerate: bool = True
+    # Coverage tracing (glsl/main.glsl, sdf_coverage; compiled in: codegen.generate(coverage=
+    # ...)): a camera ray passing a silhouette within its pixel's cone composites that surface
+    # by the share of the pixel it covers and goes on behind it (Direct, with acceleration)
+    coverage: bool = False
     # Debug output "field slices": the distance and material on a grid instead of a picture.
     probe_slices: int = 0  # 0 = off; else the image holds this many Z slices stacked in Y
     # (< 0: the points of the sdf_points texture, one a pixel, and probe_max holds the

@@ -276,6 +276,13 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         name="Probe Max", default=(1.0, 1.0, 1.0), subtype='TRANSLATION', size=3
     )
     probe_slices: bpy.props.IntProperty(name="Slices", default=4, min=1, max=1024)
+    coverage: bpy.props.BoolProperty(
+        name="Coverage",
+        description="Camera rays composite the silhouettes they pass within their pixel by "
+        "the share of it they cover, then go on behind them: smooth edges from one sample "
+        "(Direct, with Acceleration)",
+        default=_DEFAULTS.coverage,
+    )
     accelerate: bpy.props.BoolProperty(
         name="Acceleration",
         description="Over-relaxed steps, bounding boxes, hits at the pixel footprint and "
@@ -325,6 +332,7 @@ def settings_of(scene) -> Settings:
         film_transparent=scene.render.film_transparent,
         lod_scale=s.lod_scale,
         accelerate=s.accelerate,
+        coverage=s.coverage,
         probe_slices=s.probe_slices if s.debug_mode == 'FIELD' else 0,
         probe_min=tuple(s.probe_min),
         probe_max=tuple(s.probe_max),

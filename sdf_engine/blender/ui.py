@@ -124,6 +124,9 @@ class SDF_PT_render_performance(SDFPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(context.scene.sdf, "accelerate")
+        row = layout.row()
+        row.active = context.scene.sdf.accelerate and context.scene.sdf.integrator == 'DIRECT'
+        row.prop(context.scene.sdf, "coverage")
         layout.prop(context.scene.sdf, "fold_constants")
         layout.prop(context.scene.sdf, "tile_size")
         layout.prop(context.scene.sdf, "viewport_fps")

@@ -418,6 +418,7 @@ class ViewportSession:
         settings = replace(settings_of(scene), samples=1)
         # (the integrator is compiled in: switching it is a new program, as a topology is)
         key = ir.topology_key(root) + ("-path" if settings.integrator == 'PATH' else "")
+        key += "-coverage" if settings.coverage and settings.accelerate else ""
         zenith = extract.zenith_color_of(scene)
         tree = scene.sdf.node_tree
         data = _Scene(
@@ -458,8 +459,14 @@ class ViewportSession:
             return
         data, self.pending = self.pending, None
         try:
-            path_tracing = data.settings.integrator == 'PATH'
-            compiled = self.shaders.get(codegen.generate(data.root, path_tracing=path_tracing))
+            s = data.settings
+            compiled = self.shaders.get(
+                codegen.generate(
+                    data.root,
+                    path_tracing=s.integrator == 'PATH',
+                    coverage=s.coverage and s.accelerate,
+                )
+            )
         except gpu_runtime.ShaderError as error:
             # The driver's log went to the console. Suspects: the nodes whose ops this shader
             # is the first to use, else the Scene Output node.

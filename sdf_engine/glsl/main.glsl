@@ -31,6 +31,47 @@ vec3 sdf_clamped(vec3 value, bool direct) {
     return limit > 0.0 && peak > limit ? value * (limit / peak) : value;
 }
 
+#ifdef SDF_COVERAGE
+#define SDF_COVERAGE_LAYERS 2  // silhouettes a camera ray composites before the surface behind
+// Coverage tracing (Keinert et al. 2014, "Enhanced Sphere Tracing"): a camera ray that stops
+// within its pixel's cone of a surface (the accelerated hit) either goes into it, and the
+// surface covers the pixel, or passes it by at a silhouette: then the surface covers the part
+// of the pixel's disc beyond the ray's closest approach, (acos q - q sqrt(1 - q^2)) / pi at
+// q = distance / cone radius (at most half). `rate`: the cone's radius per unit of t. -> that
+// share, with the closest approach's t and distance.
+float sdf_coverage(vec3 ro, vec3 rd, float t, float rate, out float t_near, out float d_near,
+                   out float t_resume) {
+    float d = sdf_map_within(ro + rd * t, 2.0 * rate * t);
+    t_near = t;
+    d_near = d;
+    bool passing = false;  // past the closest approach: a silhouette
+    // (steps of at least half the cone's radius: a large body's silhouette closes in slowly;
+    // a step that lands inside the surface finds it covered)
+    for (int i = 0; i < 24; i++) {
+        if (!passing && d < 0.05 * rate * t) {
+            return 1.0;  // into the surface
+        }
+        if (passing && d > rate * t) {
+            break;  // out of the cone again: what lies behind comes next
+        }
+        t += max(d, 0.5 * rate * t);
+        float next = sdf_map_within(ro + rd * t, 2.0 * rate * t);
+        if (!passing && next < d_near) {
+            t_near = t;
+            d_near = next;
+        }
+        passing = passing || next > d;
+        d = next;
+    }
+    t_resume = t;
+    if (!passing) {
+        return 1.0;  // still closing in (a grazing floor): covered
+    }
+    float q = clamp(d_near / max(rate * t_near, 1e-12), 0.0, 1.0);
+    return (acos(q) - q * sqrt(1.0 - q * q)) / SDF_PI;
+}
+#endif
+
 // Radiance along a camera ray through a full-frame pixel position; without `shade` only the
 // first hit's data (the passes' ray through the pixel centre). One loop serves both
 // integrators, so the field is inlined at one site of each kind (march, normal, surface,
@@ -59,23 +100,48 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
     bool inside = false;  // inside a body, after a refraction
     float travelled = 0.0;  // from the camera to this ray's origin: the pixel cone's length
     int most = tracing ? limit.w + 1 : bounces + refractions;
+    // `primary`: this ray is the camera's (coverage tracing may composite silhouettes in front
+    // of the surface that covers the pixel; each is a loop turn of its own)
+    bool primary = true;
+    int layers = 0;
+    float covered = 0.0;  // the share of the pixel the silhouettes in front cover
+    float t_resume = 0.0;  // where the ray goes on behind a silhouette
+    float camera_end = t_end;
+#ifdef SDF_COVERAGE
+    most += SDF_COVERAGE_LAYERS;
+#endif
     for (int bounce = 0; bounce <= most; bounce++) {
         sdf_side = inside ? -1.0 : 1.0;
-        SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(bounce == 0), travelled);
+        SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(primary), travelled);
         sdf_side = 1.0;
         if (bounce == 0) {
             first.steps = h.steps;
         }
+        float cover = 1.0;  // the share of the pixel this surface covers
+#ifdef SDF_COVERAGE
+        if (primary && h.hit && !tracing && layers < SDF_COVERAGE_LAYERS) {
+            float t_near, d_near;
+            cover = sdf_coverage(ro, rd, h.t, sdf_hit_epsilon(), t_near, d_near, t_resume);
+            if (cover < 0.99) {  // shaded where the ray passes it closest
+                h.t = t_near;
+                h.radius = d_near;
+            } else {
+                cover = 1.0;
+            }
+        }
+#endif
         if (tracing) {  // the lights this ray meets before the surface, or the sun on a miss
-            vec3 seen = sdf_light_hits(ro, rd, h.hit ? h.t : 1e30, bsdf_pdf, bounce == 0);
+            vec3 seen = sdf_light_hits(ro, rd, h.hit ? h.t : 1e30, bsdf_pdf, primary);
             path.radiance += sdf_clamped(throughput * seen, bounce <= 1);
         }
         if (!h.hit) {
-            if (bounce == 0) {
+            if (primary) {
                 first.albedo = clamp(sdf_world(rd), 0.0, 1.0);
             }
-            if (bounce == 0 && F.shading.z > 0.5) {
-                path.alpha = 0.0;  // Film > Transparent: the background stays empty
+            if (primary && F.shading.z > 0.5) {
+                // Film > Transparent: the background stays empty (but for silhouettes)
+                path.alpha = covered;
+                path.radiance /= max(covered, 1e-6);
             } else if (tracing) {
                 path.radiance += sdf_clamped(throughput * sdf_world(rd), bounce <= 1);
             } else {
@@ -87,11 +153,18 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         float eps = max(F.march.z * h.t, 1e-6);
         vec3 n = sdf_normal(p, eps);
         SdfSurface surface = sdf_surface_within(p, 2.0 * sdf_hit_epsilon() * (h.t + travelled) + 4.0 * eps);
-        if (!shade) {
+        if (!shade && cover >= 0.5) {
             first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p,
                                 surface.material.base_color);
             break;
         }
+#ifdef SDF_COVERAGE
+        if (!shade) {  // the passes' centre ray goes on behind a silhouette (it covers < half)
+            t_start = t_resume;
+            layers += 1;
+            continue;
+        }
+#endif
         SdfMaterial m = surface.material;
         // The side the ray arrives on, and how far off the surface the next ray starts: past
         // the hit threshold, which with acceleration is the pixel cone's footprint (a ray that
@@ -119,7 +192,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         if (!tracing || !inside) {  // (light from inside a body comes through its surface)
             direct = sdf_shade(at, facing, -rd, m, lobes, tracing, eps, shadow, ao);
         }
-        if (bounce == 0) {
+        if (primary && cover >= 0.5) {  // the passes: the first surface covering half the pixel
             first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p, m.base_color);
             path.ao = tracing ? 1.0 : ao;
             path.shadow = shadow;
@@ -152,6 +225,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
             ro = at + facing * (through ? -lift : lift);
             inside = inside != through;
             rd = l;
+            primary = false;
             continue;
         }
         // Direct: the opaque share takes the direct light; the rest follows one ray, the
@@ -161,8 +235,22 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         float mirror = r <= 0.0 ? 0.0
                      : (r + (1.0 - r) * pow(1.0 - cosine, 5.0)) * (1.0 - m.roughness) * (1.0 - m.roughness);
         float glass = lobes.glass;
-        path.radiance += throughput * (1.0 - glass) * (1.0 - mirror) * direct;
         vec3 reflected = reflect(rd, facing);
+#ifdef SDF_COVERAGE
+        if (cover < 1.0) {  // a silhouette: its share, its reflections the world's; then behind it
+            vec3 own = (1.0 - glass) * (1.0 - mirror) * direct + (glass + (1.0 - glass) * mirror) * sdf_world(reflected);
+            path.radiance += throughput * cover * own;
+            throughput *= 1.0 - cover;
+            covered += cover * (1.0 - covered);
+            t_start = t_resume;  // past the silhouette's cone
+            t_end = camera_end;
+            travelled = 0.0;
+            layers += 1;
+            continue;
+        }
+#endif
+        primary = false;
+        path.radiance += throughput * (1.0 - glass) * (1.0 - mirror) * direct;
         if (glass > 0.0) {
             float fresnel = sdf_fresnel_dielectric(cosine, lobes.eta);
             path.radiance += throughput * (1.0 - glass) * mirror * sdf_world(reflected);

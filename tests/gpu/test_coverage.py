@@ -1,0 +1,73 @@
+"""Coverage tracing (issue 17, Render Properties > Performance > Coverage): one camera ray per
+pixel composites the silhouettes it passes within its pixel by the share of the pixel they
+cover, so one sample comes closer to many; the passes keep the surface that covers the pixel."""
+
+import bpy
+import numpy as np
+from spheretracer.sdf_engine.ir import node
+from support import new_scene, render_passes
+
+
+def _spheres():
+    """-> (scene, its tree): three spheres at different depths on an empty (transparent)
+    background, so every edge is a silhouette, over the background or another sphere."""
+    body = lambda x, y, r, c: node(  # noqa: E731
+        "material",
+        node("transform", node("sphere", radius=r), location=(x, y, 0.0)),
+        base_color=c,
+    )
+    root = node(
+        "join",
+        body(-0.9, 0.0, 0.9, (0.8, 0.2, 0.1)),
+        body(0.5, -1.0, 0.6, (0.1, 0.6, 0.9)),
+        body(1.2, 1.5, 1.0, (0.9, 0.9, 0.2)),
+    )
+    scene = new_scene(root, size=(96, 54))
+    scene.render.film_transparent = True
+    scene.view_layers[0].use_pass_z = True
+    return scene, root
+
+
+def test_one_covered_sample_comes_closer_to_many_samples_than_one_plain_sample(tmp_path):
+    scene, root = _spheres()
+    # the reference: 64 samples a pixel, plain sphere tracing (exact hits: the accelerated
+    # ones, half a pixel early, widen every silhouette by as much)
+    scene.sdf.samples = 64
+    scene.sdf.adaptive_threshold = 0.0
+    scene.sdf.accelerate = False
+    reference = render_passes(scene, tmp_path / "reference.exr")["Combined"]
+    scene.sdf.accelerate = True
+    scene.sdf.samples = 1
+    plain = render_passes(scene, tmp_path / "plain.exr")
+    scene.sdf.coverage = True
+    covered = render_passes(scene, tmp_path / "covered.exr")
+    error = {
+        name: np.abs(passes["Combined"] - reference)
+        for name, passes in (("plain", plain), ("covered", covered))
+    }
+    # the edges (where the reference is neither empty nor full, or its colour changes): a
+    # plain sample is all or nothing there, a covered one its share
+    edge = np.any(np.abs(reference - plain["Combined"]) > 0.05, axis=-1)
+    assert edge.sum() > 100
+    assert error["covered"][edge].mean() < 0.6 * error["plain"][edge].mean()
+    alpha = covered["Combined"][..., 3]
+    assert np.sum((alpha > 0.05) & (alpha < 0.95)) > 50  # partial coverage on the silhouettes
+    # inside the bodies nothing changes, and the passes stay those of the covering surface
+    inner = ~np.any(np.abs(reference - plain["Combined"]) > 0.01, axis=-1)
+    assert error["covered"][inner].max() < 0.01
+    # Depth is a surface's, never a blend of two: along each pixel's centre ray the field
+    # is within the pixel's cone of zero there (the accelerated hit threshold)
+    from spheretracer.sdf_engine import evaluate
+    from spheretracer.sdf_engine.blender import extract
+    from spheretracer.sdf_engine.camera import rays
+    from spheretracer.sdf_engine.frame import pixel_angle
+
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    camera, film = extract.camera_of(depsgraph), extract.film_of(scene)
+    origins, dirs, _, per_t = rays(camera, film)
+    depth = covered["Depth"][..., 0]
+    hit = depth < 1e9
+    t = depth[hit] / per_t[hit]
+    points = origins[hit] + dirs[hit] * t[:, None]
+    field = evaluate.distance(root, points)
+    assert np.all(np.abs(field) <= 0.55 * pixel_angle(camera, film) * t + 1e-3)
