@@ -141,7 +141,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
             if (primary && F.shading.z > 0.5) {
                 // Film > Transparent: the background stays empty (but for silhouettes)
                 path.alpha = covered;
-                path.radiance /= max(covered, 1e-6);
+                path.radiance = covered > 0.0 ? path.radiance / covered : path.radiance;
             } else if (tracing) {
                 path.radiance += sdf_clamped(throughput * sdf_world(rd), bounce <= 1);
             } else {
