@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -221,9 +222,11 @@ def pixel_angle(camera: Camera, film: Film) -> float:
     return 0.0 if camera.type == 'ORTHO' else (xmax - xmin) / film.width
 
 
+@lru_cache(maxsize=8)
 def panorama_pixel_angle(camera: Camera, film: Film, plane, samples: int = 65) -> float:
     """The widest pixel of a panorama, over a grid of pixels across the image: the angle
-    between the directions half a pixel either side of its centre, on either axis."""
+    between the directions half a pixel either side of its centre, on either axis. Cached:
+    every frame packs it twice (pack, frame_context), the viewport's at its frame rate."""
     xmin, xmax, ymin, ymax = plane
     step = np.array([(xmax - xmin) / film.width, (ymax - ymin) / film.height])
     u = (np.linspace(0.0, film.width - 1, samples) + 0.5) / film.width

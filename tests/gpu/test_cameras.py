@@ -114,7 +114,7 @@ def test_the_tracer_casts_the_rays_camera_py_computes(kind, props, tmp_path):
     assert np.abs(depth - t)[has_ray].max() < 0.02
 
 
-def _views(scene, kind, props):
+def _look_through(scene, kind, props):
     camera = scene.camera
     camera.location = (0.0, -1.3, 0.8)
     camera.rotation_euler = (math.radians(90), 0.0, 0.0)
@@ -137,7 +137,7 @@ COMPARED = [
 @pytest.mark.parametrize("kind, props", COMPARED, ids=[k.lower() for k, _ in COMPARED])
 def test_each_panorama_renders_the_bodies_where_and_as_cycles_does(kind, props, tmp_path):
     scene = light_scenes.build("outdoor", (160, 80))
-    _views(scene, kind, props)
+    _look_through(scene, kind, props)
     scene.view_layers[0].use_pass_material_index = True
     for index, name in enumerate(("Red", "White"), start=1):
         bpy.data.materials[name].pass_index = index
@@ -269,7 +269,7 @@ def test_a_panorama_renders_the_same_in_one_tile_or_many_and_every_time(tmp_path
     # tiles draw full-frame pixel positions, so a panorama's mapping, its adaptive
     # anti-aliasing and its passes do not see where a tile begins
     scene = light_scenes.build("outdoor", (96, 48))
-    _views(scene, 'FISHEYE_EQUISOLID', {"fisheye_lens": 6.0})
+    _look_through(scene, 'FISHEYE_EQUISOLID', {"fisheye_lens": 6.0})
     scene.sdf.integrator = 'DIRECT'
     scene.sdf.samples = 4  # adaptive: the second pass only where the first differs
     scene.view_layers[0].use_pass_z = True
