@@ -40,16 +40,9 @@ def _draw(runner, scene, coverage: bool, count_evals: bool = False, **settings):
     program = codegen.generate(scene.root, coverage=coverage)
     compiled = runner.compile(program, count_evals=count_evals)
     ctx = frame.frame_context(f.camera, f.film, f.settings)
-    args = (
-        compiled,
-        frame.pack(f),
-        codegen.pack_params(scene.root, ctx),
-        f.film.width,
-        f.film.height,
-    )
-    outputs = ("color", "emission")
-    runner.render(*args, outputs=outputs)  # (llvmpipe compiles at the first draw)
-    images, ms = runner.render(*args, outputs=outputs)
+    args = (compiled, f, codegen.pack_params(scene.root, ctx), ("color", "emission"))
+    runner.render_frame(*args)  # (llvmpipe compiles at the first draw)
+    images, ms = runner.render_frame(*args)
     evals = float(images["emission"][..., 3].mean()) if count_evals else None
     return images["color"][..., :3], ms, evals
 

@@ -4,7 +4,7 @@ vec4s. The GLSL struct is generated from `FIELDS`, so the layout is written in o
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -32,6 +32,7 @@ FIELDS = (                 # name, vec4 count
     ("march", 1),          # max_steps, max_distance, epsilon, step scale (1 / Lipschitz bound)
     ("shading", 1),        # bounces, shadows (0/1), film transparent (0/1), light count
     ("sampling", 1),       # samples per pixel, soft shadows (0/1), AO distance, sample index
+    ("draw", 1),           # the samples [first, end) this draw traces (draws()), -, -
     ("world", 1),          # background (horizon) radiance rgb, ambient occlusion strength
     ("sky", 1),            # zenith radiance rgb, sky gradient (0/1)
     ("probe", 2),          # field probe: (min xyz, slack), (max xyz, slices); see probe.glsl
@@ -125,8 +126,33 @@ class Frame:
     sample_index: int = 0
     # Trace only the pixels the bound mask texture marks (the adaptive pass, adaptive.py).
     masked: bool = False
+    # The samples [first, end) of each pixel's `samples` this draw traces; None: all of them.
+    # The draws of a split frame (draws()) add up in their target.
+    sample_range: tuple[int, int] | None = None
     # Motion blur: the camera at the shutter's close (`camera` is the one at its open)
     camera_end: Camera | None = None
+
+
+# Mesa's llvmpipe ends every loop of a shader invocation once all its loops together have run
+# 65535 iterations (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS, one counter per invocation). A
+# fractal's pixel passes that near 64 samples (the march's steps times the fractal's own
+# iterations), and its last samples come out dark: measured, the face-on sponge at 256 samples
+# 35% darker than at 16. So a frame's samples are drawn at most this many at a time, which
+# also bounds a draw's time under a GPU driver's watchdog.
+SAMPLES_PER_DRAW = 8
+
+
+def draws(frame: Frame) -> tuple[Frame, ...]:
+    """The draws whose sums (additive blending onto one target) make the frame: its samples,
+    SAMPLES_PER_DRAW at a time. The first draw writes the passes' first-hit data; the later
+    ones add colour, AO, shadow and emission only (glsl/main.glsl)."""
+    n = frame.settings.samples
+    if n <= SAMPLES_PER_DRAW:
+        return (frame,)
+    return tuple(
+        replace(frame, sample_range=(a, min(a + SAMPLES_PER_DRAW, n)))
+        for a in range(0, n, SAMPLES_PER_DRAW)
+    )
 
 
 def glsl_struct() -> str:
@@ -183,6 +209,7 @@ def pack(frame: Frame) -> np.ndarray:
         "march": (s.max_steps, s.max_distance, s.epsilon, frame.step_scale),
         "shading": (s.bounces, float(s.shadows), float(s.film_transparent), len(lights)),
         "sampling": (s.samples, float(s.soft_shadows), s.ao_distance, frame.sample_index),
+        "draw": (*(frame.sample_range or (0, max(s.samples, 1))), 0.0, 0.0),
         "world": (*frame.world_color, s.ao_strength),
         "sky": (*(frame.zenith_color or frame.world_color), float(frame.zenith_color is not None)),
         "probe": ((*s.probe_min, s.probe_slack), (*s.probe_max, s.probe_slices)),

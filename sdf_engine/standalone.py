@@ -70,7 +70,7 @@ class Runner:
     def render(
         self,
         compiled: StandaloneShader,
-        frame_block: np.ndarray,
+        frame_block: np.ndarray | list[np.ndarray],
         params: np.ndarray,
         width: int,
         height: int,
@@ -78,13 +78,15 @@ class Runner:
         params_end: np.ndarray | None = None,
     ) -> tuple[dict[str, np.ndarray], float]:
         """-> ({output: (h, w, 4) float32, rows bottom-up}, milliseconds until the GPU is
-        done). All outputs are drawn; `outputs` are the ones read back. `params`: all of
-        codegen.pack_params, the block and the data texture's rows; `params_end` those at the
-        shutter's close (motion blur)."""
+        done). All outputs are drawn; `outputs` are the ones read back. `frame_block`: one
+        frame.pack, or the blocks of a frame's draws (frame.draws), drawn in turn and added up.
+        `params`: all of codegen.pack_params, the block and the data texture's rows;
+        `params_end` those at the shutter's close (motion blur)."""
         ctx = self.ctx
+        blocks = frame_block if isinstance(frame_block, list) else [frame_block]
         textures = [ctx.texture((width, height), 4, dtype="f4") for _ in shader.OUTPUTS]
         fbo = ctx.framebuffer(color_attachments=textures)
-        frame_buf = ctx.buffer(_padded(frame_block, frame.n_vec4()).tobytes())
+        frame_buf = ctx.buffer(_padded(blocks[0], frame.n_vec4()).tobytes())
         block = params[: compiled.n_param_slots]
         param_buf = ctx.buffer(_padded(block, compiled.n_param_slots).tobytes())
         closing = params_end[: compiled.n_param_slots] if params_end is not None else block
@@ -111,7 +113,13 @@ class Runner:
         fbo.clear(0.0, 0.0, 0.0, 0.0)  # a masked pass leaves the pixels it discards
         ctx.finish()
         started = time.perf_counter()
-        compiled.vao.render(mode=ctx.TRIANGLES, vertices=3)
+        for i, block in enumerate(blocks):
+            if i > 0:
+                frame_buf.write(_padded(block, frame.n_vec4()).tobytes())
+                ctx.enable(ctx.BLEND)
+                ctx.blend_func = ctx.ONE, ctx.ONE
+            compiled.vao.render(mode=ctx.TRIANGLES, vertices=3)
+        ctx.disable(ctx.BLEND)
         ctx.finish()
         ms = 1e3 * (time.perf_counter() - started)
         images = {
@@ -137,7 +145,8 @@ class Runner:
         pair = adaptive.passes(f)
         width, height = f.film.width, f.film.height
         if pair is None:
-            return self.render(compiled, frame.pack(f), params, width, height, outputs)
+            blocks = [frame.pack(d) for d in frame.draws(f)]
+            return self.render(compiled, blocks, params, width, height, outputs)
         first, ms_first = self.render(
             compiled, frame.pack(pair[0]), params, width, height, shader.OUTPUTS
         )
@@ -146,7 +155,8 @@ class Runner:
         ms_mask = 1e3 * (time.perf_counter() - started)
         mask.use(location=0)
         rest, ms_rest = self.render(
-            compiled, frame.pack(pair[1]), params, width, height, shader.OUTPUTS
+            compiled, [frame.pack(d) for d in frame.draws(pair[1])], params, width, height,
+            shader.OUTPUTS,
         )
         values = np.frombuffer(mask.read(), dtype="f4").reshape(height, width)
         mask.release()

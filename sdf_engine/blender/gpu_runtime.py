@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import adaptive, shader
 from ..codegen import Program, data_texture
-from ..frame import Frame, pack
+from ..frame import Frame, draws, pack
 
 TARGETS = shader.OUTPUTS  # the fragment outputs, in slot order
 
@@ -353,8 +353,11 @@ def draw_tiles(
         return
     width, height = frame.film.width, frame.film.height
     pair = adaptive.passes(frame)
-    blocks = [pack(f) for f in (pair or (frame,))]
-    frame_ubos = [_uniform_buffer(block, len(block)) for block in blocks]
+    # each pass's draws (frame.draws: many samples go a range at a time)
+    frame_ubos = [
+        [_uniform_buffer(block, len(block)) for block in map(pack, draws(f))]
+        for f in (pair or (frame,))
+    ]
     # What each pass writes to: the outputs read back, and the first pass's colour and aux
     # for its mask (why not all five: the targets at a tile size of 8192 are 5 GB).
     names = {
@@ -371,16 +374,18 @@ def draw_tiles(
             targets[kind] = (size, made)
         return targets[kind][1]
 
-    def trace(target: Targets, ubo, offset, mask=None, rect=None) -> None:
+    def trace(target: Targets, ubos, offset, mask=None, rect=None) -> None:
         with target.framebuffer.bind():
             if mask is not None:  # the pass discards unmarked pixels: they must read 0
                 target.framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
-            gpu.state.blend_set('NONE')
             gpu.state.depth_test_set('NONE')
             if rect is not None:  # (the apron's marked pixels are the next tile's work)
                 gpu.state.scissor_test_set(True)
                 gpu.state.scissor_set(*rect)
-            draw_tracer(compiled, ubo, param_ubo, offset, mask)
+            for i, ubo in enumerate(ubos):  # the later draws add onto the first
+                gpu.state.blend_set('ADDITIVE_PREMULT' if i > 0 else 'NONE')
+                draw_tracer(compiled, ubo, param_ubo, offset, mask)
+            gpu.state.blend_set('NONE')
             if rect is not None:
                 gpu.state.scissor_test_set(False)
 

@@ -339,8 +339,11 @@ void main() {
     // of a topology edit).
     SdfPath sum = SdfPath(vec3(0.0), 0.0, 0.0, 0.0, vec3(0.0));
     // (the adaptive pass keeps the first pass's centre ray; its samples give the averages:
-    // colour, AO, shadow, emission)
-    for (int s = samples > 1 && !masked ? -1 : 0; s < samples; s++) {
+    // colour, AO, shadow, emission). A frame of many samples is drawn a range of them at a
+    // time (frame.draws): the first range traces the centre ray, the later ones only add.
+    int first_sample = int(F.draw.x);
+    bool later = first_sample > 0;
+    for (int s = samples > 1 && !masked && !later ? -1 : first_sample; s < int(F.draw.y); s++) {
         bool centre = s < 0;
         vec2 offset = centre ? vec2(0.0)
                     : samples > 1 ? sdf_jitter(pixel, s, samples)
@@ -387,6 +390,12 @@ void main() {
         out_aux = vec4(0.0);
         out_position = vec4(0.0);
         out_emission = vec4(0.0);
+        out_albedo = vec4(0.0);
+    }
+    if (later) {  // a later range of samples adds its share of the averages, nothing else
+        out_normal = vec4(vec3(0.0), sum.ao);
+        out_aux = vec4(0.0);
+        out_position = vec4(vec3(0.0), sum.shadow);
         out_albedo = vec4(0.0);
     }
 }

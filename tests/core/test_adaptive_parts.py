@@ -2,7 +2,7 @@
 the tile apron, and how the passes combine."""
 
 import numpy as np
-from spheretracer.sdf_engine import adaptive, shader
+from spheretracer.sdf_engine import adaptive, frame, shader
 from spheretracer.sdf_engine.camera import Camera, Film
 from spheretracer.sdf_engine.frame import Frame, Settings
 
@@ -19,6 +19,19 @@ def test_only_frames_with_samples_and_a_threshold_take_two_passes():
     first, rest = adaptive.passes(frame(samples=4))
     assert (first.settings.samples, first.sample_index, first.masked) == (1, 0, False)
     assert (rest.settings.samples, rest.masked) == (4, True)
+
+
+def test_many_samples_are_drawn_a_range_at_a_time_that_covers_each_once():
+    few = Frame(CAMERA, Film(8, 8), Settings(samples=frame.SAMPLES_PER_DRAW))
+    assert frame.draws(few) == (few,)
+    many = Frame(CAMERA, Film(8, 8), Settings(samples=2 * frame.SAMPLES_PER_DRAW + 3))
+    ranges = [d.sample_range for d in frame.draws(many)]
+    edges = [0, frame.SAMPLES_PER_DRAW, 2 * frame.SAMPLES_PER_DRAW, many.settings.samples]
+    assert ranges == list(zip(edges, edges[1:]))
+    names = [name for name, _ in frame.FIELDS]
+    row = sum(count for _, count in frame.FIELDS[: names.index("draw")])
+    assert tuple(frame.pack(frame.draws(many)[1])[row][:2]) == ranges[1]
+    assert tuple(frame.pack(few)[row][:2]) == (0, few.settings.samples)
 
 
 def test_the_apron_grows_a_tile_inside_the_film():

@@ -130,3 +130,28 @@ def test_film_transparent_leaves_the_background_empty(tmp_path):
     assert np.all(passes["Combined"][background] == 0.0)
     alpha = passes["Combined"][~background][..., 3]
     assert np.all(alpha > 0.0) and (alpha == 1.0).mean() > 0.8  # edges blend with samples
+
+
+@pytest.mark.parametrize("threshold", [0.0, 0.02])
+def test_a_fractal_at_many_samples_is_as_bright_as_at_a_few(tmp_path, threshold):
+    """llvmpipe ends every loop of a pixel once all of them have run 65535 iterations: a
+    sponge's pixel passes that near 64 samples, and drawn in one go it came out 35% dark at 256.
+    So many samples are drawn a range at a time (frame.draws), which must add up to the same
+    averages and leave the first sample's passes as they are."""
+    sponge = node("material", node("menger", iterations=10), base_color=(0.9, 0.72, 0.5))
+    scene = new_scene(sponge, size=(48, 27), camera_location=(0.0, -3.2, 0.0))
+    scene.sdf.accelerate = False  # (exact hits: the most steps a pixel)
+    scene.sdf.adaptive_threshold = threshold
+    layer = scene.view_layers[0]
+    layer.use_pass_z = layer.use_pass_normal = layer.use_pass_ambient_occlusion = True
+    images = {}
+    for samples in (16, 160):
+        scene.sdf.samples = samples
+        images[samples] = render_passes(scene, tmp_path / f"{samples}.exr")
+    few, many = images[16], images[160]
+    assert few["Combined"][..., :3].mean() > 0.1  # (a lit sponge)
+    for name in ("Combined", "Ambient Occlusion"):
+        ratio = many[name].mean() / few[name].mean()
+        assert abs(ratio - 1.0) < 0.01, (name, ratio)
+    for name in ("Depth", "Normal"):
+        assert np.array_equal(many[name], few[name]), name
