@@ -242,7 +242,7 @@ def projection(camera: Camera) -> float:
 def pixel_angle(camera: Camera, film: Film) -> float:
     """Radians one pixel covers at the image centre (0 for orthographic cameras). For a
     panorama, whose pixels cover different angles, the widest pixel's: the LOD operator's p
-    is packed for it, and each ray takes its own share (glsl/prelude.glsl, sdf_cone_share)."""
+    is packed for it, and each ray takes its own share (glsl/prelude.glsl, sdf_lod_share)."""
     xmin, xmax, ymin, ymax = view_plane(camera, film)
     if camera.type == 'PANO':
         return panorama_pixel_angle(camera, film, (xmin, xmax, ymin, ymax))

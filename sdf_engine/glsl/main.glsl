@@ -121,7 +121,12 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
 #ifdef SDF_COVERAGE
         if (primary && h.hit && !tracing && layers < SDF_COVERAGE_LAYERS) {
             float t_near, d_near;
+            // on the exact surface: the LOD operator's, about a pixel thicker, would close
+            // the sub-pixel holes it is there to average (measured on the face-on sponge:
+            // 31% too bright with it, within 1% without)
+            sdf_exact = true;
             cover = sdf_coverage(ro, rd, h.t, sdf_hit_epsilon(), t_near, d_near, t_resume);
+            sdf_exact = false;
             if (cover < 0.99) {  // shaded where the ray passes it closest
                 h.t = t_near;
                 h.radius = d_near;

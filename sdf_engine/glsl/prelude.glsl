@@ -65,8 +65,12 @@ float sdf_cone = 0.0;
 // The LOD operator's p is packed for the frame's widest pixel (F.film.z): a ray whose pixel is
 // narrower (in a panorama) filters by its own share of it. Per ray, so the field each ray
 // marches keeps its Lipschitz bound, and the boxes packed for the widest stay conservative.
-float sdf_cone_share() {
-    return sdf_cone > 0.0 && F.film.z > 0.0 ? min(sdf_cone / F.film.z, 1.0) : 1.0;
+// Coverage tracing (main.glsl) decides what covers a pixel on the exact surface, which the
+// LOD operator would have thickened by about a pixel: it evaluates with `sdf_exact` set.
+bool sdf_exact = false;
+float sdf_lod_share() {
+    float share = sdf_cone > 0.0 && F.film.z > 0.0 ? min(sdf_cone / F.film.z, 1.0) : 1.0;
+    return sdf_exact ? 0.0 : share;
 }
 #if defined(SDF_PARAMS_IN_DATA)
 #define SDF_P(i) sdf_data(i)

@@ -71,3 +71,22 @@ def test_one_covered_sample_comes_closer_to_many_samples_than_one_plain_sample(t
     points = origins[hit] + dirs[hit] * t[:, None]
     field = evaluate.distance(root, points)
     assert np.all(np.abs(field) <= 0.55 * pixel_angle(camera, film) * t + 1e-3)
+
+
+def test_coverage_keeps_the_brightness_that_the_lod_operator_closes_away(tmp_path):
+    """The LOD operator thickens a fractal by about a pixel, closing the holes finer than
+    that: the face-on sponge comes out much too bright. Coverage decides on the exact surface,
+    so the holes it averages keep their darkness; the LOD field still carries every other ray."""
+    sponge = node("material", node("menger", iterations=10), base_color=(0.9, 0.72, 0.5))
+    scene = new_scene(node("lod", sponge), size=(96, 54), camera_location=(0.0, -3.2, 0.0))
+    scene.sdf.adaptive_threshold = 0.0
+    scene.sdf.samples, scene.sdf.accelerate, scene.sdf.lod_scale = 64, False, 0.0
+    reference = render_passes(scene, tmp_path / "reference.exr")["Combined"][..., :3].mean()
+    scene.sdf.samples, scene.sdf.accelerate, scene.sdf.lod_scale = 4, True, 1.0
+    bias = {}
+    for coverage in (False, True):
+        scene.sdf.coverage = coverage
+        image = render_passes(scene, tmp_path / f"{coverage}.exr")["Combined"][..., :3]
+        bias[coverage] = image.mean() / reference - 1.0
+    assert bias[False] > 0.15, bias  # (what the LOD operator does alone)
+    assert abs(bias[True]) < 0.06, bias  # (measured +4% at this size, +1% at 480x270)

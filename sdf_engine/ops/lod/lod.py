@@ -57,7 +57,7 @@ def _pack(params, ctx):
     glsl_name="opLod",
     glsl="""
 float opLod(float d, vec3 p, vec3 origin, float k) {
-    k *= sdf_cone_share();  // (a panorama's narrower pixels: prelude.glsl)
+    k *= sdf_lod_share();  // (a panorama's narrower pixels; coverage's exact surface)
     return (d - k * length(p - origin)) / (1.0 + k);
 }""",
 )
