@@ -1,19 +1,26 @@
-"""`make bench` (image quality part, issue 17, first version): coverage tracing against plain
-supersampling. The fixed scenes of bench/scenes.py (S1_primitives, S2_menger, the face-on
-sponge S5_menger_faceon) at 960x540 through the standalone runner, at 1 and 4 samples with
-Coverage off and on, against a reference of 64 samples traced with acceleration off (exact
-hits; the scenes' own LOD nodes kept): PSNR, mean brightness over the reference's, the draw's
-milliseconds (the fastest of two) and evaluations per pixel (a counting build).
+"""`make bench` (image quality part, issue 17): coverage tracing and the LOD operator against
+plain supersampling, on the fractal scenes of bench/scenes.py (the face-on sponge
+S5_menger_faceon, S2_menger) and the demo, through the standalone runner.
 
-Not yet the issue's whole protocol: no 256-sample reference without LOD, no 16 samples, no
-demo scene, no flicker. Writes the "image_quality" section of bench/results.json.
-Usage: image_quality.py [--only NAME ...]"""
+Each scene at 1, 4 and 16 samples, with Coverage off and on and with the scenes' LOD nodes on
+(the engine's LOD scale 1) and off (0), against a reference of 256 samples traced without LOD
+and without acceleration (exact hits): PSNR, mean brightness over the reference's, the draw's
+milliseconds (the faster of two) and evaluations per pixel (a counting build). Then temporal
+flicker: a slow 30-frame dolly towards the face-on sponge, the mean absolute difference
+between consecutive frames, for each setting and for a reference of 64 samples.
+
+480x270, not the 960x540 the issue names: the reference alone would take 4 minutes a scene
+there, and the whole `make bench` has to stay under 30 minutes.
+Writes the "image_quality" section of bench/results.json.
+Usage: image_quality.py [--only NAME ...] [--no-flicker]"""
 
 from __future__ import annotations
 
 import argparse
 import math
 import sys
+import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -29,22 +36,48 @@ from spheretracer.sdf_engine import codegen, frame, standalone  # noqa: E402
 from bench import scenes  # noqa: E402
 from bench.machine import cpu_model, store  # noqa: E402
 
-SCENES = ("S1_primitives", "S2_menger", "S5_menger_faceon")
-REFERENCE_SAMPLES = 64
-COUNTS = (1, 4)
+SIZE = (480, 270)
+FLICKER_SIZE = (240, 135)
+FLICKER_FRAMES = 30
+REFERENCE_SAMPLES = 256
+FLICKER_REFERENCE_SAMPLES = 64
+COUNTS = (1, 4, 16)
 
 
-def _draw(runner, scene, coverage: bool, count_evals: bool = False, **settings):
-    """-> (colour (H, W, 3), ms of the second draw, evaluations per pixel or None)."""
-    f = scenes.with_settings(scene, adaptive_threshold=0.0, coverage=coverage, **settings).frame
-    program = codegen.generate(scene.root, coverage=coverage)
-    compiled = runner.compile(program, count_evals=count_evals)
-    ctx = frame.frame_context(f.camera, f.film, f.settings)
-    args = (compiled, f, codegen.pack_params(scene.root, ctx), ("color", "emission"))
-    runner.render_frame(*args)  # (llvmpipe compiles at the first draw)
-    images, ms = runner.render_frame(*args)
-    evals = float(images["emission"][..., 3].mean()) if count_evals else None
-    return images["color"][..., :3], ms, evals
+class Drawer:
+    """Draws a scene's frames, compiling each program (plain or covered, timed or counting)
+    once."""
+
+    def __init__(self, runner, scene):
+        self.runner, self.scene, self._compiled = runner, scene, {}
+
+    def compiled(self, coverage: bool, count_evals: bool):
+        key = (coverage, count_evals)
+        if key not in self._compiled:
+            program = codegen.generate(self.scene.root, coverage=coverage)
+            self._compiled[key] = self.runner.compile(program, count_evals=count_evals)
+        return self._compiled[key]
+
+    def draw(self, f: frame.Frame, coverage: bool, count_evals: bool = False, repeat: int = 1):
+        """-> (colour (H, W, 3), the fastest draw's ms, evaluations per pixel or None)."""
+        ctx = frame.frame_context(f.camera, f.film, f.settings)
+        params = codegen.pack_params(self.scene.root, ctx)
+        compiled = self.compiled(coverage, count_evals)
+        times = []
+        for _ in range(repeat):
+            images, ms = self.runner.render_frame(compiled, f, params, ("color", "emission"))
+            times.append(ms)
+        evals = float(images["emission"][..., 3].mean()) if count_evals else None
+        return images["color"][..., :3], min(times), evals
+
+
+def _settings(scene, **changes) -> frame.Frame:
+    return scenes.with_settings(scene, adaptive_threshold=0.0, **changes).frame
+
+
+def _sized(scene, size):
+    return replace(scene, frame=replace(scene.frame, film=replace(scene.frame.film,
+                                                                  width=size[0], height=size[1])))  # fmt: skip
 
 
 def _psnr(image: np.ndarray, reference: np.ndarray) -> float:
@@ -52,41 +85,89 @@ def _psnr(image: np.ndarray, reference: np.ndarray) -> float:
     return 10.0 * math.log10(1.0 / max(mse, 1e-12))
 
 
-def main(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--only", nargs="*", default=None)
-    args = parser.parse_args(argv)
-    runner = standalone.Runner()
-    all_scenes = scenes.scenes()
-    result = {
-        "cpu": cpu_model(),
-        "renderer": runner.ctx.info.get("GL_RENDERER", "unknown"),  # (moderngl)
-        "reference": f"{REFERENCE_SAMPLES} samples, acceleration off, the scenes' LOD kept",
-        "scenes": {},
-    }
-    print(f"{'scene':<18} {'tracing':<9} {'spp':>4} {'dB':>7} {'mean':>7} {'ms':>7} {'evals':>6}")
-    for name in args.only or SCENES:
-        scene = all_scenes[name]
-        reference, _, _ = _draw(runner, scene, False, samples=REFERENCE_SAMPLES, accelerate=False)
-        rows = {}
+def _reference(drawer, samples: int, scene=None) -> np.ndarray:
+    f = _settings(scene or drawer.scene, samples=samples, accelerate=False, lod_scale=0.0)
+    return drawer.draw(f, False)[0]
+
+
+def quality(runner, name: str, scene) -> dict:
+    drawer = Drawer(runner, _sized(scene, SIZE))
+    started = time.perf_counter()
+    reference = _reference(drawer, REFERENCE_SAMPLES)
+    rows = {"reference_s": round(time.perf_counter() - started, 1)}
+    for lod in (1.0, 0.0):
         for coverage in (False, True):
             for count in COUNTS:
-                image, ms, _ = _draw(runner, scene, coverage, samples=count)
-                _, _, evals = _draw(runner, scene, coverage, True, samples=count)
+                f = _settings(drawer.scene, samples=count, coverage=coverage, lod_scale=lod)
+                drawer.draw(f, coverage)  # (llvmpipe compiles at the first draw)
+                image, ms, _ = drawer.draw(f, coverage, repeat=2 if count < 16 else 1)
+                _, _, evals = drawer.draw(f, coverage, count_evals=True)
                 row = {
                     "psnr_db": round(_psnr(image, reference), 2),
                     "mean_ratio": round(float(image.mean() / reference.mean()), 4),
                     "ms": round(ms, 1),
                     "evals_per_px": round(evals, 1),
                 }
-                kind = "coverage" if coverage else "plain"
-                rows[f"{kind}_{count}"] = row
+                key = f"{'lod' if lod else 'exact'}_{'coverage' if coverage else 'plain'}_{count}"
+                rows[key] = row
                 print(
-                    f"{name:<18} {kind:<9} {count:>4} {row['psnr_db']:>7.2f} "
-                    f"{row['mean_ratio']:>7.4f} {row['ms']:>7.0f} {row['evals_per_px']:>6.1f}"
+                    f"{name:<18} {key:<20} {row['psnr_db']:>7.2f} {row['mean_ratio']:>7.4f} "
+                    f"{row['ms']:>7.0f} {row['evals_per_px']:>6.1f}",
+                    flush=True,
                 )
-        result["scenes"][name] = rows
-    if args.only is None:
+    return rows
+
+
+def flicker(runner, scene) -> dict:
+    """A dolly from 3.2 to 3.0 units away from the face-on sponge over FLICKER_FRAMES frames:
+    the mean absolute difference of consecutive frames (averaged over the frame pairs)."""
+    base = _sized(scene, FLICKER_SIZE)
+    drawer = Drawer(runner, base)
+    matrix = np.asarray(base.frame.camera.matrix_world, float)
+
+    def frames(**changes):
+        images = []
+        for i in range(FLICKER_FRAMES):
+            m = matrix.copy()
+            m[1, 3] += 0.2 * i / (FLICKER_FRAMES - 1)  # (the camera looks along +Y)
+            cam = replace(base.frame.camera, matrix_world=tuple(tuple(r) for r in m))
+            moved = replace(base, frame=replace(base.frame, camera=cam))
+            coverage = changes.get("coverage", False)
+            images.append(drawer.draw(_settings(moved, **changes), coverage)[0])
+        return float(np.mean([np.abs(b - a).mean() for a, b in zip(images, images[1:])]))
+
+    out = {"reference": frames(samples=FLICKER_REFERENCE_SAMPLES, accelerate=False, lod_scale=0.0)}
+    for lod in (1.0, 0.0):
+        for coverage, count in ((False, 1), (False, 4), (True, 1), (True, 4)):
+            key = f"{'lod' if lod else 'exact'}_{'coverage' if coverage else 'plain'}_{count}"
+            out[key] = frames(samples=count, coverage=coverage, lod_scale=lod)
+    out = {key: round(value, 5) for key, value in out.items()}
+    print("flicker", out, flush=True)
+    return out
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--only", nargs="*", default=None)
+    parser.add_argument("--no-flicker", action="store_true")
+    args = parser.parse_args(argv)
+    runner = standalone.Runner()
+    every = {**scenes.scenes(), "demo": scenes.demo_scene()}
+    names = ("S5_menger_faceon", "S2_menger", "demo")
+    result = {
+        "cpu": cpu_model(),
+        "renderer": runner.ctx.info.get("GL_RENDERER", "unknown"),  # (moderngl)
+        "size": list(SIZE),
+        "reference": f"{REFERENCE_SAMPLES} samples, acceleration off, no LOD",
+        "scenes": {},
+    }
+    print(f"{'scene':<18} {'setting':<20} {'dB':>7} {'mean':>7} {'ms':>7} {'evals':>6}")
+    for name in args.only or names:
+        result["scenes"][name] = quality(runner, name, every[name])
+    if not args.no_flicker:
+        result["flicker"] = flicker(runner, every["S5_menger_faceon"])
+        result["flicker_size"] = list(FLICKER_SIZE)
+    if args.only is None and not args.no_flicker:
         store("image_quality", result)
     return 0
 

@@ -139,6 +139,23 @@ def s5_menger_faceon() -> BenchScene:
     return _frame(root, cam, [sun((0.6, 0.0, -0.3))])
 
 
+def demo_scene(size=(480, 270)) -> BenchScene:
+    """The built-in demo (sdf_engine/demo.py, what `make demo` renders): its tree, camera,
+    lights and world."""
+    from spheretracer.sdf_engine import demo
+
+    cam = camera(demo.CAMERA["location"], demo.CAMERA["rotation"], demo.CAMERA["lens"])
+    lights = []
+    for spec in demo.LIGHTS:
+        if spec["type"] == 'SUN':
+            lights.append(replace(sun(spec["rotation"], spec["energy"], spec["angle"]),
+                                  color=spec["color"]))  # fmt: skip
+        else:
+            lights.append(Light(spec["type"], spec["color"], spec["energy"],
+                                position=spec["location"], size=spec["shadow_soft_size"]))  # fmt: skip
+    return _frame(demo.scene_tree(), cam, lights, size)
+
+
 def scenes() -> dict[str, BenchScene]:
     s2 = s2_menger()
     return {

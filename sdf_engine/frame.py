@@ -98,8 +98,8 @@ class Settings:
     # glsl/march.glsl). Off: plain sphere tracing (Hart 1996), the benchmark's baseline.
     accelerate: bool = True
     # Coverage tracing (glsl/main.glsl, sdf_coverage; compiled in: codegen.generate(coverage=
-    # ...)): a camera ray passing a silhouette within its pixel's cone composites that surface
-    # by the share of the pixel it covers and goes on behind it (Direct, with acceleration)
+    # ...)): a camera ray composites each surface it meets within its pixel's cone by the
+    # share of the pixel it covers and goes on behind it (Direct, with acceleration)
     coverage: bool = False
     # Debug output "field slices": the distance and material on a grid instead of a picture.
     probe_slices: int = 0  # 0 = off; else the image holds this many Z slices stacked in Y

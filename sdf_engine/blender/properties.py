@@ -278,9 +278,10 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
     probe_slices: bpy.props.IntProperty(name="Slices", default=4, min=1, max=1024)
     coverage: bpy.props.BoolProperty(
         name="Coverage",
-        description="Camera rays composite the silhouettes they pass within their pixel by "
-        "the share of it they cover, then go on behind them: smooth edges from one sample "
-        "(Direct, with Acceleration)",
+        description="Camera rays composite each surface they meet by the share of their "
+        "pixel it covers (eight taps across the pixel), then go on behind it: averaged edges "
+        "and fractal detail from one sample, at about three samples' cost (Direct, with "
+        "Acceleration)",
         default=_DEFAULTS.coverage,
     )
     accelerate: bpy.props.BoolProperty(

@@ -32,43 +32,62 @@ vec3 sdf_clamped(vec3 value, bool direct) {
 }
 
 #ifdef SDF_COVERAGE
-#define SDF_COVERAGE_LAYERS 2  // silhouettes a camera ray composites before the surface behind
-// Coverage tracing (Keinert et al. 2014, "Enhanced Sphere Tracing"): a camera ray that stops
-// within its pixel's cone of a surface (the accelerated hit) either goes into it, and the
-// surface covers the pixel, or passes it by at a silhouette: then the surface covers the part
-// of the pixel's disc beyond the ray's closest approach, (acos q - q sqrt(1 - q^2)) / pi at
-// q = distance / cone radius (at most half). `rate`: the cone's radius per unit of t. -> that
-// share, with the closest approach's t and distance.
-float sdf_coverage(vec3 ro, vec3 rd, float t, float rate, out float t_near, out float d_near,
-                   out float t_resume) {
-    float d = sdf_map_within(ro + rd * t, 2.0 * rate * t);
-    t_near = t;
-    d_near = d;
-    bool passing = false;  // past the closest approach: a silhouette
-    // (steps of at least half the cone's radius: a large body's silhouette closes in slowly;
-    // a step that lands inside the surface finds it covered)
-    for (int i = 0; i < 24; i++) {
-        if (!passing && d < 0.05 * rate * t) {
-            return 1.0;  // into the surface
-        }
-        if (passing && d > rate * t) {
-            break;  // out of the cone again: what lies behind comes next
-        }
-        t += max(d, 0.5 * rate * t);
-        float next = sdf_map_within(ro + rd * t, 2.0 * rate * t);
-        if (!passing && next < d_near) {
-            t_near = t;
-            d_near = next;
-        }
-        passing = passing || next > d;
-        d = next;
+#define SDF_COVERAGE_LAYERS 2  // surfaces a camera ray composites before the one it ends on
+#define SDF_COVERAGE_TAPS 8
+// Coverage tracing (after Keinert et al. 2014, "Enhanced Sphere Tracing"): a camera ray stops
+// within its pixel's cone of a surface (the accelerated hit), and the share of the pixel that
+// surface covers decides how much of it the pixel shows. The share comes from SDF_COVERAGE_TAPS
+// rays through a stratified pattern over the pixel's square (a sample's stratum of it), each
+// marching the exact field a few steps through the hit's depth slab: a tap that meets a
+// surface there is covered. (Keinert's closest-approach estimate, one straight edge a pixel,
+// measured worse on fractals, whose pixels hold many holes: too dark, and flickering more
+// than plain samples.) `key`: the pixel and sample, which shift the pattern. -> the share;
+// the ray of a tap that missed and where it left the slab (what lies behind, the rest of
+// the pixel) in rd_behind and t_behind.
+float sdf_coverage(vec3 ro, vec3 rd, float t, float rate, uvec3 key, out vec3 rd_behind,
+                   out float t_behind) {
+    // the pixel's axes across the ray: the camera's x, or its y where a panorama's ray runs
+    // along x
+    vec3 right = vec3(F.camera[0].x, F.camera[1].x, F.camera[2].x);
+    right -= rd * dot(right, rd);
+    if (dot(right, right) < 1e-4) {
+        right = vec3(F.camera[0].y, F.camera[1].y, F.camera[2].y);
+        right -= rd * dot(right, rd);
     }
-    t_resume = t;
-    if (!passing) {
-        return 1.0;  // still closing in (a grazing floor): covered
+    right = normalize(right);
+    vec3 up = cross(rd, right);
+    float samples = max(F.sampling.x, 1.0);
+    float size = 2.0 * rate / (samples > 1.0 ? ceil(sqrt(samples)) : 1.0);  // across, per t
+    float t0 = t * (1.0 - rate);
+    float t1 = t * (1.0 + 6.0 * rate);
+    vec2 shift = vec2(float(sdf_hash(key, 23u) >> 8u), float(sdf_hash(key, 29u) >> 8u)) / 16777216.0;
+    int hits = 0;
+    rd_behind = rd;
+    t_behind = t1;
+    bool found = false;
+    for (int i = 0; i < SDF_COVERAGE_TAPS; i++) {
+        // a Hammersley set of the square, shifted (Cranley-Patterson) per pixel and sample
+        vec2 u = fract(vec2((float(i) + 0.5) / float(SDF_COVERAGE_TAPS),
+                            float(sdf_reverse_bits(uint(i)) >> 8u) / 16777216.0) + shift) - 0.5;
+        vec3 dir = normalize(rd + (u.x * right + u.y * up) * size);
+        float s = t0;
+        bool hit = false;
+        for (int k = 0; k < 8 && s < t1; k++) {
+            float d = sdf_map_within(ro + dir * s, 2.0 * rate * s);
+            if (d < 0.1 * rate * s) {
+                hit = true;
+                break;
+            }
+            s += d;
+        }
+        hits += hit ? 1 : 0;
+        if (!hit && !found) {
+            found = true;
+            rd_behind = dir;
+            t_behind = s;  // (a safe point: short of t1 when its steps ran out)
+        }
     }
-    float q = clamp(d_near / max(rate * t_near, 1e-12), 0.0, 1.0);
-    return (acos(q) - q * sqrt(1.0 - q * q)) / SDF_PI;
+    return float(hits) / float(SDF_COVERAGE_TAPS);
 }
 #endif
 
@@ -100,12 +119,13 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
     bool inside = false;  // inside a body, after a refraction
     float travelled = 0.0;  // from the camera to this ray's origin: the pixel cone's length
     int most = tracing ? limit.w + 1 : bounces + refractions;
-    // `primary`: this ray is the camera's (coverage tracing may composite silhouettes in front
+    // `primary`: this ray is the camera's (coverage tracing may composite surfaces in front
     // of the surface that covers the pixel; each is a loop turn of its own)
     bool primary = true;
     int layers = 0;
-    float covered = 0.0;  // the share of the pixel the silhouettes in front cover
-    float t_resume = 0.0;  // where the ray goes on behind a silhouette
+    float covered = 0.0;  // the share of the pixel the surfaces in front cover
+    float t_resume = 0.0;  // where the ray goes on behind a partly covering surface
+    vec3 rd_behind = vec3(0.0);  // and along which ray
     float camera_end = t_end;
 #ifdef SDF_COVERAGE
     most += SDF_COVERAGE_LAYERS;
@@ -120,18 +140,19 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         float cover = 1.0;  // the share of the pixel this surface covers
 #ifdef SDF_COVERAGE
         if (primary && h.hit && !tracing && layers < SDF_COVERAGE_LAYERS) {
-            float t_near, d_near;
             // on the exact surface: the LOD operator's, about a pixel thicker, would close
             // the sub-pixel holes it is there to average (measured on the face-on sponge:
             // 31% too bright with it, within 1% without)
             sdf_exact = true;
-            cover = sdf_coverage(ro, rd, h.t, sdf_hit_epsilon(), t_near, d_near, t_resume);
+            cover = sdf_coverage(ro, rd, h.t, sdf_hit_epsilon(), sdf_sample_key, rd_behind, t_resume);
             sdf_exact = false;
-            if (cover < 0.99) {  // shaded where the ray passes it closest
-                h.t = t_near;
-                h.radius = d_near;
-            } else {
-                cover = 1.0;
+            if (cover <= 0.0) {  // the ray passed it by: nothing of it to shade
+                t_start = t_resume;
+                rd = rd_behind;
+                t_end = camera_end;
+                travelled = 0.0;
+                layers += 1;
+                continue;
             }
         }
 #endif
@@ -144,7 +165,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
                 first.albedo = clamp(sdf_world(rd), 0.0, 1.0);
             }
             if (primary && F.shading.z > 0.5) {
-                // Film > Transparent: the background stays empty (but for silhouettes)
+                // Film > Transparent: the background stays empty (but for what partly covers it)
                 path.alpha = covered;
                 path.radiance = covered > 0.0 ? path.radiance / covered : path.radiance;
             } else if (tracing) {
@@ -164,8 +185,9 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
             break;
         }
 #ifdef SDF_COVERAGE
-        if (!shade) {  // the passes' centre ray goes on behind a silhouette (it covers < half)
+        if (!shade) {  // the passes' ray goes on behind a surface covering < half the pixel
             t_start = t_resume;
+            rd = rd_behind;
             layers += 1;
             continue;
         }
@@ -242,12 +264,13 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         float glass = lobes.glass;
         vec3 reflected = reflect(rd, facing);
 #ifdef SDF_COVERAGE
-        if (cover < 1.0) {  // a silhouette: its share, its reflections the world's; then behind it
+        if (cover < 1.0) {  // a partial cover: its share, its reflections the world's; then behind it
             vec3 own = (1.0 - glass) * (1.0 - mirror) * direct + (glass + (1.0 - glass) * mirror) * sdf_world(reflected);
             path.radiance += throughput * cover * own;
             throughput *= 1.0 - cover;
             covered += cover * (1.0 - covered);
-            t_start = t_resume;  // past the silhouette's cone
+            t_start = t_resume;  // past its depth, along a tap that missed it
+            rd = rd_behind;
             t_end = camera_end;
             travelled = 0.0;
             layers += 1;

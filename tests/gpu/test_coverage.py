@@ -25,6 +25,7 @@ def _spheres():
     scene = new_scene(root, size=(96, 54))
     scene.render.film_transparent = True
     scene.view_layers[0].use_pass_z = True
+    scene.view_layers[0].use_pass_position = True
     return scene, root
 
 
@@ -52,11 +53,13 @@ def test_one_covered_sample_comes_closer_to_many_samples_than_one_plain_sample(t
     assert error["covered"][edge].mean() < 0.6 * error["plain"][edge].mean()
     alpha = covered["Combined"][..., 3]
     assert np.sum((alpha > 0.05) & (alpha < 0.95)) > 50  # partial coverage on the silhouettes
-    # inside the bodies nothing changes, and the passes stay those of the covering surface
+    # inside the bodies nothing changes (but for a few pixels an edge barely enters, where
+    # plain sampling was right by chance), and the passes stay those of the covering surface
     inner = ~np.any(np.abs(reference - plain["Combined"]) > 0.01, axis=-1)
-    assert error["covered"][inner].max() < 0.01
-    # Depth is a surface's, never a blend of two: along each pixel's centre ray the field
-    # is within the pixel's cone of zero there (the accelerated hit threshold)
+    assert np.mean(np.any(error["covered"][inner] > 0.01, axis=-1)) < 0.002
+    # the passes are a surface's, never a blend of two: the Position pass is within the
+    # pixel's cone of the surface (the accelerated hit threshold; behind a surface covering
+    # less than half the pixel, along a ray through the part it leaves open)
     from spheretracer.sdf_engine import evaluate
     from spheretracer.sdf_engine.blender import extract
     from spheretracer.sdf_engine.camera import rays
@@ -64,11 +67,11 @@ def test_one_covered_sample_comes_closer_to_many_samples_than_one_plain_sample(t
 
     depsgraph = bpy.context.evaluated_depsgraph_get()
     camera, film = extract.camera_of(depsgraph), extract.film_of(scene)
-    origins, dirs, _, per_t = rays(camera, film)
+    origins, dirs, _, _ = rays(camera, film)
     depth = covered["Depth"][..., 0]
     hit = depth < 1e9
-    t = depth[hit] / per_t[hit]
-    points = origins[hit] + dirs[hit] * t[:, None]
+    points = covered["Position"][hit]
+    t = np.linalg.norm(points - origins[hit], axis=-1)
     field = evaluate.distance(root, points)
     assert np.all(np.abs(field) <= 0.55 * pixel_angle(camera, film) * t + 1e-3)
 
@@ -78,7 +81,7 @@ def test_coverage_keeps_the_brightness_that_the_lod_operator_closes_away(tmp_pat
     that: the face-on sponge comes out much too bright. Coverage decides on the exact surface,
     so the holes it averages keep their darkness; the LOD field still carries every other ray."""
     sponge = node("material", node("menger", iterations=10), base_color=(0.9, 0.72, 0.5))
-    scene = new_scene(node("lod", sponge), size=(96, 54), camera_location=(0.0, -3.2, 0.0))
+    scene = new_scene(node("lod", sponge), size=(192, 108), camera_location=(0.0, -3.2, 0.0))
     scene.sdf.adaptive_threshold = 0.0
     scene.sdf.samples, scene.sdf.accelerate, scene.sdf.lod_scale = 64, False, 0.0
     reference = render_passes(scene, tmp_path / "reference.exr")["Combined"][..., :3].mean()
@@ -89,4 +92,4 @@ def test_coverage_keeps_the_brightness_that_the_lod_operator_closes_away(tmp_pat
         image = render_passes(scene, tmp_path / f"{coverage}.exr")["Combined"][..., :3]
         bias[coverage] = image.mean() / reference - 1.0
     assert bias[False] > 0.15, bias  # (what the LOD operator does alone)
-    assert abs(bias[True]) < 0.06, bias  # (measured +4% at this size, +1% at 480x270)
+    assert abs(bias[True]) < 0.05, bias
