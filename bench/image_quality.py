@@ -76,8 +76,8 @@ def _settings(scene, **changes) -> frame.Frame:
 
 
 def _sized(scene, size):
-    return replace(scene, frame=replace(scene.frame, film=replace(scene.frame.film,
-                                                                  width=size[0], height=size[1])))  # fmt: skip
+    film = replace(scene.frame.film, width=size[0], height=size[1])
+    return replace(scene, frame=replace(scene.frame, film=film))
 
 
 def _psnr(image: np.ndarray, reference: np.ndarray) -> float:
@@ -134,7 +134,8 @@ def flicker(runner, scene) -> dict:
             moved = replace(base, frame=replace(base.frame, camera=cam))
             coverage = changes.get("coverage", False)
             images.append(drawer.draw(_settings(moved, **changes), coverage)[0])
-        return float(np.mean([np.abs(b - a).mean() for a, b in zip(images, images[1:])]))
+        pairs = zip(images, images[1:], strict=False)
+        return float(np.mean([np.abs(b - a).mean() for a, b in pairs]))
 
     out = {"reference": frames(samples=FLICKER_REFERENCE_SAMPLES, accelerate=False, lod_scale=0.0)}
     for lod in (1.0, 0.0):

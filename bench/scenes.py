@@ -151,8 +151,9 @@ def demo_scene(size=(480, 270)) -> BenchScene:
             lights.append(replace(sun(spec["rotation"], spec["energy"], spec["angle"]),
                                   color=spec["color"]))  # fmt: skip
         else:
-            lights.append(Light(spec["type"], spec["color"], spec["energy"],
-                                position=spec["location"], size=spec["shadow_soft_size"]))  # fmt: skip
+            position, radius = spec["location"], spec["shadow_soft_size"]
+            lights.append(Light(spec["type"], spec["color"], spec["energy"], position=position,
+                                size=radius))  # fmt: skip
     return _frame(demo.scene_tree(), cam, lights, size)
 
 

@@ -155,7 +155,11 @@ class Runner:
         ms_mask = 1e3 * (time.perf_counter() - started)
         mask.use(location=0)
         rest, ms_rest = self.render(
-            compiled, [frame.pack(d) for d in frame.draws(pair[1])], params, width, height,
+            compiled,
+            [frame.pack(d) for d in frame.draws(pair[1])],
+            params,
+            width,
+            height,
             shader.OUTPUTS,
         )
         values = np.frombuffer(mask.read(), dtype="f4").reshape(height, width)

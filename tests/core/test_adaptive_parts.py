@@ -27,7 +27,7 @@ def test_many_samples_are_drawn_a_range_at_a_time_that_covers_each_once():
     many = Frame(CAMERA, Film(8, 8), Settings(samples=2 * frame.SAMPLES_PER_DRAW + 3))
     ranges = [d.sample_range for d in frame.draws(many)]
     edges = [0, frame.SAMPLES_PER_DRAW, 2 * frame.SAMPLES_PER_DRAW, many.settings.samples]
-    assert ranges == list(zip(edges, edges[1:]))
+    assert ranges == list(zip(edges, edges[1:], strict=False))
     names = [name for name, _ in frame.FIELDS]
     row = sum(count for _, count in frame.FIELDS[: names.index("draw")])
     assert tuple(frame.pack(frame.draws(many)[1])[row][:2]) == ranges[1]
