@@ -65,6 +65,7 @@ class CompiledShader:
         # One triangle that covers the whole target: no diagonal seam, fewer vertices.
         self.batch = batch_for_shader(self.shader, 'TRIS', {"pos": [(-1, -1), (3, -1), (-1, 3)]})
         self.n_param_slots = src.n_param_slots
+        self.params_in_data = program.params_in_data  # (the block is read from the texture)
 
 
 def _software() -> bool:

@@ -523,8 +523,23 @@ class ViewportSession:
         # frame (codegen._PACKED); 100,000 instances are 24 MB to upload
         kept = self._uploaded
         if kept is None or kept[0] is not params or kept[1] != slots or params.flags.writeable:
-            kept = self._uploaded = (params, slots, gpu_runtime.upload_params(params, slots))
+            if self._same_data(kept, params, slots):
+                # why: a tree that reads the view (LOD: its origin) packs new values every
+                # frame, but its data rows (grids, instance tables) rarely move with them
+                block_ubo = gpu_runtime._uniform_buffer(params, slots)
+                uploaded = gpu_runtime.Params(block_ubo, kept[2].data, kept[2].end)
+            else:
+                uploaded = gpu_runtime.upload_params(params, slots)
+            kept = self._uploaded = (params, slots, uploaded)
         return gpu_runtime._uniform_buffer(block, len(block)), kept[2]
+
+    def _same_data(self, kept, params: np.ndarray, slots: int) -> bool:
+        """Whether the uploaded data texture still holds `params`' rows: those after the
+        block, which the shader reads from it (all of them where the block is in the data)."""
+        if kept is None or kept[0] is params or kept[1] != slots or kept[0].shape != params.shape:
+            return False  # (the same array may have changed in place: nothing to compare)
+        first = 0 if self.shown.compiled.params_in_data else slots
+        return np.array_equal(kept[0][first:], params[first:])
 
     def _draw_preview(self, view: View) -> float:
         """Traces the whole view at the rate controller's scale; -> the trace's seconds."""

@@ -424,6 +424,35 @@ def test_value_edits_only_update_the_parameter_block():
         assert np.abs(current - previous).max() > 0.05, "every edit reached the GPU"
 
 
+def test_a_moving_view_of_a_lod_tree_uploads_its_values_but_keeps_its_data(monkeypatch):
+    """The LOD operator reads the view's origin, so its tree packs new values every frame;
+    the data rows (here a Join's acceleration grid) do not move with the view and stay on the
+    GPU, while the block still follows the view."""
+    places = [(0.5 * (i % 8) - 2.0, 0.0, 0.5 * (i // 8) - 1.0) for i in range(32)]
+    bodies = [node("transform", node("sphere", radius=0.2), location=at) for at in places]
+    sponge = node("transform", node("menger", iterations=4), location=(0.0, 1.5, 0.0))
+    scene = new_scene(node("union", node("join", *bodies), node("lod", sponge)), size=SIZE, **VIEW)
+    scene.sdf.viewport_samples = 1
+    uploads = []
+    upload = gpu_runtime.upload_params
+    monkeypatch.setattr(gpu_runtime, "upload_params", lambda *a: uploads.append(1) or upload(*a))
+
+    def job(engine):
+        session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
+        target = viewport.Offscreen(*SIZE)
+        sync(session)
+        images = []
+        for x in (0.6, 0.9):  # the camera moves: LOD's origin with it
+            scene.camera.location.x = x
+            converge(session, camera_view(scene), target, scene)
+            images.append(target.read()["color"])
+        return images
+
+    first, second = in_gpu_context(job)
+    assert len(uploads) == 1, "the data texture is uploaded once"
+    assert np.abs(first - second).max() > 0.05  # (the new view reached the GPU)
+
+
 def test_a_topology_edit_compiles_once_while_the_last_shader_draws():
     scene = new_scene(SIMPLE, size=SIZE, **VIEW)
     view = camera_view(scene)
