@@ -50,6 +50,9 @@ class View:
     # framebuffer pixels, which its image fills as a final render's; the pixels around the
     # frame continue its mapping (as Cycles draws them). The matrices then only place overlays.
     panorama: tuple | None = None
+    # Looking through a camera with Depth of Field (depth_of_field()): its lens, as Cycles'
+    # viewport blurs it; the progressive samples converge the blur.
+    lens: tuple | None = None
 
     @property
     def rect(self) -> tuple[int, int, int, int]:
@@ -100,16 +103,31 @@ def panorama_region_plane(camera, frame, size) -> tuple[float, float, float, flo
     return (xmin - x0 * sx, xmin + (size[0] - x0) * sx, ymin - y0 * sy, ymin + (size[1] - y0) * sy)
 
 
+def depth_of_field(camera) -> tuple | None:
+    """A camera's thin lens (aperture radius, focus distance, blades, rotation, ratio), or None
+    without Depth of Field."""
+    if camera.aperture_radius <= 0.0:
+        return None
+    return (
+        camera.aperture_radius,
+        camera.focus_distance,
+        camera.aperture_blades,
+        camera.aperture_rotation,
+        camera.aperture_ratio,
+    )
+
+
 def view_from_context(context, scene, pixel_size: int = 1) -> View:
     """The View of a 3D viewport region: its matrices; a render border in camera view (the
     scene's Render Region) or in other views (the viewport's own); a panoramic camera looked
     through."""
     region, rv3d, space = context.region, context.region_data, context.space_data
     size = (region.width, region.height)
-    border = panorama = None
+    border = panorama = lens = None
     if rv3d.view_perspective == 'CAMERA' and scene.camera is not None:
         r = scene.render
-        pano = scene.camera.type == 'CAMERA' and scene.camera.data.type == 'PANO'
+        is_camera = scene.camera.type == 'CAMERA'
+        pano = is_camera and scene.camera.data.type == 'PANO'
         frame = _camera_frame(scene, rv3d, size) if r.use_border or pano else None
         if r.use_border:
             border = border_rect(
@@ -117,6 +135,8 @@ def view_from_context(context, scene, pixel_size: int = 1) -> View:
             )
         if pano:
             panorama = (extract.camera_of(context.evaluated_depsgraph_get()), frame)
+        elif is_camera and scene.camera.data.dof.use_dof:
+            lens = depth_of_field(extract.camera_of(context.evaluated_depsgraph_get()))
     elif rv3d.view_perspective != 'CAMERA' and space.use_render_border:
         border = border_rect(
             (0, 0, *size),
@@ -135,6 +155,7 @@ def view_from_context(context, scene, pixel_size: int = 1) -> View:
         border,
         max(1, pixel_size),
         panorama,
+        lens,
     )
 
 
@@ -498,6 +519,16 @@ class ViewportSession:
             else:
                 cam = camera_from_matrices(view.view_matrix, view.projection)
                 plane = view_plane(cam, Film(*size))
+                if view.lens is not None and cam.type == 'PERSP':
+                    radius, focus, blades, rotation, ratio = view.lens
+                    cam = replace(
+                        cam,
+                        aperture_radius=radius,
+                        focus_distance=focus,
+                        aperture_blades=blades,
+                        aperture_rotation=rotation,
+                        aperture_ratio=ratio,
+                    )
             self._camera = (view, replace(cam, plane=crop_plane(plane, size, view.rect)))
         return self._camera[1]
 

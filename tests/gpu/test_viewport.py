@@ -2,6 +2,7 @@
 offscreen framebuffer, inside RenderEngine.render() of a small test engine (the only place the
 gpu module works without a window). Real GPU code throughout."""
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import bpy
@@ -207,6 +208,36 @@ def test_the_converged_viewport_matches_a_final_render_of_the_same_camera(tmp_pa
     both = hit & viewport_hit
     want = core_camera.window_depth(passes["Depth"][..., 0], view.projection)
     assert np.quantile(np.abs(image["depth"][both] - want[both]), 0.99) < 1e-5
+
+
+def test_looking_through_a_camera_with_depth_of_field_blurs_as_its_final_render(tmp_path):
+    scene = new_scene(SIMPLE, size=SIZE, **VIEW)
+    dof = scene.camera.data.dof
+    dof.use_dof, dof.aperture_fstop, dof.focus_distance = True, 0.2, 1.5  # all behind focus
+    scene.sdf.samples, scene.sdf.adaptive_threshold, scene.sdf.viewport_samples = 64, 0.0, 64
+    final_image = render_passes(scene, tmp_path / "final.exr")["Combined"]
+    lens = viewport.depth_of_field(extract.camera_of(bpy.context.evaluated_depsgraph_get()))
+    assert lens is not None and lens[1] == pytest.approx(1.5)
+
+    def job(engine):
+        session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
+        target = viewport.Offscreen(*SIZE)
+        sync(session)
+        images = []
+        for view_lens in (None, lens):
+            converge(session, replace(camera_view(scene), lens=view_lens), target, scene)
+            images.append(target.read()["color"])
+        return images
+
+    sharp, blurred = in_gpu_context(job)
+
+    def edges(image):  # the image's gradient energy: what a blur takes away
+        luma = image[..., :3].mean(axis=-1)
+        return float(np.abs(np.diff(luma, axis=0)).mean() + np.abs(np.diff(luma, axis=1)).mean())
+
+    assert edges(sharp) > 1.3 * edges(final_image)  # (the blur is there to see)
+    assert edges(blurred) == pytest.approx(edges(final_image), rel=0.2)
+    assert np.abs(blurred - final_image)[..., :3].mean() < 0.02
 
 
 @pytest.mark.parametrize("kind", ["EQUIRECTANGULAR", "FISHEYE_EQUISOLID"])
