@@ -311,19 +311,25 @@ def _level(lo, hi, inst, edge: float, reach: float, h_lo, extent) -> Level | Non
     counts = np.prod(spans, axis=1, dtype=np.int64)
     if np.prod(dims) > MAX_CELLS or counts.sum() > MAX_PAIRS:
         return None
-    total = int(counts.sum())
-    owner = np.repeat(np.arange(len(inst), dtype=np.int32), counts)
-    local = np.arange(total, dtype=np.int32) - np.repeat(
-        (np.cumsum(counts) - counts).astype(np.int32), counts
-    )
-    sx, sy = spans[owner, 0], spans[owner, 1]
-    ix = first[owner, 0] + local % sx
-    iy = first[owner, 1] + (local // sx) % sy
-    iz = first[owner, 2] + local // (sx * sy)
-    cell = ix + np.int32(dims[0]) * (iy + np.int32(dims[1]) * iz)
-    # why not stable: any order is exact (the search keeps the two nearest), and the default
-    # sort is deterministic and twice as fast on a million entries
-    order = np.argsort(cell)
+    # The (cell, instance) entries, a class of instances at a time: those whose boxes span the
+    # same cells along each axis (instances of one size: one class) take the same offsets from
+    # their first cell. Ordered by first cell, each offset gives a sorted run of cells, and a
+    # stable sort merges runs: 5x faster than sorting entries listed instance by instance.
+    stride = np.array([1, dims[0], dims[0] * dims[1]], dtype=np.int32)
+    base = first @ stride
+    kind_of = spans[:, 0] + (spans[:, 1] + spans[:, 2] * (int(dims[1]) + 1)) * (int(dims[0]) + 1)
+    cells, owners = [], []
+    for kind in np.unique(kind_of):
+        members = np.flatnonzero(kind_of == kind).astype(np.int32)
+        members = members[np.argsort(base[members], kind="stable")]
+        sx, sy, sz = spans[members[0]]
+        z, y, x = np.mgrid[0:sz, 0:sy, 0:sx].astype(np.int32)
+        offsets = (x * stride[0] + y * stride[1] + z * stride[2]).reshape(-1)
+        cells.append((offsets[:, None] + base[members][None, :]).reshape(-1))
+        owners.append(np.tile(members, len(offsets)))
+    cell, owner = np.concatenate(cells), np.concatenate(owners)
+    # (any order within a cell is exact: the search keeps the two nearest)
+    order = np.argsort(cell, kind="stable")
     count = np.bincount(cell, minlength=int(np.prod(dims)))
     start = np.cumsum(count) - count
     return Level(origin, edge, size, dims, reach, start, count, inst[owner[order]])

@@ -14,17 +14,20 @@ MIN_SCALE = 1e-6  # an instance scaled below this has collapsed: it is dropped
 
 def singular_values(linear: np.ndarray) -> np.ndarray:
     """(N, 3, 3) -> (N, 3) singular values, largest first: the square roots of the
-    eigenvalues of M^T M by the trigonometric solution of its characteristic cubic (Smith
-    1961, "Eigenvalues of a symmetric 3 x 3 matrix"); numpy's svd takes ten times longer."""
-    a = np.einsum("nki,nkj->nij", linear, linear)
-    q = np.trace(a, axis1=1, axis2=2) / 3.0
-    off = a[:, 0, 1] ** 2 + a[:, 0, 2] ** 2 + a[:, 1, 2] ** 2
-    diagonal = np.diagonal(a, axis1=1, axis2=2) - q[:, None]
-    p = np.sqrt((np.sum(diagonal**2, axis=1) + 2.0 * off) / 6.0)
+    eigenvalues of A = M^T M by the trigonometric solution of its characteristic cubic (Smith
+    1961, "Eigenvalues of a symmetric 3 x 3 matrix"); numpy's svd takes ten times longer, and
+    A's six entries and det((A - qI) / p) written out four times less than einsum and det."""
+    c0, c1, c2 = linear[:, :, 0], linear[:, :, 1], linear[:, :, 2]
+    a00, a11, a22 = (c0 * c0).sum(axis=1), (c1 * c1).sum(axis=1), (c2 * c2).sum(axis=1)
+    a01, a02, a12 = (c0 * c1).sum(axis=1), (c0 * c2).sum(axis=1), (c1 * c2).sum(axis=1)
+    q = (a00 + a11 + a22) / 3.0
+    d0, d1, d2 = a00 - q, a11 - q, a22 - q
+    p = np.sqrt((d0**2 + d1**2 + d2**2 + 2.0 * (a01**2 + a02**2 + a12**2)) / 6.0)
     round_ = p <= 1e-12 * np.maximum(q, 1e-300)  # a multiple of the identity: all equal
-    safe = np.where(round_, 1.0, p)
-    b = (a - q[:, None, None] * np.eye(3)) / safe[:, None, None]
-    phi = np.arccos(np.clip(np.linalg.det(b) / 2.0, -1.0, 1.0)) / 3.0
+    inv = 1.0 / np.where(round_, 1.0, p)
+    b00, b11, b22, b01, b02, b12 = d0 * inv, d1 * inv, d2 * inv, a01 * inv, a02 * inv, a12 * inv
+    det = b00 * (b11 * b22 - b12**2) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02)
+    phi = np.arccos(np.clip(det / 2.0, -1.0, 1.0)) / 3.0
     first = np.where(round_, q, q + 2.0 * p * np.cos(phi))
     last = np.where(round_, q, q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0))
     middle = 3.0 * q - first - last
@@ -121,8 +124,14 @@ def boxes(points: Points, lo, hi, rate: float) -> tuple[np.ndarray, np.ndarray, 
     m = points.matrices
     lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
     centre, half = (lo + hi) / 2.0, (hi - lo) / 2.0
+    key = (tuple(lo), tuple(hi), rate)
+    kept = points.__dict__.get("_boxes")
+    if kept is not None and kept[0] == key:  # (the bounds and the group packing both ask)
+        return kept[1]
     linear = m[:, :3, :3]
-    middle = np.einsum("nij,j->ni", linear, centre) + m[:, :3, 3]
-    reach = np.einsum("nij,j->ni", np.abs(linear), half)
+    middle = linear @ centre + m[:, :3, 3]
+    reach = np.abs(linear) @ half
     singular = points.singular
-    return middle - reach, middle + reach, rate * singular[:, -1] / singular[:, 0]
+    boxes = middle - reach, middle + reach, rate * singular[:, -1] / singular[:, 0]
+    object.__setattr__(points, "_boxes", (key, boxes))
+    return boxes
