@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
 import statistics
 import sys
@@ -38,7 +39,7 @@ from spheretracer.sdf_engine.camera import Film  # noqa: E402
 from spheretracer.sdf_engine.frame import Frame, Settings  # noqa: E402
 from spheretracer.sdf_engine.ir import node  # noqa: E402
 
-from bench.machine import cpu_model, store  # noqa: E402
+from bench.machine import RESULTS, cpu_model, store  # noqa: E402
 from bench.scenes import WORLD, look_at, sun  # noqa: E402
 
 SIZE = (640, 360)
@@ -190,6 +191,10 @@ def main(argv: list[str]) -> int:
         result["instances"] = {}
         for n in filter(keep, INSTANCES):
             row = measure(runner, instances(n), view(n, True), args.frames)
+            # why the fastest of three fresh trees: one build's time moved by 40% between
+            # runs (278 and 383 ms for 100,000) on this shared machine
+            row["build_ms_first"] = row["build_ms"]
+            row["build_ms"] = min(_build_ms(instances(n), view(n, True)) for _ in range(3))
             result["instances"][str(n)] = row
             print(f"instances {n}: {_line(row)}", file=sys.stderr)
     met = {}
@@ -199,10 +204,25 @@ def main(argv: list[str]) -> int:
         except KeyError:
             pass  # not measured in this run
     result["targets_met"] = met
+    if args.only is not None:  # the other part stays as its last run left it
+        kept = json.loads(RESULTS.read_text()).get("scale", {}) if RESULTS.exists() else {}
+        other = "instances" if args.only == "bodies" else "bodies"
+        if other in kept:
+            result[other] = kept[other]
+            result["targets_met"] = {**kept.get("targets_met", {}), **met}
+            result[f"{other}_date"] = kept.get(f"{other}_date", kept.get("date"))
     store("scale", result)
     for label, ok in met.items():
         print(f"  {'met ' if ok else 'MISS'} {label}")
     return 0
+
+
+def _build_ms(root: ir.Node, f: Frame) -> float:
+    """codegen.pack_params's milliseconds for a tree it has not packed before."""
+    ctx = frame.frame_context(f.camera, f.film, f.settings)
+    started = time.perf_counter()
+    codegen.pack_params(root, ctx)
+    return 1e3 * (time.perf_counter() - started)
 
 
 @contextlib.contextmanager

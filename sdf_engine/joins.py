@@ -305,10 +305,12 @@ def _level(lo, hi, inst, edge: float, reach: float, h_lo, extent) -> Level | Non
     size = np.where(thin, span * (1.0 + 1e-6), edge)  # why the hair: the far face is inside
     dims = np.where(thin, 1, np.maximum(np.ceil(span / edge), 1)).astype(np.int64)
     # why int32: MAX_CELLS and MAX_PAIRS fit, and the sort below is twice as fast
-    first = np.clip(np.floor((lo - reach - origin) / size), 0, dims - 1).astype(np.int32)
-    last = np.clip(np.floor((hi + reach - origin) / size), 0, dims - 1).astype(np.int32)
+    # (np.maximum and minimum: np.clip is several times slower on 100,000 rows)
+    top = dims - 1
+    first = np.minimum(np.maximum(np.floor((lo - reach - origin) / size), 0), top).astype(np.int32)
+    last = np.minimum(np.maximum(np.floor((hi + reach - origin) / size), 0), top).astype(np.int32)
     spans = last - first + 1
-    counts = np.prod(spans, axis=1, dtype=np.int64)
+    counts = spans[:, 0].astype(np.int64) * spans[:, 1] * spans[:, 2]
     if np.prod(dims) > MAX_CELLS or counts.sum() > MAX_PAIRS:
         return None
     # The (cell, instance) entries, a class of instances at a time: those whose boxes span the

@@ -17,9 +17,13 @@ def singular_values(linear: np.ndarray) -> np.ndarray:
     eigenvalues of A = M^T M by the trigonometric solution of its characteristic cubic (Smith
     1961, "Eigenvalues of a symmetric 3 x 3 matrix"); numpy's svd takes ten times longer, and
     A's six entries and det((A - qI) / p) written out four times less than einsum and det."""
-    c0, c1, c2 = linear[:, :, 0], linear[:, :, 1], linear[:, :, 2]
-    a00, a11, a22 = (c0 * c0).sum(axis=1), (c1 * c1).sum(axis=1), (c2 * c2).sum(axis=1)
-    a01, a02, a12 = (c0 * c1).sum(axis=1), (c0 * c2).sum(axis=1), (c1 * c2).sum(axis=1)
+    # (element by element: numpy reduces a length-3 axis of 100,000 rows slowly)
+    m = [[linear[:, i, j] for j in range(3)] for i in range(3)]
+
+    def dot(j, k):  # column j of M with column k
+        return m[0][j] * m[0][k] + m[1][j] * m[1][k] + m[2][j] * m[2][k]
+
+    a00, a11, a22, a01, a02, a12 = dot(0, 0), dot(1, 1), dot(2, 2), dot(0, 1), dot(0, 2), dot(1, 2)
     q = (a00 + a11 + a22) / 3.0
     d0, d1, d2 = a00 - q, a11 - q, a22 - q
     p = np.sqrt((d0**2 + d1**2 + d2**2 + 2.0 * (a01**2 + a02**2 + a12**2)) / 6.0)
