@@ -142,7 +142,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         if (primary && h.hit && !tracing && layers < SDF_COVERAGE_LAYERS) {
             // on the exact surface: the LOD operator's, about a pixel thicker, would close
             // the sub-pixel holes it is there to average (measured on the face-on sponge:
-            // 31% too bright with it, within 1% without)
+            // 31% too bright with it, within 2% without)
             sdf_exact = true;
             cover = sdf_coverage(ro, rd, h.t, sdf_hit_epsilon(), sdf_sample_key, rd_behind, t_resume);
             sdf_exact = false;
