@@ -93,3 +93,29 @@ def test_coverage_keeps_the_brightness_that_the_lod_operator_closes_away(tmp_pat
         bias[coverage] = image.mean() / reference - 1.0
     assert bias[False] > 0.15, bias  # (what the LOD operator does alone)
     assert abs(bias[True]) < 0.05, bias
+
+
+def test_coverage_on_a_panorama_keeps_the_image(tmp_path):
+    """An equirectangular camera's rays run along every axis of the camera, its x included,
+    across which the taps span the pixel otherwise: the image stays the plain one but at
+    the silhouettes, nowhere empty or not a number, and its coverage is nearer the exact one
+    (plain sampling's hits at the pixel's footprint widen every silhouette)."""
+    scene, _ = _spheres()
+    scene.render.resolution_x, scene.render.resolution_y = 96, 48
+    scene.camera.data.type, scene.camera.data.panorama_type = 'PANO', 'EQUIRECTANGULAR'
+    scene.camera.location = (0.0, -1.8, 0.0)  # (close: the bodies fill much of the sphere)
+    scene.sdf.accelerate = False
+    exact = render_passes(scene, tmp_path / "exact.exr")["Combined"]
+    scene.sdf.accelerate = True
+    plain = render_passes(scene, tmp_path / "plain.exr")["Combined"]
+    scene.sdf.coverage = True
+    covered = render_passes(scene, tmp_path / "covered.exr")["Combined"]
+    assert np.all(np.isfinite(covered))
+    assert exact[..., 3].mean() > 0.08  # (the bodies are in view)
+    assert np.any(np.abs(covered - plain) > 0.05, axis=-1).mean() < 0.05  # the silhouettes
+    coverage = {
+        name: image[..., 3].mean() for name, image in (("plain", plain), ("covered", covered))
+    }
+    assert abs(coverage["covered"] - exact[..., 3].mean()) < abs(
+        coverage["plain"] - exact[..., 3].mean()
+    )
