@@ -111,6 +111,12 @@ class Settings:
     # default evaluates everything; 0 shows what a camera ray's step sees (grids, boxes).
     probe_slack: float = 1e30
 
+    @property
+    def coverage_traced(self) -> bool:
+        """Whether camera rays are coverage traced: Coverage asks for it, and it needs the
+        accelerated hits (the pixel's cone) and the Direct integrator."""
+        return self.coverage and self.accelerate and self.integrator == 'DIRECT'
+
 
 @dataclass(frozen=True)
 class Frame:

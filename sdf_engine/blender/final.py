@@ -116,7 +116,7 @@ class FinalRender:
             probe=settings.probe_slices > 0,
             path_tracing=settings.integrator == 'PATH',
             motion=motion is not None,
-            coverage=settings.coverage and settings.accelerate,
+            coverage=settings.coverage_traced,
         )
         self.engine.update_stats("", "Compiling shader")
         try:

@@ -439,7 +439,7 @@ class ViewportSession:
         settings = replace(settings_of(scene), samples=1)
         # (the integrator is compiled in: switching it is a new program, as a topology is)
         key = ir.topology_key(root) + ("-path" if settings.integrator == 'PATH' else "")
-        key += "-coverage" if settings.coverage and settings.accelerate else ""
+        key += "-coverage" if settings.coverage_traced else ""
         zenith = extract.zenith_color_of(scene)
         tree = scene.sdf.node_tree
         data = _Scene(
@@ -485,7 +485,7 @@ class ViewportSession:
                 codegen.generate(
                     data.root,
                     path_tracing=s.integrator == 'PATH',
-                    coverage=s.coverage and s.accelerate,
+                    coverage=s.coverage_traced,
                 )
             )
         except gpu_runtime.ShaderError as error:
