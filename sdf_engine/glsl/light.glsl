@@ -36,7 +36,11 @@ float sdf_shadow(vec3 ro, vec3 rd, float t_end, float tan_half, float eps) {
             return 0.0;
         }
         if (soft) {
+            // y >= h: this sphere holds the last one, which a bound cannot do (h <= 2 previous)
+            // but a distance estimate can (a Mandelbulb's); the spheres then meet nowhere, and
+            // d = 0 would black out the light: take this sphere alone
             float y = h * h / (2.0 * previous);
+            y = y < h ? y : 0.0;
             float d = sqrt(max(h * h - y * y, 0.0));
             visible = min(visible, d / (tan_half * max(t - y, 1e-6)));
             if (fast && visible < 1e-3) {

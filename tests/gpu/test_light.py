@@ -2,6 +2,7 @@
 and the penumbra that a light's size casts."""
 
 import bpy
+import numpy as np
 import pytest
 from spheretracer.sdf_engine.ir import node
 from support import new_scene, render_passes, set_world_color
@@ -125,3 +126,64 @@ def test_what_lies_behind_an_area_light_casts_no_shadow(tmp_path):
         lit[name] = float(passes["Combined"][..., :3][on_floor].mean())
     assert lit["open"] > 0.05
     assert lit["ceiling"] == pytest.approx(lit["open"], rel=0.03)
+
+
+def _isolated_dark(shadow, where):
+    """Pixels of `where` at least 0.5 darker than the median of their eight neighbours."""
+    pad = np.pad(shadow, 1, mode="edge")
+    h, w = shadow.shape
+    around = [pad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
+              for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
+    return int(((shadow < np.median(around, axis=0) - 0.5) & where).sum())
+
+
+@pytest.mark.parametrize("accelerate", [False, True])
+def test_a_fractal_darkens_the_soft_shadow_only_where_it_casts_one(accelerate, tmp_path):
+    # A Mandelbulb's distance estimate is no bound: between two steps it can grow by more than
+    # the step. The triangulated penumbra read that as a closest approach of zero, so soft
+    # shadow rays passing near the bulb went black: without acceleration a floor lit by a sun
+    # behind the camera rendered in shadow everywhere, and with it the bulb was speckled.
+    bulb = node("material", node("transform", node("mandelbulb"), location=(0.0, 0.0, 1.2)),
+                base_color=(0.8, 0.5, 0.3))
+    scene = new_scene(node("union", node("plane"), bulb), size=(160, 90),
+                      camera_location=(0.0, -7.0, 2.0), camera_rotation=(1.35, 0.0, 0.0))
+    scene.objects["Sun"].rotation_euler = (0.5, 0.0, 0.0)  # from behind the camera, high
+    scene.objects["Sun"].data.angle = 0.1
+    scene.sdf.accelerate = accelerate
+    scene.sdf.ao_strength = 0.0
+    layer = scene.view_layers[0]
+    layer.sdf.use_pass_shadow = True
+    layer.use_pass_material_index = True
+    passes = render_passes(scene, tmp_path / "bulb.exr")
+    shadow = passes["Shadow"][..., 0]
+    on_bulb = passes["Material Index"][..., 0] > 0.5
+    assert 0.1 < on_bulb.mean() < 0.5
+    front_floor = shadow[:15]  # between the camera and the bulb (rows bottom-up)
+    assert not on_bulb[:15].any()
+    assert front_floor.min() > 0.99, front_floor.min()
+
+
+def test_soft_shadows_speckle_a_fractal_no_more_than_hard_shadows(tmp_path):
+    # Issue 17's S3 speckle: lit ridges of a Mandelbulb were dotted with dark pixels under a
+    # soft sun, three times as many as under a hard one (the penumbra read a growing
+    # distance estimate as a touch). What dots remain are the fractal's own sub-pixel shadows,
+    # which a hard shadow shows alike.
+    bulb = node("material", node("transform", node("mandelbulb"), location=(0.0, 0.0, 1.3)),
+                base_color=(0.85, 0.5, 0.3))
+    scene = new_scene(node("union", node("plane"), bulb), size=(240, 135),
+                      camera_location=(0.0, -3.4, 2.0), camera_rotation=(1.34, 0.0, 0.0))
+    scene.objects["Sun"].rotation_euler = (0.7, 0.3, -0.4)
+    scene.objects["Sun"].data.angle = 0.08
+    scene.sdf.ao_strength = 0.0
+    layer = scene.view_layers[0]
+    layer.sdf.use_pass_shadow = True
+    layer.use_pass_material_index = True
+    dots = {}
+    for soft in (True, False):
+        scene.sdf.soft_shadows = soft
+        passes = render_passes(scene, tmp_path / f"soft_{soft}.exr")
+        on_bulb = passes["Material Index"][..., 0] > 0.5
+        assert on_bulb.mean() > 0.5
+        dots[soft] = _isolated_dark(passes["Shadow"][..., 0], on_bulb)
+    assert dots[False] > 0  # the measure sees the fractal's own dots
+    assert dots[True] < 1.25 * dots[False], dots
