@@ -35,17 +35,20 @@ vec3 sdf_clamped(vec3 value, bool direct) {
 #define SDF_COVERAGE_LAYERS 2  // surfaces a camera ray composites before the one it ends on
 #define SDF_COVERAGE_TAPS 8
 // Coverage tracing (after Keinert et al. 2014, "Enhanced Sphere Tracing"): a camera ray stops
-// within its pixel's cone of a surface (the accelerated hit), and the share of the pixel that
-// surface covers decides how much of it the pixel shows. The share comes from SDF_COVERAGE_TAPS
+// within a quarter of its pixel's cone of a surface (the accelerated hit), and the share of
+// the pixel that surface covers decides how much of it the pixel shows. The share comes from SDF_COVERAGE_TAPS
 // rays through a stratified pattern over the pixel's square (a sample's stratum of it), each
 // marching the exact field a few steps through the hit's depth slab: a tap that meets a
 // surface there is covered. (Keinert's closest-approach estimate, one straight edge a pixel,
 // measured worse on fractals, whose pixels hold many holes: too dark, and flickering more
-// than plain samples.) `key`: the pixel and sample, which shift the pattern. -> the share;
-// the ray of a tap that missed and where it left the slab (what lies behind, the rest of
-// the pixel) in rd_behind and t_behind.
-float sdf_coverage(vec3 ro, vec3 rd, float t, float rate, uvec3 key, out vec3 rd_behind,
-                   out float t_behind) {
+// than plain samples.) `rd`: the pixel's camera ray, whose taps stay the same through the
+// surfaces it composites; `open`: the taps no surface in front covered, one bit each (a tap
+// is counted once: the surfaces behind are seen only through what the front ones leave
+// open). `key`: the pixel and sample, which shift the pattern. -> the share of the open taps
+// this surface covers; the ray of a tap that missed and where it left the slab (what lies
+// behind, the rest of the pixel) in rd_behind and t_behind.
+float sdf_coverage(vec3 ro, vec3 rd, float t, float rate, uvec3 key, inout uint open,
+                   out vec3 rd_behind, out float t_behind) {
     // the pixel's axes across the ray: the camera's x, or its y where a panorama's ray runs
     // along x
     vec3 right = vec3(F.camera[0].x, F.camera[1].x, F.camera[2].x);
@@ -56,16 +59,20 @@ float sdf_coverage(vec3 ro, vec3 rd, float t, float rate, uvec3 key, out vec3 rd
     }
     right = normalize(right);
     vec3 up = cross(rd, right);
-    float samples = max(F.sampling.x, 1.0);
-    float size = 2.0 * rate / (samples > 1.0 ? ceil(sqrt(samples)) : 1.0);  // across, per t
+    float size = 2.0 * rate * sdf_stratum_share();  // across, per t
     float t0 = t * (1.0 - rate);
     float t1 = t * (1.0 + 6.0 * rate);
     vec2 shift = vec2(float(sdf_hash(key, 23u) >> 8u), float(sdf_hash(key, 29u) >> 8u)) / 16777216.0;
     int hits = 0;
+    int tried = 0;
     rd_behind = rd;
     t_behind = t1;
     bool found = false;
     for (int i = 0; i < SDF_COVERAGE_TAPS; i++) {
+        if ((open & (1u << uint(i))) == 0u) {
+            continue;
+        }
+        tried += 1;
         // a Hammersley set of the square, shifted (Cranley-Patterson) per pixel and sample
         vec2 u = fract(vec2((float(i) + 0.5) / float(SDF_COVERAGE_TAPS),
                             float(sdf_reverse_bits(uint(i)) >> 8u) / 16777216.0) + shift) - 0.5;
@@ -80,14 +87,16 @@ float sdf_coverage(vec3 ro, vec3 rd, float t, float rate, uvec3 key, out vec3 rd
             }
             s += d;
         }
-        hits += hit ? 1 : 0;
-        if (!hit && !found) {
+        if (hit) {
+            hits += 1;
+            open &= ~(1u << uint(i));
+        } else if (!found) {
             found = true;
             rd_behind = dir;
             t_behind = s;  // (a safe point: short of t1 when its steps ran out)
         }
     }
-    return float(hits) / float(SDF_COVERAGE_TAPS);
+    return tried > 0 ? float(hits) / float(tried) : 1.0;
 }
 #endif
 
@@ -129,6 +138,8 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
     float camera_end = t_end;
 #ifdef SDF_COVERAGE
     most += SDF_COVERAGE_LAYERS;
+    vec3 rd_pixel = rd;
+    uint open = (1u << uint(SDF_COVERAGE_TAPS)) - 1u;  // the taps nothing in front covers
 #endif
     for (int bounce = 0; bounce <= most; bounce++) {
         sdf_side = inside ? -1.0 : 1.0;
@@ -144,9 +155,12 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
             // the sub-pixel holes it is there to average (measured on the face-on sponge:
             // 31% too bright with it, within 2% without)
             sdf_exact = true;
-            cover = sdf_coverage(ro, rd, h.t, sdf_hit_epsilon(), sdf_sample_key, rd_behind, t_resume);
+            sdf_behind = false;
+            float rate = 2.0 * sdf_hit_epsilon();  // half the pixel's footprint
+            cover = sdf_coverage(ro, rd_pixel, h.t, rate, sdf_sample_key, open, rd_behind, t_resume);
             sdf_exact = false;
             if (cover <= 0.0) {  // the ray passed it by: nothing of it to shade
+                sdf_behind = true;
                 t_start = t_resume;
                 rd = rd_behind;
                 t_end = camera_end;
@@ -186,6 +200,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         }
 #ifdef SDF_COVERAGE
         if (!shade) {  // the passes' ray goes on behind a surface covering < half the pixel
+            sdf_behind = true;
             t_start = t_resume;
             rd = rd_behind;
             layers += 1;
@@ -269,6 +284,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
             path.radiance += throughput * cover * own;
             throughput *= 1.0 - cover;
             covered += cover * (1.0 - covered);
+            sdf_behind = true;
             t_start = t_resume;  // past its depth, along a tap that missed it
             rd = rd_behind;
             t_end = camera_end;
@@ -278,6 +294,9 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         }
 #endif
         primary = false;
+#ifdef SDF_COVERAGE
+        sdf_behind = false;  // (its reflections hit at the footprint again)
+#endif
         path.radiance += throughput * (1.0 - glass) * (1.0 - mirror) * direct;
         if (glass > 0.0) {
             float fresnel = sdf_fresnel_dielectric(cosine, lobes.eta);

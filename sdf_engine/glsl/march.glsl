@@ -64,12 +64,40 @@ bool sdf_clip(vec3 ro, vec3 rd, float pad, inout float t0, inout float t1) {
     return t0 <= t1;
 }
 
-// The hit threshold per unit of distance: the setting, or with acceleration at least half a
-// pixel's footprint (finer detail cannot show). Not for the path tracer: its samples cover
-// the pixel anyway, and hits half a pixel early widen every silhouette by as much, which
-// kept its images 10 dB from Cycles' (measured: 27.7 dB -> 38.1 dB, outdoor, 256 samples).
+// The width of a sample's stratum as a share of the pixel's: n samples split the pixel into
+// ceil(sqrt(n)) strata a side (main.glsl, sdf_jitter).
+float sdf_stratum_share() {
+    float samples = max(F.sampling.x, 1.0);
+    return samples > 1.0 ? 1.0 / ceil(sqrt(samples)) : 1.0;
+}
+
+// The hit threshold per unit of distance: the setting, or with acceleration at least a
+// quarter of the footprint, the pixel's or with several samples a sample's stratum's. A hit
+// that early thickens the surface by as much, so its share trades evaluations for accuracy
+// against a 64-sample ground truth (S2, S4 at 480x270; Hart: 30.9, 31.7 dB at 69, 67 evals):
+// half the footprint 28.3, 25.8 dB at 39.2, 41.8 evaluations a pixel; a quarter 30.4, 29.0 dB
+// at 41.1, 43.3; none 30.9, 31.0 dB at 43.8, 46.8 (S4 then above issue 6's 0.65 of Hart's).
+// At the pixel's footprint every sample stopped on the same thickened surface, and more
+// samples never resolved what lies below a pixel (4 samples: 30.2, 27.3 dB; now 35.6, 33.5;
+// Hart's 36.4, 35.7). Coverage tracing decides below the pixel with its own taps.
+// Not for the path tracer: its samples cover the pixel anyway, and early hits widen every
+// silhouette, which kept its images 10 dB from Cycles' (27.7 -> 38.1 dB, outdoor, 256 samples).
+#ifdef SDF_COVERAGE
+// A camera ray going on behind a surface it partly covered hits as coverage tracing's taps do
+// (main.glsl): at the footprint it met that surface again past the taps' slab, and the share
+// they had left open took its colour too (silhouettes measured 0.2 pixel too wide).
+bool sdf_behind = false;
+#endif
+
 float sdf_hit_epsilon() {
-    return sdf_accelerated() && !sdf_path_tracing() ? max(F.march.z, 0.5 * sdf_cone) : F.march.z;
+#ifdef SDF_COVERAGE
+    // the pixel's quarter (the taps then decide the pixel, main.glsl, over twice that rate);
+    // behind a surface the taps' own threshold
+    float share = sdf_behind ? 0.05 : 0.25;
+#else
+    float share = 0.25 * sdf_stratum_share();
+#endif
+    return sdf_accelerated() && !sdf_path_tracing() ? max(F.march.z, share * sdf_cone) : F.march.z;
 }
 
 // `travelled`: how far the ray's pixel cone already reaches at ro (a reflected ray starts where

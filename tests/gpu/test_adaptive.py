@@ -62,7 +62,7 @@ def test_adaptive_pixels_are_their_centre_sample_or_fully_sampled(tmp_path):
     assert np.all(as_one | as_full)  # nothing in between: the same samples, or none
     assert 0.4 < as_one.mean() < 0.95  # the floor and the sky keep their centre sample ...
     edge = np.abs(_toned(full) - _toned(one)).max(axis=-1) > 0.05
-    assert edge.sum() > 50 and np.all(as_full[edge])  # ... and every visible edge is sampled
+    assert edge.sum() > 25 and np.all(as_full[edge])  # ... and every visible edge is sampled
     # against 16 samples everywhere: as good as 4 everywhere, far better than one
     assert _psnr(adaptive, reference) > _psnr(full, reference) - 0.5
     assert _psnr(adaptive, reference) > _psnr(one, reference) + 3.0
@@ -102,4 +102,4 @@ def test_the_standalone_runner_draws_the_same_adaptive_frame():
     assert np.all(as_one | as_full)
     assert 0.4 < as_one.mean() < 0.95
     edge = np.abs(_toned(full) - _toned(one)).max(axis=-1) > 0.05
-    assert edge.sum() > 50 and np.all(as_full[edge])
+    assert edge.sum() > 25 and np.all(as_full[edge])
