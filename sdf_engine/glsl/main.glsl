@@ -156,7 +156,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
             // 31% too bright with it, within 2% without)
             sdf_exact = true;
             sdf_behind = false;
-            float rate = 2.0 * sdf_hit_epsilon();  // half the pixel's footprint
+            float rate = max(F.march.z, SDF_TAP_SHARE * sdf_cone);
             cover = sdf_coverage(ro, rd_pixel, h.t, rate, sdf_sample_key, open, rd_behind, t_resume);
             sdf_exact = false;
             if (cover <= 0.0) {  // the ray passed it by: nothing of it to shade

@@ -83,6 +83,11 @@ float sdf_stratum_share() {
 // Not for the path tracer: its samples cover the pixel anyway, and early hits widen every
 // silhouette, which kept its images 10 dB from Cycles' (27.7 -> 38.1 dB, outdoor, 256 samples).
 #ifdef SDF_COVERAGE
+// Coverage tracing's taps march a depth slab this share of the pixel's cone deep, and hit at
+// a tenth of it (main.glsl): half the pixel's footprint, whatever the samples (the slab must
+// reach past what the LOD operator thickens, about a pixel).
+#define SDF_TAP_SHARE 0.5
+
 // A camera ray going on behind a surface it partly covered hits as coverage tracing's taps do
 // (main.glsl): at the footprint it met that surface again past the taps' slab, and the share
 // they had left open took its colour too (silhouettes measured 0.2 pixel too wide).
@@ -90,12 +95,11 @@ bool sdf_behind = false;
 #endif
 
 float sdf_hit_epsilon() {
-#ifdef SDF_COVERAGE
-    // the pixel's quarter (the taps then decide the pixel, main.glsl, over twice that rate);
-    // behind a surface the taps' own threshold
-    float share = sdf_behind ? 0.05 : 0.25;
-#else
     float share = 0.25 * sdf_stratum_share();
+#ifdef SDF_COVERAGE
+    // the taps then decide the sample's share of the pixel (main.glsl); behind a surface the
+    // ray hits where they do
+    share = sdf_behind ? 0.1 * SDF_TAP_SHARE : share;
 #endif
     return sdf_accelerated() && !sdf_path_tracing() ? max(F.march.z, share * sdf_cone) : F.march.z;
 }
