@@ -286,8 +286,9 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
     )
     accelerate: bpy.props.BoolProperty(
         name="Acceleration",
-        description="Over-relaxed steps, bounding boxes, hits at the pixel footprint and "
-        "shorter shadow and reflection rays. Off: plain sphere tracing, slower, for comparison",
+        description="Over-relaxed steps, bounding boxes, hits within a quarter of a sample's "
+        "footprint and shorter shadow and reflection rays. Off: plain sphere tracing, slower, "
+        "for comparison",
         default=_DEFAULTS.accelerate,
     )
     fold_constants: bpy.props.BoolProperty(

@@ -38,21 +38,21 @@ def test_accelerated_and_plain_tracing_see_the_same_scene(tmp_path):
     assert 0.2 < hit_plain.mean() < 0.95
     assert (hit_fast == hit_plain).mean() >= 0.98  # edges may flip at the pixel footprint
     # The material pass skips far bodies too: the floor beside the sponge stays the floor.
-    # Edge pixels may hit the body behind at the footprint: measured 0.969, the same with the
-    # material pass's skipping taken out.
+    # Edge pixels may hit the body behind at the footprint: measured 0.989 (0.969 when hits
+    # came at half the footprint), the same with the material pass's skipping taken out.
     index_fast, index_plain = fast["Material Index"][..., 0], plain["Material Index"][..., 0]
     assert len(np.unique(index_plain[hit_plain])) == 3
     assert (index_fast == index_plain)[hit_fast & hit_plain].mean() >= 0.95
     colour = np.clip(fast["Combined"][..., :3], 0, 1) - np.clip(plain["Combined"][..., :3], 0, 1)
     assert plain["Combined"][..., :3].std() > 0.02  # a picture, not a flat colour
-    # A footprint is wide at 192 pixels: edges and far columns thicken by up to half a pixel.
-    # Measured mean difference 0.058 at 96 pixels, 0.035 at 192: it shrinks with the pixel.
+    # A footprint is wide at 192 pixels: edges and far columns thicken by up to a quarter of a
+    # pixel. Measured mean difference 0.018 (0.035 when hits came at half the footprint).
     assert np.mean(np.abs(colour)) < 0.05
     both = hit_fast & hit_plain
     depth = fast["Depth"][..., 0][both] / plain["Depth"][..., 0][both]
-    # hits within half a pixel's footprint: 0.5 x 0.72 / 192 = 1.9e-3 of the distance, more
-    # at grazing angles (measured median 1.6e-3)
-    assert np.median(np.abs(depth - 1)) < 4e-3
+    # hits within a quarter of a pixel's footprint: 0.25 x 0.72 / 192 = 0.94e-3 of the
+    # distance, more at grazing angles (measured median 0.67e-3)
+    assert np.median(np.abs(depth - 1)) < 2e-3
 
 
 def test_folded_constants_render_the_same_picture(tmp_path):

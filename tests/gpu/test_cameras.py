@@ -98,7 +98,7 @@ def test_the_tracer_casts_the_rays_camera_py_computes(kind, props, tmp_path):
     scene = new_scene(root, size=(64, 40), camera_location=(0.5, -0.3, 0.2))
     scene.camera.rotation_euler = (1.2, 0.1, 0.4)
     _panoramic(scene.camera, kind, props)
-    scene.sdf.accelerate = False  # (its hits half a pixel early would move the points)
+    scene.sdf.accelerate = False  # (its hits a quarter of a pixel early would move the points)
     scene.view_layers[0].use_pass_position = True
     scene.view_layers[0].use_pass_z = True
     passes = render_passes(scene, tmp_path / "shell.exr")

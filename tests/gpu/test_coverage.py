@@ -32,7 +32,7 @@ def _spheres():
 def test_one_covered_sample_comes_closer_to_many_samples_than_one_plain_sample(tmp_path):
     scene, root = _spheres()
     # the reference: 64 samples a pixel, plain sphere tracing (exact hits: the accelerated
-    # ones, half a pixel early, widen every silhouette by as much)
+    # ones, a quarter of a pixel early, widen every silhouette by as much)
     scene.sdf.samples = 64
     scene.sdf.adaptive_threshold = 0.0
     scene.sdf.accelerate = False

@@ -132,8 +132,12 @@ def _isolated_dark(shadow, where):
     """Pixels of `where` at least 0.5 darker than the median of their eight neighbours."""
     pad = np.pad(shadow, 1, mode="edge")
     h, w = shadow.shape
-    around = [pad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
-              for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
+    around = [
+        pad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
+        for dy in (-1, 0, 1)
+        for dx in (-1, 0, 1)
+        if dy or dx
+    ]
     return int(((shadow < np.median(around, axis=0) - 0.5) & where).sum())
 
 
@@ -143,10 +147,17 @@ def test_a_fractal_darkens_the_soft_shadow_only_where_it_casts_one(accelerate, t
     # the step. The triangulated penumbra read that as a closest approach of zero, so soft
     # shadow rays passing near the bulb went black: without acceleration a floor lit by a sun
     # behind the camera rendered in shadow everywhere, and with it the bulb was speckled.
-    bulb = node("material", node("transform", node("mandelbulb"), location=(0.0, 0.0, 1.2)),
-                base_color=(0.8, 0.5, 0.3))
-    scene = new_scene(node("union", node("plane"), bulb), size=(160, 90),
-                      camera_location=(0.0, -7.0, 2.0), camera_rotation=(1.35, 0.0, 0.0))
+    bulb = node(
+        "material",
+        node("transform", node("mandelbulb"), location=(0.0, 0.0, 1.2)),
+        base_color=(0.8, 0.5, 0.3),
+    )
+    scene = new_scene(
+        node("union", node("plane"), bulb),
+        size=(160, 90),
+        camera_location=(0.0, -7.0, 2.0),
+        camera_rotation=(1.35, 0.0, 0.0),
+    )
     scene.objects["Sun"].rotation_euler = (0.5, 0.0, 0.0)  # from behind the camera, high
     scene.objects["Sun"].data.angle = 0.1
     scene.sdf.accelerate = accelerate
@@ -168,10 +179,17 @@ def test_soft_shadows_speckle_a_fractal_no_more_than_hard_shadows(tmp_path):
     # soft sun, three times as many as under a hard one (the penumbra read a growing
     # distance estimate as a touch). What dots remain are the fractal's own sub-pixel shadows,
     # which a hard shadow shows alike.
-    bulb = node("material", node("transform", node("mandelbulb"), location=(0.0, 0.0, 1.3)),
-                base_color=(0.85, 0.5, 0.3))
-    scene = new_scene(node("union", node("plane"), bulb), size=(240, 135),
-                      camera_location=(0.0, -3.4, 2.0), camera_rotation=(1.34, 0.0, 0.0))
+    bulb = node(
+        "material",
+        node("transform", node("mandelbulb"), location=(0.0, 0.0, 1.3)),
+        base_color=(0.85, 0.5, 0.3),
+    )
+    scene = new_scene(
+        node("union", node("plane"), bulb),
+        size=(240, 135),
+        camera_location=(0.0, -3.4, 2.0),
+        camera_rotation=(1.34, 0.0, 0.0),
+    )
     scene.objects["Sun"].rotation_euler = (0.7, 0.3, -0.4)
     scene.objects["Sun"].data.angle = 0.08
     scene.sdf.ao_strength = 0.0

@@ -40,12 +40,12 @@ def _mesh_node(root):
     return next(n for n in ir.walk(root) if n.op == "mesh_object")
 
 
-@pytest.mark.parametrize("accelerate, least", [(False, 0.98), (True, 0.95)])
+@pytest.mark.parametrize("accelerate, least", [(False, 0.98), (True, 0.97)])
 def test_the_render_has_the_silhouette_cycles_draws_of_the_mesh(tmp_path, accelerate, least):
     """Plain sphere tracing (Acceleration off) hits where the field is epsilon: the target
-    IoU. Accelerated hits come at half a pixel's footprint of the field, which the grid
-    divides by its steepness (1.6 on the monkey, grids.bounded), so the silhouette grows by
-    most of a pixel: a lower bar, measured 0.961."""
+    IoU. Accelerated hits come at a quarter of a pixel's footprint of the field, which the
+    grid divides by its steepness (1.6 on the monkey, grids.bounded), so the silhouette grows
+    by under half a pixel: a lower bar, measured 0.981 (0.961 at half the footprint)."""
     scene, monkey, _ = _monkey_scene(size=(256, 256))
     scene.sdf.accelerate = accelerate
     iou, covered = silhouette_iou(scene, tmp_path, "mesh_object_silhouette")
