@@ -141,30 +141,39 @@ def _isolated_dark(shadow, where):
     return int(((shadow < np.median(around, axis=0) - 0.5) & where).sum())
 
 
+def _mandelbulb_scene(height, size, camera, sun, angle):
+    """A Mandelbulb on a plane under one sun, AO off, with the Shadow and Material Index passes
+    (the bulb's index is 1). `camera`: (location, rotation); `sun`: its rotation."""
+    bulb = node(
+        "material",
+        node("transform", node("mandelbulb"), location=(0.0, 0.0, height)),
+        base_color=(0.85, 0.5, 0.3),
+    )
+    scene = new_scene(
+        node("union", node("plane"), bulb),
+        size=size,
+        camera_location=camera[0],
+        camera_rotation=camera[1],
+    )
+    scene.objects["Sun"].rotation_euler = sun
+    scene.objects["Sun"].data.angle = angle
+    scene.sdf.ao_strength = 0.0
+    layer = scene.view_layers[0]
+    layer.sdf.use_pass_shadow = True
+    layer.use_pass_material_index = True
+    return scene
+
+
 @pytest.mark.parametrize("accelerate", [False, True])
 def test_a_fractal_darkens_the_soft_shadow_only_where_it_casts_one(accelerate, tmp_path):
     # A Mandelbulb's distance estimate is no bound: between two steps it can grow by more than
     # the step. The triangulated penumbra read that as a closest approach of zero, so soft
     # shadow rays passing near the bulb went black: without acceleration a floor lit by a sun
     # behind the camera rendered in shadow everywhere, and with it the bulb was speckled.
-    bulb = node(
-        "material",
-        node("transform", node("mandelbulb"), location=(0.0, 0.0, 1.2)),
-        base_color=(0.8, 0.5, 0.3),
-    )
-    scene = new_scene(
-        node("union", node("plane"), bulb),
-        size=(160, 90),
-        camera_location=(0.0, -7.0, 2.0),
-        camera_rotation=(1.35, 0.0, 0.0),
-    )
-    scene.objects["Sun"].rotation_euler = (0.5, 0.0, 0.0)  # from behind the camera, high
-    scene.objects["Sun"].data.angle = 0.1
+    behind_the_camera = (0.5, 0.0, 0.0)  # and high
+    camera = ((0.0, -7.0, 2.0), (1.35, 0.0, 0.0))
+    scene = _mandelbulb_scene(1.2, (160, 90), camera, behind_the_camera, 0.1)
     scene.sdf.accelerate = accelerate
-    scene.sdf.ao_strength = 0.0
-    layer = scene.view_layers[0]
-    layer.sdf.use_pass_shadow = True
-    layer.use_pass_material_index = True
     passes = render_passes(scene, tmp_path / "bulb.exr")
     shadow = passes["Shadow"][..., 0]
     on_bulb = passes["Material Index"][..., 0] > 0.5
@@ -179,23 +188,8 @@ def test_soft_shadows_speckle_a_fractal_no_more_than_hard_shadows(tmp_path):
     # soft sun, three times as many as under a hard one (the penumbra read a growing
     # distance estimate as a touch). What dots remain are the fractal's own sub-pixel shadows,
     # which a hard shadow shows alike.
-    bulb = node(
-        "material",
-        node("transform", node("mandelbulb"), location=(0.0, 0.0, 1.3)),
-        base_color=(0.85, 0.5, 0.3),
-    )
-    scene = new_scene(
-        node("union", node("plane"), bulb),
-        size=(240, 135),
-        camera_location=(0.0, -3.4, 2.0),
-        camera_rotation=(1.34, 0.0, 0.0),
-    )
-    scene.objects["Sun"].rotation_euler = (0.7, 0.3, -0.4)
-    scene.objects["Sun"].data.angle = 0.08
-    scene.sdf.ao_strength = 0.0
-    layer = scene.view_layers[0]
-    layer.sdf.use_pass_shadow = True
-    layer.use_pass_material_index = True
+    camera = ((0.0, -3.4, 2.0), (1.34, 0.0, 0.0))  # S3_mandelbulb's framing
+    scene = _mandelbulb_scene(1.3, (240, 135), camera, (0.7, 0.3, -0.4), 0.08)
     dots = {}
     for soft in (True, False):
         scene.sdf.soft_shadows = soft
