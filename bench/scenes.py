@@ -187,5 +187,9 @@ def hart(scene: BenchScene) -> BenchScene:
 
 def ground_truth(scene: BenchScene) -> BenchScene:
     """The quality reference (issue 13): 64 samples in every pixel, acceleration off, a hit
-    threshold of 1e-5."""
-    return with_settings(scene, samples=64, accelerate=False, epsilon=1e-5, adaptive_threshold=0.0)
+    threshold of 1e-5, and 2,048 steps a ray: at the renderer's 256, 1.1% of S4's pixels ran
+    out of steps before they reached the columns near the vanishing point (measured at
+    480x270), so the reference was wrong where Hart's own image is."""
+    return with_settings(
+        scene, samples=64, accelerate=False, epsilon=1e-5, adaptive_threshold=0.0, max_steps=2048
+    )

@@ -155,8 +155,8 @@ class Bench:
 
     def reference(self, name: str, scene, compiled, counting) -> dict:
         """Quality against ground truth (bench_scenes.ground_truth: 64 samples, no
-        acceleration, hit threshold 1e-5): the accelerated final render and the Hart tracer,
-        both at 4 samples, their PSNR against it and their evaluations per pixel."""
+        acceleration, hit threshold 1e-5, 2,048 steps): the accelerated final render and the
+        Hart tracer, both at 4 samples, their PSNR against it and their evaluations per pixel."""
         truth, _ = self.runner.render_frame(compiled, bench_scenes.ground_truth(scene).frame,
                                             self.blocks(scene)[1])  # fmt: skip
         out = {"samples": 4, "reference_samples": 64}
