@@ -150,12 +150,14 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         }
         float cover = 1.0;  // the share of the pixel this surface covers
 #ifdef SDF_COVERAGE
+        // the march is done: what follows (its shading, the rays it lifts off the surface) uses
+        // the footprint again, whether or not this surface is the last a pixel composites
+        sdf_behind = false;
         if (primary && h.hit && !tracing && layers < SDF_COVERAGE_LAYERS) {
             // on the exact surface: the LOD operator's, about a pixel thicker, would close
             // the sub-pixel holes it is there to average (measured on the face-on sponge:
             // 31% too bright with it, within 2% without)
             sdf_exact = true;
-            sdf_behind = false;
             float rate = max(F.march.z, SDF_TAP_SHARE * sdf_cone);
             cover = sdf_coverage(ro, rd_pixel, h.t, rate, sdf_sample_key, open, rd_behind, t_resume);
             sdf_exact = false;
@@ -294,9 +296,6 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         }
 #endif
         primary = false;
-#ifdef SDF_COVERAGE
-        sdf_behind = false;  // (its reflections hit at the footprint again)
-#endif
         path.radiance += throughput * (1.0 - glass) * (1.0 - mirror) * direct;
         if (glass > 0.0) {
             float fresnel = sdf_fresnel_dielectric(cosine, lobes.eta);
