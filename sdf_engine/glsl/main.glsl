@@ -35,18 +35,18 @@ vec3 sdf_clamped(vec3 value, bool direct) {
 #define SDF_COVERAGE_LAYERS 2  // surfaces a camera ray composites before the one it ends on
 #define SDF_COVERAGE_TAPS 8
 // Coverage tracing (after Keinert et al. 2014, "Enhanced Sphere Tracing"): a camera ray stops
-// within a quarter of its pixel's cone of a surface (the accelerated hit), and the share of
-// the pixel that surface covers decides how much of it the pixel shows. The share comes from SDF_COVERAGE_TAPS
-// rays through a stratified pattern over the pixel's square (a sample's stratum of it), each
-// marching the exact field a few steps through the hit's depth slab: a tap that meets a
-// surface there is covered. (Keinert's closest-approach estimate, one straight edge a pixel,
-// measured worse on fractals, whose pixels hold many holes: too dark, and flickering more
-// than plain samples.) `rd`: the pixel's camera ray, whose taps stay the same through the
-// surfaces it composites; `open`: the taps no surface in front covered, one bit each (a tap
-// is counted once: the surfaces behind are seen only through what the front ones leave
-// open). `key`: the pixel and sample, which shift the pattern. -> the share of the open taps
-// this surface covers; the ray of a tap that missed and where it left the slab (what lies
-// behind, the rest of the pixel) in rd_behind and t_behind.
+// within a quarter of its sample's footprint of a surface (the accelerated hit), and the share of
+// the pixel that surface covers decides how much of it the pixel shows. The share comes from
+// SDF_COVERAGE_TAPS rays through a stratified pattern over the pixel's square (a sample's stratum
+// of it), each marching the exact field a few steps through the hit's depth slab: a tap that meets
+// a surface there is covered. (Keinert's closest-approach estimate, one straight edge a pixel,
+// measured worse on fractals, whose pixels hold many holes: too dark, and flickering more than
+// plain samples.) `rd`: the pixel's camera ray, whose taps stay the same through the surfaces it
+// composites; `open`: the taps no surface in front covered, one bit each (a tap is counted once:
+// the surfaces behind are seen only through what the front ones leave open). `key`: the pixel and
+// sample, which shift the pattern. -> the share of the open taps this surface covers; the ray of a
+// tap that missed and where it left the slab (what lies behind, the rest of the pixel) in rd_behind
+// and t_behind.
 float sdf_coverage(vec3 ro, vec3 rd, float t, float rate, uvec3 key, inout uint open,
                    out vec3 rd_behind, out float t_behind) {
     // the pixel's axes across the ray: the camera's x, or its y where a panorama's ray runs
@@ -159,7 +159,8 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
             // 31% too bright with it, within 2% without)
             sdf_exact = true;
             float rate = max(F.march.z, SDF_TAP_SHARE * sdf_cone);
-            cover = sdf_coverage(ro, rd_pixel, h.t, rate, sdf_sample_key, open, rd_behind, t_resume);
+            cover = sdf_coverage(ro, rd_pixel, h.t, rate, sdf_sample_key, open, rd_behind,
+                                 t_resume);
             sdf_exact = false;
             if (cover <= 0.0) {  // the ray passed it by: nothing of it to shade
                 sdf_behind = true;

@@ -71,17 +71,6 @@ float sdf_stratum_share() {
     return samples > 1.0 ? 1.0 / ceil(sqrt(samples)) : 1.0;
 }
 
-// The hit threshold per unit of distance: the setting, or with acceleration at least a
-// quarter of the footprint, the pixel's or with several samples a sample's stratum's. A hit
-// that early thickens the surface by as much, so its share trades evaluations for accuracy
-// against a 64-sample ground truth (S2, S4 at 480x270; Hart: 30.9, 31.7 dB at 69, 67 evals):
-// half the footprint 28.3, 25.8 dB at 39.2, 41.8 evaluations a pixel; a quarter 30.4, 29.0 dB
-// at 41.1, 43.3; none 30.9, 31.0 dB at 43.8, 46.8 (S4 then above issue 6's 0.65 of Hart's).
-// At the pixel's footprint every sample stopped on the same thickened surface, and more
-// samples never resolved what lies below a pixel (4 samples: 30.2, 27.3 dB; now 35.6, 33.5;
-// Hart's 36.4, 35.7). Coverage tracing decides below the pixel with its own taps.
-// Not for the path tracer: its samples cover the pixel anyway, and early hits widen every
-// silhouette, which kept its images 10 dB from Cycles' (27.7 -> 38.1 dB, outdoor, 256 samples).
 #ifdef SDF_COVERAGE
 // Coverage tracing's taps march a depth slab this share of the pixel's cone deep, and hit at
 // a tenth of it (main.glsl): half the pixel's footprint, whatever the samples (the slab must
@@ -94,6 +83,17 @@ float sdf_stratum_share() {
 bool sdf_behind = false;
 #endif
 
+// The hit threshold per unit of distance: the setting, or with acceleration at least a
+// quarter of the footprint, the pixel's or with several samples a sample's stratum's. A hit
+// that early thickens the surface by as much, so its share trades evaluations for accuracy
+// against a 64-sample ground truth (S2, S4 at 480x270; Hart: 30.9, 31.7 dB at 69, 67 evals):
+// half the footprint 28.3, 25.8 dB at 39.2, 41.8 evaluations a pixel; a quarter 30.4, 29.0 dB
+// at 41.1, 43.3; none 30.9, 31.0 dB at 43.8, 46.8 (S4 then above issue 6's 0.65 of Hart's).
+// At the pixel's footprint every sample stopped on the same thickened surface, and more
+// samples never resolved what lies below a pixel (4 samples: 30.2, 27.3 dB; now 35.6, 33.5;
+// Hart's 36.4, 35.7). Coverage tracing decides below the pixel with its own taps.
+// Not for the path tracer: its samples cover the pixel anyway, and early hits widen every
+// silhouette, which kept its images 10 dB from Cycles' (27.7 -> 38.1 dB, outdoor, 256 samples).
 float sdf_hit_epsilon() {
     float share = 0.25 * sdf_stratum_share();
 #ifdef SDF_COVERAGE
