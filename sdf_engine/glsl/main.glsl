@@ -140,8 +140,22 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
     most += SDF_COVERAGE_LAYERS;
     vec3 rd_pixel = rd;
     uint open = (1u << uint(SDF_COVERAGE_TAPS)) - 1u;  // the taps nothing in front covers
+    bool behind = false;  // the last surface covered part of the pixel: go on behind it
 #endif
     for (int bounce = 0; bounce <= most; bounce++) {
+#ifdef SDF_COVERAGE
+        // behind a partly covering surface: along a tap that missed it, from where that tap
+        // left its depth, and hitting as the taps do
+        sdf_behind = behind;
+        if (behind) {
+            t_start = t_resume;
+            rd = rd_behind;
+            t_end = camera_end;
+            travelled = 0.0;
+            layers += 1;
+            behind = false;
+        }
+#endif
         sdf_side = inside ? -1.0 : 1.0;
         SdfHit h = sdf_march(ro, rd, t_start, t_end, sdf_step_budget(primary), travelled);
         sdf_side = 1.0;
@@ -163,12 +177,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
                                  t_resume);
             sdf_exact = false;
             if (cover <= 0.0) {  // the ray passed it by: nothing of it to shade
-                sdf_behind = true;
-                t_start = t_resume;
-                rd = rd_behind;
-                t_end = camera_end;
-                travelled = 0.0;
-                layers += 1;
+                behind = true;
                 continue;
             }
         }
@@ -203,10 +212,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         }
 #ifdef SDF_COVERAGE
         if (!shade) {  // the passes' ray goes on behind a surface covering < half the pixel
-            sdf_behind = true;
-            t_start = t_resume;
-            rd = rd_behind;
-            layers += 1;
+            behind = true;
             continue;
         }
 #endif
@@ -287,12 +293,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
             path.radiance += throughput * cover * own;
             throughput *= 1.0 - cover;
             covered += cover * (1.0 - covered);
-            sdf_behind = true;
-            t_start = t_resume;  // past its depth, along a tap that missed it
-            rd = rd_behind;
-            t_end = camera_end;
-            travelled = 0.0;
-            layers += 1;
+            behind = true;
             continue;
         }
 #endif
