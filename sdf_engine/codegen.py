@@ -299,14 +299,24 @@ class _Emitter:
     """Straight-line SSA code for one function. A value is keyed by (node, point variable,
     material context): a shared subtree under the same point and material is computed once.
 
-    With materials, each value also carries its surface: either ("static", k, q), the k-th
-    Material node (0: the default, -1: inherited from the caller) evaluated at point variable
-    q, known at compile time, or ("dynamic", var), an SdfSurface variable where children with
-    different surfaces meet.
+    With materials, each value also carries its surface: a leaf, either ("static", k, q), the
+    k-th Material node (0: the default, -1: inherited from the caller) evaluated at point
+    variable q, or ("dynamic", var), an SdfSurface variable (a group's instance, the nearest
+    copy of a repetition); or ("mix", terms), where children with different surfaces meet:
+    (leaf, weight, dominant) triples of GLSL expressions, the surface being the leaves'
+    weighted sum plus the default material with the rest of the weight, and its index that of
+    the dominant leaf. The Material nodes are evaluated once, at the end (materialize()).
+
+    Why weights, not SdfSurface values mixed on the way: a surface carried through the box
+    tests' branches and the Joins' picks is thirteen values the compiler merges at every
+    branch, and every Material was an inlined call. The demo's viewport program compiled and
+    first drew in 1.9-2.2 s so, 1.1-1.2 s now (llvmpipe, 80x45, Mesa's cache off).
 
     `args[id(node)]` is the node's GPU arguments as GLSL expressions, and `material_ids[k]`
     the k-th Material node's index as one: for the scene function literals and block slots,
-    for a group's body reads of the instance's row."""
+    for a group's body reads of the instance's row. `material_rows[k]` is the index of the
+    k-th Material's first value as GLSL, read at run time by `material_read` (SDF_PV for
+    block slots, sdf_data for a row); `fallback` the index where no leaf dominates."""
 
     def __init__(
         self,
@@ -317,8 +327,14 @@ class _Emitter:
         plan: joins.Plan | None = None,
         bound_slot: dict[int, int] | None = None,
         group_slot: dict[int, int] | None = None,
+        material_rows: list[str] | None = None,
+        material_read: str = "SDF_PV",
+        fallback: int = 0,
     ):
         self.lines: list[str] = []
+        self.material_rows = material_rows or []
+        self.material_read = material_read
+        self.fallback = fallback
         self.counter = 0
         self.with_material = with_material
         self.argument_text = args
@@ -374,12 +390,10 @@ class _Emitter:
             child, surface = yield from self._emit(n, n.definition, p, material)
             self.lines.append(f"{d} = {child};")
             if self.with_material and surface != material:
-                # The branch's surface is copied out; where it is skipped, its weight in the
-                # combination above is 0 (the bound exceeds the blends' margins), so any will.
-                s = self.fresh("s")
-                copied.append(f"SdfSurface {s} = {self.surface(DEFAULT_SURFACE)};")
-                self.lines.append(f"{s} = {self.surface(surface)};")
-                surface = ("dynamic", s)
+                # The branch's terms are copied out; where it is skipped they weigh 0 (its
+                # weight in the combination above is 0 too: the bound exceeds the blends'
+                # margins), so the default takes the rest.
+                surface = ("mix", tuple(self._copy_out(t, p, copied) for t in self._terms(surface)))
             return surface
 
         surface, inner = yield from self._scoped(body())
@@ -389,6 +403,25 @@ class _Emitter:
         self.lines.append("}")
         return d, surface
 
+    def _copy_out(self, term: tuple, p: str, declared: list[str]) -> tuple:
+        """A term computed inside a branch, as variables declared before it (in `declared`)
+        and assigned in it: weight 0 where the branch is skipped."""
+        leaf, weight, dominant = term
+        w, o = self.fresh("w"), self.fresh("o")
+        declared += [f"float {w} = 0.0;", f"bool {o} = false;"]
+        self.lines += [f"{w} = {weight};", f"{o} = {dominant};"]
+        if leaf[0] == "dynamic":
+            s = self.fresh("s")
+            declared.append(f"SdfSurface {s} = SdfSurface(sdf_default_material(), 0);")
+            self.lines.append(f"{s} = {leaf[1]};")
+            leaf = ("dynamic", s)
+        elif leaf[2] != p:  # a point computed inside the branch
+            q = self.fresh("p")
+            declared.append(f"vec3 {q} = {p};")
+            self.lines.append(f"{q} = {leaf[2]};")
+            leaf = ("static", leaf[1], q)
+        return leaf, w, o
+
     def args(self, node: ir.Node) -> str:
         return ", ".join(self.argument_text[id(node)])
 
@@ -396,16 +429,131 @@ class _Emitter:
         extra = self.args(node)
         return f"{name}({', '.join(first + ((extra,) if extra else ()))})"
 
-    def surface(self, surface: tuple) -> str:
-        """An SdfSurface expression for a static or dynamic surface."""
-        if surface[0] == "dynamic":
+    # Surfaces as weighted leaves ------------------------------------------------------------
+    def _value(self, glsl_type: str, expression: str) -> str:
+        """`expression` as a variable, unless it is a literal or a variable already."""
+        if expression.replace(".", "").replace("_", "").isalnum():
+            return expression
+        v = self.fresh("w" if glsl_type == "float" else "o")
+        self.lines.append(f"{glsl_type} {v} = {expression};")
+        return v
+
+    @staticmethod
+    def _terms(surface: tuple) -> tuple:
+        """(leaf, weight, dominant) triples; the default and the inherited surface are the rest
+        of the weight, so they are no leaf."""
+        if surface[0] == "mix":
             return surface[1]
-        _, k, q = surface
-        if k <= 0:
-            return f"SdfSurface(sdf_default_material(), {k})"
+        if surface[0] == "static" and surface[1] <= 0:
+            return ()
+        return ((surface, "1.0", "true"),)
+
+    def _scaled(self, terms: tuple, factor: str, dominant: str) -> list:
+        out = []
+        for leaf, w, o in terms:
+            w = factor if w == "1.0" else f"{w} * {factor}"
+            o = dominant if o == "true" else f"{o} && {dominant}"
+            out.append((leaf, self._value("float", w), self._value("bool", o)))
+        return out
+
+    def _sum(self, *parts: list) -> tuple:
+        """The terms of surfaces that share out the weight (and the dominance) between them,
+        a leaf in several of them once."""
+        merged: dict[tuple, tuple[str, str]] = {}
+        for terms in parts:
+            for leaf, w, o in terms:
+                if leaf in merged:
+                    w0, o0 = merged[leaf]
+                    w, o = self._value("float", f"{w0} + {w}"), self._value("bool", f"{o0} || {o}")
+                merged[leaf] = (w, o)
+        return tuple((leaf, w, o) for leaf, (w, o) in merged.items())
+
+    def _mix(self, a: tuple, b: tuple, weight: str) -> tuple:
+        """Surface a blended with b at b's weight `weight` (sdf_mix_surface's rule: b's index
+        where its weight exceeds one half)."""
+        t = self._value("float", weight)
+        high = self._value("bool", f"{t} > 0.5")
+        u = self._value("float", f"1.0 - {t}")
+        return (
+            "mix",
+            self._sum(
+                self._scaled(self._terms(a), u, f"!{high}"), self._scaled(self._terms(b), t, high)
+            ),
+        )
+
+    def _material_call(self, k: int, q: str) -> str:
         node = self.material_nodes[k]
-        call = self._call(node.definition.glsl_name, 'p', q, node=node)
-        return f"SdfSurface({call}, {self.material_ids[k - 1]})"
+        return self._call(node.definition.glsl_name, "p", q, node=node)
+
+    def materialize(self, surface: tuple) -> str:
+        """An SdfSurface expression for the surface (its lines emitted first): one Material
+        call, in a loop over the leaves that weigh anything, where several meet."""
+        terms = self._terms(surface)
+        if not terms:
+            k = surface[1] if surface[0] == "static" else self.fallback
+            return f"SdfSurface(sdf_default_material(), {k})"
+        if len(terms) == 1 and terms[0][1] == "1.0":
+            leaf = terms[0][0]
+            if leaf[0] == "dynamic":
+                return leaf[1]
+            _, k, q = leaf
+            return f"SdfSurface({self._material_call(k, q)}, {self.material_ids[k - 1]})"
+        m, index = self.fresh("m"), self.fresh("id")
+        rest = f"max(1.0 - ({' + '.join(w for _, w, _ in terms)}), 0.0)"
+        self.lines.append(f"SdfMaterial {m} = sdf_scaled_material(sdf_default_material(), {rest});")
+        statics = [(leaf, w) for leaf, w, _ in terms if leaf[0] == "static"]
+        if len(statics) == 1:
+            (_, k, q), w = statics[0]
+            call = self._material_call(k, q)
+            self.lines.append(f"if ({w} > 0.0) {{ {m} = sdf_add_material({m}, {call}, {w}); }}")
+        elif statics:
+            self._material_loop(m, statics)
+        for leaf, w, _ in terms:
+            if leaf[0] == "dynamic":
+                self.lines.append(
+                    f"if ({w} > 0.0) {{ {m} = sdf_add_material({m}, {leaf[1]}.material, {w}); }}"
+                )
+        chosen = str(self.fallback)
+        for leaf, _, o in reversed(terms):
+            own = f"{leaf[1]}.id" if leaf[0] == "dynamic" else self.material_ids[leaf[1] - 1]
+            chosen = f"({o} ? {own} : {chosen})"
+        self.lines.append(f"int {index} = {chosen};")
+        return f"SdfSurface({m}, {index})"
+
+    def _material_loop(self, m: str, statics: list) -> None:
+        """The static leaves' Materials through one call in a loop, which reads each one's
+        values from its row at run time. Why select chains, not arrays indexed by the loop:
+        on llvmpipe such arrays took the demo's compile and first draw from 1.2 to 8.4 s."""
+        i, row, point, weight = (self.fresh(x) for x in ("i", "row", "q", "w"))
+        nodes = [self.material_nodes[k] for (_, k, _), _ in statics]
+
+        def pick(values: list[str]) -> str:
+            if all(v == values[0] for v in values):
+                return values[0]
+            chosen = values[-1]
+            for j in range(len(values) - 2, -1, -1):
+                chosen = f"{i} == {j} ? {values[j]} : ({chosen})"
+            return chosen
+
+        op = nodes[0].definition
+        args = []
+        for j, arg in enumerate(op.arguments()):
+            menu = [_menu_literal(node, arg) for node in nodes]
+            if menu[0] is None:
+                args.append(_read(arg, f"{self.material_read}({row} + {j})"))
+            else:  # the leaves' own choices: literals
+                args.append(pick([_read(arg, "", v) for v in menu]))
+        call = f"{op.glsl_name}(p, {point}, {', '.join(args)})"
+        self.lines += [
+            f"for (int {i} = 0; {i} < {len(statics)}; {i}++) {{",
+            f"    float {weight} = {pick([w for _, w in statics])};",
+            f"    if ({weight} > 0.0) {{",
+            f"        int {row} = {pick([self.material_rows[k - 1] for (_, k, _), _ in statics])};",
+            f"        vec3 {point} = {pick([q for (_, _, q), _ in statics])};",
+            f"        {m} = sdf_add_material({m}, {call}, {weight});",
+            "    }",
+            "}",
+        ]
 
     def _emit(self, n: ir.Node, op: Op, p: str, material: tuple):
         d = self.fresh("d")
@@ -436,11 +584,8 @@ class _Emitter:
         self.lines.append(f"float {d} = {self._call(op.glsl_name, *dists, *point, node=n)};")
         if not self.with_material or len(children) == 1 or children[0][1] == children[1][1]:
             return d, children[0][1]
-        s = self.fresh("s")
         weight = self._call(op.glsl_name + "Weight", *dists, node=n)
-        a, b = self.surface(children[0][1]), self.surface(children[1][1])
-        self.lines.append(f"SdfSurface {s} = sdf_mix_surface({a}, {b}, {weight});")
-        return d, ("dynamic", s)
+        return d, self._mix(children[0][1], children[1][1], weight)
 
     def _emit_join(self, n: ir.Node, op: Op, p: str, material: tuple):
         """The two nearest of the Join's members (ops/combine/join.py): inline inputs one by
@@ -480,38 +625,61 @@ class _Emitter:
         one = set(surfaces.values())
         if len(one) == 1 and len(surfaces) == len(members):
             return d, one.pop()  # every member has the same surface: nothing to choose
-        picks = 2 if smooth else 1
-        out, q, who, s = (self.fresh(x) for x in ("s", "q", "who", "s"))
-        context = self.surface(material)
-        self.lines.append(f"SdfSurface {out}[2] = SdfSurface[2]({context}, {context});")
-        body = [f"ivec2 {who} = {q} == 0 ? {first} : {second};", f"SdfSurface {s} = {context};"]
-        branch = "if"
-        for j, member in enumerate(members):
-            if isinstance(member, joins.Group):
-                body.append(f"{branch} ({who}.x == {j} && {who}.y >= 0) {{")
+        # The picks (the nearest, and for a blend the second) and their shares of the weight.
+        whos = [first, second] if smooth else [first]
+        if smooth:
+            t = self._value("float", self._call(op.glsl_name + "Weight", m, node=n))
+            high = self._value("bool", f"{t} > 0.5")
+            shares, dominant = [self._value("float", f"1.0 - {t}"), t], [f"!{high}", high]
+        else:
+            shares, dominant = ["1.0"], ["true"]
+
+        def share_of(conditions: list[str]) -> tuple[str, str]:
+            """The weight and dominance of what the picks meeting `conditions` chose."""
+            pairs = list(zip(conditions, shares, dominant, strict=True))
+            w = " + ".join(f"({c} ? {x} : 0.0)" for c, x, _ in pairs)
+            o = " || ".join(f"({c} && {x})" if x != "true" else c for c, _, x in pairs)
+            return self._value("float", w), self._value("bool", o)
+
+        parts = []
+        for j, surface in surfaces.items():  # inline members
+            parts.append(
+                self._scaled(self._terms(surface), *share_of([f"{w}.x == {j}" for w in whos]))
+            )
+        groups = [(j, g) for j, g in enumerate(members) if isinstance(g, joins.Group)]
+        fallen = [f"{w}.x < 0" for w in whos]  # picks of nothing: the context's surface
+        if groups:
+            # Each pick of a group's instance: its surface, evaluated once in a loop over the
+            # picks (its body is inlined once); an instance without a Material has the context's.
+            q, who, g, own = self.fresh("q"), self.fresh("who"), self.fresh("s"), self.fresh("o")
+            default = "SdfSurface(sdf_default_material(), 0)"
+            self.lines.append(f"SdfSurface {g}[2] = SdfSurface[2]({default}, {default});")
+            self.lines.append(f"bool {own}[2] = bool[2](false, false);")
+            body = [f"ivec2 {who} = {q} == 0 ? {first} : {second};"]
+            branch = "if"
+            for j, member in groups:
                 h = self.group_slot[member.index]  # values row: h0.w, stride: h3.x
-                row = f"int(SDF_P({h}).w) + {who}.y * int(SDF_P({h + 3}).x)"
-                body.append(f"    int row = {row};")
-                body.append(f"    {s} = sdf_group{member.index}_surface(p, {p}, row);")
-                body.append(f"    {s} = {s}.id < 0 ? {context} : {s};")
+                body.append(f"{branch} ({who}.x == {j} && {who}.y >= 0) {{")
+                body.append(f"    int row = int(SDF_P({h}).w) + {who}.y * int(SDF_P({h + 3}).x);")
+                body.append(f"    {g}[{q}] = sdf_group{member.index}_surface(p, {p}, row);")
+                body.append(f"    {own}[{q}] = {g}[{q}].id >= 0;")
                 if joins.colored(member):
                     colour = f"sdf_data(row + {joins.template_layout(member)[1]}).xyz"
-                    body.append(f"    {s}.material.base_color *= {colour};")
-            else:
-                body.append(f"{branch} ({who}.x == {j}) {{")
-                body.append(f"    {s} = {self.surface(surfaces[j])};")
-            body.append("}")
-            branch = "else if"
-        body.append(f"{out}[{q}] = {s};")
-        self.lines.append(f"for (int {q} = 0; {q} < {picks}; {q}++) {{")
-        self.lines.extend("    " + line for line in body)
-        self.lines.append("}")
-        if not smooth:
-            return d, ("dynamic", f"{out}[0]")
-        mixed = self.fresh("s")
-        weight = self._call(op.glsl_name + "Weight", m, node=n)
-        self.lines.append(f"SdfSurface {mixed} = sdf_mix_surface({out}[0], {out}[1], {weight});")
-        return d, ("dynamic", mixed)
+                    body.append(f"    {g}[{q}].material.base_color *= {colour};")
+                body.append("}")
+                branch = "else if"
+            self.lines.append(f"for (int {q} = 0; {q} < {len(whos)}; {q}++) {{")
+            self.lines.extend("    " + line for line in body)
+            self.lines.append("}")
+            for i, pick in enumerate(whos):
+                w = self._value("float", f"{own}[{i}] ? {shares[i]} : 0.0")
+                o = self._value("bool", f"{own}[{i}] && {dominant[i]}")
+                parts.append([(("dynamic", f"{g}[{i}]"), w, o)])
+                in_group = " || ".join(f"{pick}.x == {j}" for j, _ in groups)
+                fallen[i] += f" || (({in_group}) && !{own}[{i}])"  # an instance without one
+        if self._terms(material):
+            parts.append(self._scaled(self._terms(material), *share_of(fallen)))
+        return d, ("mix", self._sum(*parts))
 
     def _emit_copies(self, n: ir.Node, op: Op, p: str, material: tuple):
         """The union of `op.copies` evaluations of the child, in a loop over the copy index.
@@ -523,10 +691,15 @@ class _Emitter:
             self.lines.append(f"vec3 {q} = {self._call(op.glsl_name, p, copy, node=n)};")
             child, surface = yield (n.inputs[0], q, material)
             inner = surface != material and self.with_material
-            if inner:
-                self.lines.append(
-                    f"if ({child} < {d}) {{ {d} = {child}; {s} = {self.surface(surface)}; }}"
-                )
+            if inner:  # the nearest copy's surface, evaluated where it is nearer
+                outer, self.lines = self.lines, []
+                value = self.materialize(surface)
+                lines, self.lines = self.lines, outer
+                self.lines.append(f"if ({child} < {d}) {{")
+                self.lines += [
+                    "    " + line for line in lines + [f"{d} = {child};", f"{s} = {value};"]
+                ]
+                self.lines.append("}")
             else:
                 self.lines.append(f"{d} = min({d}, {child});")
             return inner
@@ -534,7 +707,7 @@ class _Emitter:
         inner, lines = yield from self._scoped(body())
         self.lines.append(f"float {d} = 1e30;")
         if inner:
-            self.lines.append(f"SdfSurface {s} = {self.surface(material)};")
+            self.lines.append(f"SdfSurface {s} = {self.materialize(material)};")
         count = str(op.copies)
         if op.copies_arg:  # the copies this node needs, at most op.copies
             names = [a.name for a in op.arguments()]
@@ -547,8 +720,8 @@ class _Emitter:
 
 def _function(signature: str, e: _Emitter, root: ir.Node, material: tuple, point: str = "p") -> str:
     d, surface = e.emit(root, point, material)
+    value = e.materialize(surface) if e.with_material else d
     body = "\n".join("    " + line for line in e.lines)
-    value = e.surface(surface) if e.with_material else d
     return f"{signature} {{\n{body}\n    return {value};\n}}\n"
 
 
@@ -565,6 +738,7 @@ def _group_functions(
     headers: dict[int, int],
     scene_args: dict,
     scene_materials: list[ir.Node],
+    scene_rows: list[str],
     plan: joins.Plan,
 ) -> str:
     """A group's body at the instance whose values start at `row`: `float sdf_group<i>_at(vec3
@@ -573,7 +747,6 @@ def _group_functions(
     (the fallback c R where there are fewer, joins.py) and their instance indices (-1: none)."""
     g, header = group.index, headers[group.index]
     layout, material_row, _ = joins.template_layout(group)
-    nested: tuple = ()  # a Join's instances hold none (joins._groupable)
     args = {
         id(n): [_read(a, f"sdf_data(row + {off})", _menu_literal(n, a)) for a, off in slots]
         for n, slots in layout
@@ -584,11 +757,15 @@ def _group_functions(
             f"int(sdf_data(row + {material_row + i // 4}).{'xyzw'[i % 4]})"
             for i in range(len(materials))
         ]
+        first = {id(n): slots[0][1] for n, slots in layout if slots}
+        rows, read = [f"row + {first[id(n)]}" for n in materials], "sdf_data"
+        nested = (None, None, None)  # a Join's instances hold no Join (joins._groupable)
     else:  # one input at every point: it reads its own slots, its materials are the scene's,
         # and Joins in it are the scene's (no box tests: their units differ per point)
         args = {**scene_args, **args}
         materials = scene_materials
         ids = [str(i + 1) for i in range(len(materials))]
+        rows, read = scene_rows, "SDF_PV"
         nested = (plan, None, headers)
     distance = _function(
         f"float sdf_group{g}_at(vec3 p, int row)",
@@ -599,7 +776,7 @@ def _group_functions(
     # p: the world point (a Material's world-space pattern reads it), q: the Join's point
     surface = _function(
         f"SdfSurface sdf_group{g}_surface(vec3 p, vec3 q, int row)",
-        _Emitter(True, args, materials, ids, *nested),
+        _Emitter(True, args, materials, ids, *nested, rows, read, fallback=-1),
         group.template,
         INHERITED_SURFACE,
         point="q",
@@ -690,10 +867,13 @@ def generate(
     n_block = scene_box + bounds.SLOTS
     scene_args = _scene_args(root, literal)
     materials = ir.materials(flat)
+    first_slot = {id(n): slots[0][1] for n, slots in slot_layout(root) if slots}
+    # (a Material inside a Join's group has its values in the instances' rows instead)
+    rows = [str(first_slot.get(id(n), -1)) for n in materials]
 
     def emitter(with_material: bool) -> _Emitter:
         ids = [str(i + 1) for i in range(len(materials))]
-        return _Emitter(with_material, scene_args, materials, ids, plan, bound_slot, headers)
+        return _Emitter(with_material, scene_args, materials, ids, plan, bound_slot, headers, rows)
 
     scene = (
         ("#define SDF_PROBE\n" if probe else "")
@@ -701,7 +881,8 @@ def generate(
         + ("#define SDF_COVERAGE\n" if coverage and not path_tracing else "")
         + f"#define SDF_SCENE_BOX {scene_box}\n"
         + "".join(  # in walk order: a group in another one's input comes first
-            _group_functions(g, headers, scene_args, materials, plan) + "\n" for g in plan.groups
+            _group_functions(g, headers, scene_args, materials, rows, plan) + "\n"
+            for g in plan.groups
         )
         + _function("float sdf_map(vec3 p)", emitter(False), flat, DEFAULT_SURFACE)
         + "\n"

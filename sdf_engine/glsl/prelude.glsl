@@ -25,17 +25,16 @@ SdfMaterial sdf_default_material() {
     return SdfMaterial(vec3(0.8), 0.0, 0.5, 0.5, 0.0, 0.0, 1.5, vec3(0.0));
 }
 
-// Blends two surfaces with weight w of the second (smooth unions blend, hard ones pick).
-SdfSurface sdf_mix_surface(SdfSurface a, SdfSurface b, float w) {
-    SdfMaterial m = SdfMaterial(mix(a.material.base_color, b.material.base_color, w),
-                                mix(a.material.metallic, b.material.metallic, w),
-                                mix(a.material.roughness, b.material.roughness, w),
-                                mix(a.material.specular, b.material.specular, w),
-                                mix(a.material.reflectivity, b.material.reflectivity, w),
-                                mix(a.material.transmission, b.material.transmission, w),
-                                mix(a.material.ior, b.material.ior, w),
-                                mix(a.material.emission, b.material.emission, w));
-    return SdfSurface(m, w > 0.5 ? b.id : a.id);
+// The material pass sums its Materials by weight (codegen._Emitter.materialize).
+SdfMaterial sdf_scaled_material(SdfMaterial a, float w) {
+    return SdfMaterial(a.base_color * w, a.metallic * w, a.roughness * w, a.specular * w,
+                       a.reflectivity * w, a.transmission * w, a.ior * w, a.emission * w);
+}
+SdfMaterial sdf_add_material(SdfMaterial a, SdfMaterial b, float w) {
+    return SdfMaterial(a.base_color + b.base_color * w, a.metallic + b.metallic * w,
+                       a.roughness + b.roughness * w, a.specular + b.specular * w,
+                       a.reflectivity + b.reflectivity * w, a.transmission + b.transmission * w,
+                       a.ior + b.ior * w, a.emission + b.emission * w);
 }
 
 struct SdfHit {
@@ -81,6 +80,18 @@ vec4 sdf_p[SDF_N_SLOTS];
 #define SDF_P(i) mix(P.v[i], Q.v[i], sdf_time)
 #else
 #define SDF_P(i) P.v[i]
+#endif
+
+// A slot whose index is known only at run time (the material pass's one Material call reads
+// each Material's values from its slot): it reads the block itself, since on llvmpipe
+// indexing the private copy at run time moves all of it to memory (measured: the demo's
+// compile and first draw 1.3 -> 7.4 s).
+#if defined(SDF_PARAMS_IN_DATA)
+#define SDF_PV(i) sdf_data(i)
+#elif defined(SDF_MOTION)
+#define SDF_PV(i) mix(P.v[i], Q.v[i], sdf_time)
+#else
+#define SDF_PV(i) P.v[i]
 #endif
 
 // Bounding boxes (bounds.py). The slack is how close to the true field a caller needs values

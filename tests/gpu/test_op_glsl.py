@@ -69,3 +69,74 @@ def test_a_repetition_by_a_hair_agrees_on_which_axes_repeat(tmp_path):
     field = probe_field(root, tmp_path, extent=EXTENT)
     error = np.abs(field["gpu"]["distance"] - field["numpy"]["distance"])
     assert error.max() <= TOLERANCE
+
+
+def _ring(count: int, radius: float, z: float, shape, colour=None):
+    """`count` copies of `shape` on a ring, each with its own Material of `colour` (or none)."""
+    bodies = []
+    for i in range(count):
+        a = 2 * np.pi * i / count
+        body = node("material", shape, base_color=colour(i)) if colour else shape
+        location = (radius * np.cos(a), radius * np.sin(a), z)
+        bodies.append(node("transform", body, location=location))
+    return bodies
+
+
+@pytest.mark.parametrize("join_mode", [0, 1], ids=["union", "smooth"])
+def test_many_materials_blended_match_numpy(join_mode, tmp_path):
+    # The material pass sums its Materials by weight and calls one Material in a loop
+    # (codegen._Emitter.materialize): nested blends of three Materials and a body with none
+    # (the default takes the rest), patterns that differ, a Join whose group's instances have
+    # their own Materials or inherit the Join's, and a repetition of two blended Materials.
+    red = node("material", node("sphere", radius=0.45), base_color=(1, 0, 0))
+    green = node(
+        "material",
+        node("transform", node("box", half_size=(0.3, 0.3, 0.3)), location=(0.45, 0.0, 0.0)),
+        base_color=(0.2, 1, 0),
+        pattern=1,
+        color_2=(0.7, 0.1, 0.5),
+        pattern_scale=0.2,
+    )
+    blue = node(
+        "material",
+        node("transform", node("torus"), location=(0.0, 0.5, 0.2), scale=(0.5, 0.5, 0.5)),
+        base_color=(0.1, 0.3, 1),
+        pattern=2,
+    )
+    plain = node("transform", node("sphere", radius=0.25), location=(-0.2, -0.5, 0.1))
+    blend = node(
+        "smooth_union",
+        node("smooth_union", red, green, k=0.3),
+        node("smooth_union", blue, plain, k=0.25),
+        k=0.2,
+    )
+    ball = node("sphere", radius=0.12)
+    own = _ring(20, 1.2, 0.0, ball, lambda i: (0.05 * i, 0.5, 1 - 0.05 * i))
+    inherited = _ring(20, 1.2, 0.2, ball)
+    ring = node(
+        "material",
+        node("join", *own, *inherited, mode=join_mode, k=0.15),
+        base_color=(0.9, 0.8, 0.1),
+    )
+    pair = node(
+        "smooth_union",
+        node("material", node("sphere", radius=0.12), base_color=(0.6, 0, 0.6)),
+        node(
+            "material",
+            node("transform", node("box", half_size=(0.1, 0.1, 0.1)), location=(0.1, 0, 0)),
+            base_color=(0, 0.6, 0.6),
+        ),
+        k=0.1,
+    )
+    rows = node("transform", node("repeat", pair, spacing=(0.5, 0.5, 0.0)), location=(0, 0, -1.1))
+    root = node("union", node("union", blend, ring), rows)
+    field = probe_field(root, tmp_path, extent=EXTENT)
+    gpu, ref = field["gpu"], field["numpy"]
+    material_agrees = (gpu["material"] == ref["material"]).mean()
+    color_agrees = (np.abs(gpu["red"] - ref["red"]) < 1e-3).mean()
+    if material_agrees < 0.99 or color_agrees < 0.99:
+        evidence = {"gpu": gpu["red"], "numpy": ref["red"], "id_gpu": gpu["material"]}
+        save_failure(f"glsl_many_materials_{join_mode}", evidence, ir.to_dict(root))
+    assert len(np.unique(ref["material"])) >= 8  # the probe sees most of the Materials
+    assert material_agrees >= 0.99
+    assert color_agrees >= 0.99
