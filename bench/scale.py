@@ -6,13 +6,15 @@ standalone runner (moderngl, EGL: llvmpipe here, the GPU on a device machine):
   artist links them and balanced, on a floor (below joins.MIN_GROUP they are inline code;
   "8_grouped" forces the 8 into a group, for the group path's own growth);
 - instances: Instance on Points of a sphere, smooth-unioned (k = 0.1), on a floor seen from
-  above, with the CPU build of the grids (codegen.pack_params) timed apart.
+  above, with the CPU build of the grids (codegen.pack_params) timed apart;
+- houses: N bodies that are each a Join of three parts (walls, a roof and a door, two with a
+  Material of their own), chained on a floor: instances that hold a Join form a group too.
 
 Both lay the bodies on a square grid of spacing 1 and scale the camera with the square, so
 every N has the same framing. Per N: GLSL lines, compile plus first draw less a frame (Mesa's
 shader cache off; llvmpipe compiles at the first draw), the median frame, evaluations per
 pixel (a counting build). Writes the "scale" section of bench/results.json.
-Usage: scale.py [--frames N] [--only bodies|instances] [--max N]"""
+Usage: scale.py [--frames N] [--only bodies|instances|houses] [--max N]"""
 
 from __future__ import annotations
 
@@ -45,6 +47,7 @@ from bench.scenes import WORLD, look_at, sun  # noqa: E402
 SIZE = (640, 360)
 BODIES = (8, 16, 64, 256, 1024)
 INSTANCES = (10, 100, 1_000, 10_000, 100_000)
+HOUSES = (8, 64, 1024)
 RADIUS = 0.35  # of the spacing, 1
 
 # Targets (issue 13), ratios within this run: label -> test on the section.
@@ -98,6 +101,30 @@ def bodies(n: int, balanced: bool) -> ir.Node:
                 for i in range(0, len(shapes), 2)
             ]
         return node("union", _floor(), shapes[0])
+    root = node("union", _floor(), shapes[0])
+    for s in shapes[1:]:
+        root = node("union", root, s)
+    return root
+
+
+def houses(n: int) -> ir.Node:
+    shapes = []
+    for i, (x, y) in enumerate(_grid(n)):
+        walls = node(
+            "material", node("box", half_size=(0.25, 0.2, 0.2)), base_color=(0.8, 0.75, 0.7)
+        )
+        roof = node(
+            "material",
+            node("round_box", half_size=(0.3, 0.25, 0.06), radius=0.02),
+            base_color=(0.3 + 0.6 * ((i * 7) % 11) / 10, 0.2, 0.15),
+        )
+        door = node(
+            "transform", node("box", half_size=(0.06, 0.02, 0.1)), location=(0.0, -0.2, -0.1)
+        )
+        parts = (walls, node("transform", roof, location=(0.0, 0.0, 0.26)), door)
+        shapes.append(
+            node("transform", node("join", *parts, mode=0), location=(float(x), float(y), 0.2))
+        )
     root = node("union", _floor(), shapes[0])
     for s in shapes[1:]:
         root = node("union", root, s)
@@ -159,7 +186,7 @@ def main(argv: list[str]) -> int:
 
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--frames", type=int, default=3)
-    parser.add_argument("--only", choices=("bodies", "instances"))
+    parser.add_argument("--only", choices=("bodies", "instances", "houses"))
     parser.add_argument("--max", type=int, default=None, help="skip larger counts")
     args = parser.parse_args(argv)
     runner = standalone.Runner()
@@ -197,6 +224,12 @@ def main(argv: list[str]) -> int:
             row["build_ms"] = min(_build_ms(instances(n), view(n, True)) for _ in range(3))
             result["instances"][str(n)] = row
             print(f"instances {n}: {_line(row)}", file=sys.stderr)
+    if args.only in (None, "houses"):
+        result["houses"] = {}
+        for n in filter(keep, HOUSES):
+            row = measure(runner, houses(n), view(n, False), args.frames)
+            result["houses"][str(n)] = row
+            print(f"houses {n}: {_line(row)}", file=sys.stderr)
     met = {}
     for label, test in TARGETS.items():
         try:
@@ -204,13 +237,13 @@ def main(argv: list[str]) -> int:
         except KeyError:
             pass  # not measured in this run
     result["targets_met"] = met
-    if args.only is not None:  # the other part stays as its last run left it
+    if args.only is not None:  # the other parts stay as their last run left them
         kept = json.loads(RESULTS.read_text()).get("scale", {}) if RESULTS.exists() else {}
-        other = "instances" if args.only == "bodies" else "bodies"
-        if other in kept:
-            result[other] = kept[other]
-            result["targets_met"] = {**kept.get("targets_met", {}), **met}
-            result[f"{other}_date"] = kept.get(f"{other}_date", kept.get("date"))
+        result["targets_met"] = {**kept.get("targets_met", {}), **met}
+        for other in {"bodies", "instances", "houses"} - {args.only}:
+            if other in kept:
+                result[other] = kept[other]
+                result[f"{other}_date"] = kept.get(f"{other}_date", kept.get("date"))
     store("scale", result)
     for label, ok in met.items():
         print(f"  {'met ' if ok else 'MISS'} {label}")

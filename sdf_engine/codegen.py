@@ -485,21 +485,28 @@ class _Emitter:
         node = self.material_nodes[k]
         return self._call(node.definition.glsl_name, "p", q, node=node)
 
-    def materialize(self, surface: tuple) -> str:
+    def materialize(self, surface: tuple, inherited: str | None = None) -> str:
         """An SdfSurface expression for the surface (its lines emitted first): one Material
-        call, in a loop over the leaves that weigh anything, where several meet."""
+        call, in a loop over the leaves that weigh anything, where several meet. The rest of
+        the weight is the default material's, or, with `inherited` (a group's body), the
+        caller's: that variable gets it, and the leaves' sum is scaled to a whole."""
         terms = self._terms(surface)
         if not terms:
             k = surface[1] if surface[0] == "static" else self.fallback
+            if inherited:
+                self.lines.append(f"{inherited} = 1.0;")
             return f"SdfSurface(sdf_default_material(), {k})"
         if len(terms) == 1 and terms[0][1] == "1.0":
+            if inherited:
+                self.lines.append(f"{inherited} = 0.0;")
             leaf = terms[0][0]
             if leaf[0] == "dynamic":
                 return leaf[1]
             _, k, q = leaf
             return f"SdfSurface({self._material_call(k, q)}, {self.material_ids[k - 1]})"
-        m, index = self.fresh("m"), self.fresh("id")
-        rest = f"max(1.0 - ({' + '.join(w for _, w, _ in terms)}), 0.0)"
+        m, index, total = self.fresh("m"), self.fresh("id"), self.fresh("w")
+        self.lines.append(f"float {total} = {' + '.join(w for _, w, _ in terms)};")
+        rest = "0.0" if inherited else f"max(1.0 - {total}, 0.0)"
         self.lines.append(f"SdfMaterial {m} = sdf_scaled_material(sdf_default_material(), {rest});")
         statics = [(leaf, w) for leaf, w, _ in terms if leaf[0] == "static"]
         if len(statics) == 1:
@@ -513,6 +520,9 @@ class _Emitter:
                 self.lines.append(
                     f"if ({w} > 0.0) {{ {m} = sdf_add_material({m}, {leaf[1]}.material, {w}); }}"
                 )
+        if inherited:
+            self.lines.append(f"{inherited} = max(1.0 - {total}, 0.0);")
+            self.lines.append(f"{m} = sdf_scaled_material({m}, 1.0 / max({total}, 1e-30));")
         chosen = str(self.fallback)
         for leaf, _, o in reversed(terms):
             own = f"{leaf[1]}.id" if leaf[0] == "dynamic" else self.material_ids[leaf[1] - 1]
@@ -650,8 +660,9 @@ class _Emitter:
         fallen = [f"{w}.x < 0" for w in whos]  # picks of nothing: the context's surface
         if groups:
             # Each pick of a group's instance: its surface, evaluated once in a loop over the
-            # picks (its body is inlined once); an instance without a Material has the context's.
+            # picks (its body is inlined once), the context's where the instance has none.
             q, who, g, own = self.fresh("q"), self.fresh("who"), self.fresh("s"), self.fresh("o")
+            share, context = self.fresh("w"), self.fresh("s")
             default = "SdfSurface(sdf_default_material(), 0)"
             self.lines.append(f"SdfSurface {g}[2] = SdfSurface[2]({default}, {default});")
             self.lines.append(f"bool {own}[2] = bool[2](false, false);")
@@ -661,9 +672,20 @@ class _Emitter:
                 h = self.group_slot[member.index]  # values row: h0.w, stride: h3.x
                 body.append(f"{branch} ({who}.x == {j} && {who}.y >= 0) {{")
                 body.append(f"    int row = int(SDF_P({h}).w) + {who}.y * int(SDF_P({h + 3}).x);")
-                body.append(f"    {g}[{q}] = sdf_group{member.index}_surface(p, {p}, row);")
-                body.append(f"    {own}[{q}] = {g}[{q}].id >= 0;")
-                if joins.colored(member):
+                body.append(f"    float {share};  // the context's share")
+                body.append(
+                    f"    {g}[{q}] = sdf_group{member.index}_surface(p, {p}, row, {share});"
+                )
+                body.append(f"    {own}[{q}] = true;")
+                body.append(f"    if ({share} > 0.0) {{")
+                body.append(f"        SdfSurface {context} = {self.materialize(material)};")
+                body.append(f"        {g}[{q}].material = sdf_add_material(sdf_scaled_material(")
+                body.append(
+                    f"            {g}[{q}].material, 1.0 - {share}), {context}.material, {share});"
+                )
+                body.append(f"        {g}[{q}].id = {g}[{q}].id < 0 ? {context}.id : {g}[{q}].id;")
+                body.append("    }")
+                if joins.colored(member):  # the points' colours tint the context's share too
                     colour = f"sdf_data(row + {joins.template_layout(member)[1]}).xyz"
                     body.append(f"    {g}[{q}].material.base_color *= {colour};")
                 body.append("}")
@@ -676,7 +698,7 @@ class _Emitter:
                 o = self._value("bool", f"{own}[{i}] && {dominant[i]}")
                 parts.append([(("dynamic", f"{g}[{i}]"), w, o)])
                 in_group = " || ".join(f"{pick}.x == {j}" for j, _ in groups)
-                fallen[i] += f" || (({in_group}) && !{own}[{i}])"  # an instance without one
+                fallen[i] += f" || (({in_group}) && !{own}[{i}])"  # no instance there
         if self._terms(material):
             parts.append(self._scaled(self._terms(material), *share_of(fallen)))
         return d, ("mix", self._sum(*parts))
@@ -718,9 +740,16 @@ class _Emitter:
         return d, (("dynamic", s) if inner else material)
 
 
-def _function(signature: str, e: _Emitter, root: ir.Node, material: tuple, point: str = "p") -> str:
+def _function(
+    signature: str,
+    e: _Emitter,
+    root: ir.Node,
+    material: tuple,
+    point: str = "p",
+    inherited: str | None = None,
+) -> str:
     d, surface = e.emit(root, point, material)
-    value = e.materialize(surface) if e.with_material else d
+    value = e.materialize(surface, inherited) if e.with_material else d
     body = "\n".join("    " + line for line in e.lines)
     return f"{signature} {{\n{body}\n    return {value};\n}}\n"
 
@@ -742,7 +771,8 @@ def _group_functions(
     plan: joins.Plan,
 ) -> str:
     """A group's body at the instance whose values start at `row`: `float sdf_group<i>_at(vec3
-    p, int row)` and `SdfSurface sdf_group<i>_surface(vec3 p, vec3 q, int row)`; and the grid
+    p, int row)` and `SdfSurface sdf_group<i>_surface(vec3 p, vec3 q, int row, out float
+    inherited)` (the share of the surface that is the caller's context's); and the grid
     search `vec2 sdf_group<i>(vec3 p, out ivec2 who)`: the two nearest candidates' distances
     (the fallback c R where there are fewer, joins.py) and their instance indices (-1: none)."""
     g, header = group.index, headers[group.index]
@@ -759,7 +789,9 @@ def _group_functions(
         ]
         first = {id(n): slots[0][1] for n, slots in layout if slots}
         rows, read = [f"row + {first[id(n)]}" for n in materials], "sdf_data"
-        nested = (None, None, None)  # a Join's instances hold no Join (joins._groupable)
+        # Joins inside the instances have inline members only (joins._plan): no box tests
+        # (the instances' values are rows, not block slots)
+        nested = (plan, None, None)
     else:  # one input at every point: it reads its own slots, its materials are the scene's,
         # and Joins in it are the scene's (no box tests: their units differ per point)
         args = {**scene_args, **args}
@@ -775,11 +807,12 @@ def _group_functions(
     )
     # p: the world point (a Material's world-space pattern reads it), q: the Join's point
     surface = _function(
-        f"SdfSurface sdf_group{g}_surface(vec3 p, vec3 q, int row)",
+        f"SdfSurface sdf_group{g}_surface(vec3 p, vec3 q, int row, out float inherited)",
         _Emitter(True, args, materials, ids, *nested, rows, read, fallback=-1),
         group.template,
         INHERITED_SURFACE,
         point="q",
+        inherited="inherited",
     )
     cut = "m.y" if group.smooth else "m.x"
     keep = "else if (d < m.y) { who.y = i; m.y = d; }" if cut == "m.y" else ""

@@ -168,18 +168,20 @@ def plan(root: ir.Node) -> Plan:
     return found
 
 
-def _groupable(n: ir.Node) -> bool:
-    """A subtree whose values can live in rows: none of its nodes is itself a Join, places
-    points (a group inside a group would need rows of rows) or reads data rows of its own."""
-    return all(
-        m.op != JOIN and points_of(m) is None and m.definition.data is None for m in ir.walk(n)
-    )
-
-
 def _plan(root: ir.Node) -> Plan:
     members: dict[int, tuple] = {}
     groups: list[Group] = []
-    for n in ir.walk(root):
+    # Subtrees whose values cannot all live in an instance's rows: they place points, read
+    # data rows of their own, or hold a group (that would need rows of rows). A Join whose
+    # members are all inline can: a house of a few parts is an instance of a street.
+    rowless: set[int] = set()
+    for n in ir.walk(root):  # children first
+        if (
+            points_of(n) is not None
+            or n.definition.data is not None
+            or any(id(c) in rowless for c in n.inputs)
+        ):
+            rowless.add(id(n))
         placed = points_of(n)
         if placed is not None:
             groups.append(Group(n, n.inputs, len(groups), placed))
@@ -189,7 +191,7 @@ def _plan(root: ir.Node) -> Plan:
         by_shape: dict[tuple, list[ir.Node]] = {}
         order: list[tuple] = []
         for c in n.inputs:
-            key = tuple(ir.topology(c)) if _groupable(c) else ("inline", id(c))
+            key = tuple(ir.topology(c)) if id(c) not in rowless else ("inline", id(c))
             if key not in by_shape:
                 by_shape[key] = []
                 order.append(key)
@@ -201,6 +203,7 @@ def _plan(root: ir.Node) -> Plan:
                 group = Group(n, tuple(same), len(groups))
                 groups.append(group)
                 out.append(group)
+                rowless.add(id(n))
             else:
                 out.extend(same)
         members[id(n)] = tuple(out)

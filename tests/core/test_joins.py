@@ -72,6 +72,42 @@ def test_inputs_of_one_topology_form_one_group_and_others_stay_inline():
     assert plan.inside == inside  # the group's nodes get no block slots
 
 
+def _house(location, parts=3):
+    """A Transform over a Join of `parts` bodies: an instance that holds a Join itself."""
+    inner = node("union", node("box"), node("material", node("sphere", radius=0.2)))
+    for i in range(parts - 2):
+        inner = node("union", inner, node("transform", node("torus"), location=(0, 0, i)))
+    return node("transform", inner, location=location)
+
+
+def test_instances_that_hold_a_join_of_inline_members_form_a_group():
+    houses = [_house((float(i), 0.0, 0.0)) for i in range(joins.MIN_GROUP)]
+    flat = joins.flatten(chained(houses + [node("box")]))
+    plan = joins.plan(flat)
+    (group,) = plan.groups
+    assert group.count == joins.MIN_GROUP
+    inner = group.template.inputs[0]
+    assert inner.op == "join" and all(isinstance(m, ir.Node) for m in plan.members[id(inner)])
+    small = codegen.generate(chained(houses + [node("box")])).source
+    more = [_house((float(i), 1.0, 0.0)) for i in range(200)]
+    assert codegen.generate(chained(houses + more + [node("box")])).source.count("\n") == (
+        small.count("\n")
+    )
+
+
+def test_instances_that_hold_a_group_of_their_own_stay_inline():
+    # rings of spheres, each ring a group: a group of rings would need rows of rows
+    rings = [
+        node("transform", chained(scattered(joins.MIN_GROUP, seed=i)), location=(i, 0, 0))
+        for i in range(joins.MIN_GROUP)
+    ]
+    flat = joins.flatten(chained(rings))
+    plan = joins.plan(flat)
+    assert len(plan.groups) == joins.MIN_GROUP  # one per ring...
+    assert all(g.join is not flat for g in plan.groups)  # ...and none of the rings
+    assert plan.members[id(flat)] == flat.inputs
+
+
 @pytest.mark.parametrize("count", [joins.MIN_GROUP + 1, 1000])
 def test_the_generated_code_does_not_grow_with_the_number_of_bodies(count):
     small = codegen.generate(chained(scattered(joins.MIN_GROUP)))

@@ -46,7 +46,35 @@ def nested_root(mode, n=60):
     return node("union", scene_root(mode, n), scattered)
 
 
-@pytest.mark.parametrize("nested", [False, True], ids=["join", "nested"])
+def house(rng, mode):
+    """A Join of three parts, two of them with a Material of their own, under a Transform."""
+    walls = node("box", half_size=tuple(rng.uniform(0.08, 0.15, 3)))
+    roof = node(
+        "material",
+        node("transform", node("round_box", half_size=(0.16, 0.1, 0.03)), location=(0, 0, 0.15)),
+        base_color=tuple(rng.uniform(0, 1, 3)),
+    )
+    door = node(
+        "material",
+        node("transform", node("sphere", radius=0.05), location=(0.12, 0, -0.05)),
+        base_color=(0.2, 0.1, 0.05),
+    )
+    parts = ir.Node("join", {"mode": mode, "k": 0.05}, (walls, roof, door))
+    return node("transform", parts, location=tuple(rng.uniform(-1.2, 1.2, 3)))
+
+
+def street_root(mode, n=24):
+    """Instances that hold a Join of their own: a group of houses (joins._plan)."""
+    rng = np.random.default_rng(5)
+    floor = node("material", node("plane", offset=-1.3), base_color=(0.5, 0.5, 0.5))
+    street = ir.Node("join", {"mode": mode, "k": 0.1}, tuple(house(rng, mode) for _ in range(n)))
+    return node("material", node("union", floor, street), base_color=(0.9, 0.9, 0.2))
+
+
+ROOTS = {"join": (scene_root, 1), "nested": (nested_root, 3), "houses": (street_root, 1)}
+
+
+@pytest.mark.parametrize("nested", list(ROOTS))
 @pytest.mark.parametrize("slack", [0.0, 0.3, 1e30])
 @pytest.mark.parametrize("mode", [0, 1], ids=["union", "smooth"])
 def test_a_groups_glsl_matches_the_numpy_grid(mode, slack, nested):
@@ -55,8 +83,9 @@ def test_a_groups_glsl_matches_the_numpy_grid(mode, slack, nested):
     from spheretracer.sdf_engine.camera import Camera, Film
     from spheretracer.sdf_engine.frame import Frame, Settings, probe_points
 
-    root = nested_root(mode) if nested else scene_root(mode)
-    assert len(joins.plan(joins.flatten(root)).groups) == (3 if nested else 1)
+    build, groups = ROOTS[nested]
+    root = build(mode)
+    assert len(joins.plan(joins.flatten(root)).groups) == groups
     box = (-1.5, -1.5, -1.5), (1.5, 1.5, 1.5)
     settings = Settings(probe_slices=4, probe_min=box[0], probe_max=box[1], probe_slack=slack)
     f = Frame(Camera(((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1))), Film(64, 96))
