@@ -218,13 +218,17 @@ _ROWS: weakref.WeakKeyDictionary[ir.Node, np.ndarray] = weakref.WeakKeyDictionar
 
 def _node_rows(n: ir.Node, args: list[GpuArg], ctx: FrameContext) -> np.ndarray:
     packed = n.definition.packed(n.params, ctx)
-    rows = np.zeros((len(args), 4), dtype=np.float32)
+    rows = np.zeros((len(args), 4), dtype=np.float64)
     for i, arg in enumerate(args):
-        value = np.atleast_1d(np.asarray(packed[arg.name], dtype=np.float64))
-        # why: extreme values (a location near the float limit over a tiny scale) would
-        # overflow float32 into inf; the largest float keeps the body as far, and finite
-        rows[i, : value.size] = np.clip(value, -FLOAT32_MAX, FLOAT32_MAX)
-    return rows
+        value = packed[arg.name]
+        if isinstance(value, int | float):  # (bool is an int)
+            rows[i, 0] = value
+        else:
+            value = np.ravel(value)
+            rows[i, : value.size] = value
+    # why: extreme values (a location near the float limit over a tiny scale) would overflow
+    # float32 into inf; the largest float keeps the body as far, and finite
+    return np.clip(rows, -FLOAT32_MAX, FLOAT32_MAX).astype(np.float32)
 
 
 def menu_constants(root: ir.Node) -> dict[int, np.ndarray]:

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from ...bounds import inverse_mapped
+from ...bounds import affine
 from ...registry import VEC3, GpuArg, Kind, Param, op
 from .._np import vec
 
@@ -25,13 +25,27 @@ def euler_xyz_matrix(rx: float, ry: float, rz: float) -> np.ndarray:
     return rot_z @ rot_y @ rot_x
 
 
+def _scale(scale) -> np.ndarray:
+    return np.maximum(np.abs(vec(scale)), MIN_SCALE) * np.where(vec(scale) < 0, -1.0, 1.0)
+
+
 def inverse_rows(location, rotation, scale) -> tuple[np.ndarray, float]:
     """The inverse affine map as a (3, 4) array [R^T/s | -R^T t / s] and the distance factor."""
-    s = np.maximum(np.abs(vec(scale)), MIN_SCALE) * np.where(vec(scale) < 0, -1.0, 1.0)
+    s = _scale(scale)
     r = euler_xyz_matrix(*vec(rotation))
     inv = (r.T) / s[:, None]  # S^-1 R^T
     t = -inv @ vec(location)
     return np.concatenate([inv, t[:, None]], axis=1), float(np.min(np.abs(s)))
+
+
+def _bound(params, children, ctx):
+    """The child's box under the forward map R S + t (bounds.inverse_mapped's, in closed form:
+    R is a rotation, so the map stretches by at most max |s|; measured: inverting and
+    decomposing each matrix was half of packing 1,024 transformed bodies)."""
+    s = _scale(params["scale"])
+    forward = euler_xyz_matrix(*vec(params["rotation"])) * s[None, :]
+    low, high = float(np.min(np.abs(s))), float(np.max(np.abs(s)))
+    return affine(children[0], forward, vec(params["location"]), low / high).with_(scale=low)
 
 
 def _pack(params, ctx):
@@ -44,7 +58,7 @@ def _pack(params, ctx):
     kind=Kind.DOMAIN,
     label="Transform",
     category="Deform",
-    bound=lambda q, ch, ctx: inverse_mapped(ch[0], **_pack(q, ctx)),
+    bound=_bound,
     icon='OBJECT_ORIGIN',
     inputs=("shape",),
     params=[
