@@ -485,6 +485,11 @@ class _Emitter:
             ),
         )
 
+    def _reads_values(self, k: int) -> bool:
+        """Whether the k-th Material reads values at run time (else they are all literals)."""
+        texts = self.argument_text[id(self.material_nodes[k])]
+        return any("SDF_P(" in a or "sdf_data(" in a for a in texts)
+
     def _material_call(self, k: int, q: str) -> str:
         node = self.material_nodes[k]
         return self._call(node.definition.glsl_name, "p", q, node=node)
@@ -513,12 +518,18 @@ class _Emitter:
         rest = "0.0" if inherited else f"max(1.0 - {total}, 0.0)"
         self.lines.append(f"SdfMaterial {m} = sdf_scaled_material(sdf_default_material(), {rest});")
         statics = [(leaf, w) for leaf, w, _ in terms if leaf[0] == "static"]
-        if len(statics) == 1:
-            (_, k, q), w = statics[0]
-            call = self._material_call(k, q)
-            self.lines.append(f"if ({w} > 0.0) {{ {m} = sdf_add_material({m}, {call}, {w}); }}")
-        elif statics:
-            self._material_loop(m, statics)
+        # Materials whose values are all folded (a final render's) are calls of literals,
+        # which the compiler folds (measured: S2's frame 5% slower through the loop); those
+        # that read their values share one call in a loop.
+        read = [x for x in statics if self._reads_values(x[0][1])]
+        direct = statics if len(read) <= 1 else [x for x in statics if x not in read]
+        for (_, k, q), w in direct:
+            add = f"{m} = sdf_add_material({m}, {self._material_call(k, q)}, {w});"
+            plain = not self._reads_values(k) and self.material_nodes[k].params.get("pattern") == 0
+            # (a plain folded Material is constants: adding it costs less than a branch)
+            self.lines.append(add if plain else f"if ({w} > 0.0) {{ {add} }}")
+        if len(read) > 1:
+            self._material_loop(m, read)
         for leaf, w, _ in terms:
             if leaf[0] == "dynamic":
                 self.lines.append(

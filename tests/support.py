@@ -138,10 +138,11 @@ def save_failure(name: str, images: dict[str, np.ndarray], ir_dict=None) -> Path
     return folder
 
 
-def probe_field(root, tmp_path: Path, *, width=48, band=24, slices=4, extent=1.5):
+def probe_field(root, tmp_path: Path, *, width=48, band=24, slices=4, extent=1.5, fold=True):
     """Renders the 'field slices' debug output of `root` and evaluates the same grid in numpy.
     -> {"gpu"|"numpy": {"distance", "material", "red"}} of (H, W) arrays: the distance, the
-    material index and the blended base colour's red channel."""
+    material index and the blended base colour's red channel. `fold`: Fold Constants (off:
+    every value read from the block, as the viewport's program does)."""
     import bpy
     from spheretracer.sdf_engine import evaluate
     from spheretracer.sdf_engine.blender import extract
@@ -152,6 +153,7 @@ def probe_field(root, tmp_path: Path, *, width=48, band=24, slices=4, extent=1.5
     root = _with_meshes(scene, root)
     settings = scene.sdf
     settings.debug_mode = 'FIELD'
+    settings.fold_constants = fold
     settings.probe_slices = slices
     settings.probe_min = (-extent,) * 3
     settings.probe_max = (extent,) * 3

@@ -82,10 +82,12 @@ def _ring(count: int, radius: float, z: float, shape, colour=None):
     return bodies
 
 
+@pytest.mark.parametrize("fold", [True, False], ids=["folded", "read"])
 @pytest.mark.parametrize("join_mode", [0, 1], ids=["union", "smooth"])
-def test_many_materials_blended_match_numpy(join_mode, tmp_path):
-    # The material pass sums its Materials by weight and calls one Material in a loop
-    # (codegen._Emitter.materialize): nested blends of three Materials and a body with none
+def test_many_materials_blended_match_numpy(join_mode, fold, tmp_path):
+    # The material pass sums its Materials by weight, read from the block by one call in a
+    # loop (or folded, one call of literals each: codegen._Emitter.materialize): nested
+    # blends of three Materials and a body with none
     # (the default takes the rest), patterns that differ, a Join whose group's instances have
     # their own Materials or inherit the Join's, and a repetition of two blended Materials.
     red = node("material", node("sphere", radius=0.45), base_color=(1, 0, 0))
@@ -130,13 +132,13 @@ def test_many_materials_blended_match_numpy(join_mode, tmp_path):
     )
     rows = node("transform", node("repeat", pair, spacing=(0.5, 0.5, 0.0)), location=(0, 0, -1.1))
     root = node("union", node("union", blend, ring), rows)
-    field = probe_field(root, tmp_path, extent=EXTENT)
+    field = probe_field(root, tmp_path, extent=EXTENT, fold=fold)
     gpu, ref = field["gpu"], field["numpy"]
     material_agrees = (gpu["material"] == ref["material"]).mean()
     color_agrees = (np.abs(gpu["red"] - ref["red"]) < 1e-3).mean()
     if material_agrees < 0.99 or color_agrees < 0.99:
         evidence = {"gpu": gpu["red"], "numpy": ref["red"], "id_gpu": gpu["material"]}
-        save_failure(f"glsl_many_materials_{join_mode}", evidence, ir.to_dict(root))
+        save_failure(f"glsl_many_materials_{join_mode}_{fold}", evidence, ir.to_dict(root))
     assert len(np.unique(ref["material"])) >= 8  # the probe sees most of the Materials
     assert material_agrees >= 0.99
     assert color_agrees >= 0.99
