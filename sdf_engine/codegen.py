@@ -473,8 +473,8 @@ class _Emitter:
         return tuple((leaf, w, o) for leaf, (w, o) in merged.items())
 
     def _mix(self, a: tuple, b: tuple, weight: str) -> tuple:
-        """Surface a blended with b at b's weight `weight` (sdf_mix_surface's rule: b's index
-        where its weight exceeds one half)."""
+        """Surface a blended with b at b's weight `weight`; the index is b's where its weight
+        exceeds one half (evaluate._mix's rule)."""
         t = self._value("float", weight)
         high = self._value("bool", f"{t} > 0.5")
         u = self._value("float", f"1.0 - {t}")
