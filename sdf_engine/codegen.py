@@ -416,7 +416,7 @@ class _Emitter:
         self.lines += [f"{w} = {weight};", f"{o} = {dominant};"]
         if leaf[0] == "dynamic":
             s = self.fresh("s")
-            declared.append(f"SdfSurface {s} = SdfSurface(sdf_default_material(), 0);")
+            declared.append(f"SdfSurface {s} = {self.materialize(DEFAULT_SURFACE)};")
             self.lines.append(f"{s} = {leaf[1]};")
             leaf = ("dynamic", s)
         elif leaf[2] != p:  # a point computed inside the branch
@@ -495,10 +495,11 @@ class _Emitter:
         return self._call(node.definition.glsl_name, "p", q, node=node)
 
     def materialize(self, surface: tuple, inherited: str | None = None) -> str:
-        """An SdfSurface expression for the surface (its lines emitted first): one Material
-        call, in a loop over the leaves that weigh anything, where several meet. The rest of
-        the weight is the default material's, or, with `inherited` (a group's body), the
-        caller's: that variable gets it, and the leaves' sum is scaled to a whole."""
+        """An SdfSurface expression for the surface (its lines emitted first): the leaves'
+        Materials summed by weight, those that read their values through one call in a loop
+        where several meet. The rest of the weight is the default material's, or, with
+        `inherited` (a group's body), the caller's: that variable gets it, and the leaves' sum
+        is scaled to a whole."""
         terms = self._terms(surface)
         if not terms:
             k = surface[1] if surface[0] == "static" else self.fallback
@@ -521,11 +522,12 @@ class _Emitter:
         # Materials whose values are all folded (a final render's) are calls of literals,
         # which the compiler folds (measured: S2's frame 5% slower through the loop); those
         # that read their values share one call in a loop.
-        read = [x for x in statics if self._reads_values(x[0][1])]
+        reads = {k: self._reads_values(k) for (_, k, _), _ in statics}
+        read = [x for x in statics if reads[x[0][1]]]
         direct = statics if len(read) <= 1 else [x for x in statics if x not in read]
         for (_, k, q), w in direct:
             add = f"{m} = sdf_add_material({m}, {self._material_call(k, q)}, {w});"
-            plain = not self._reads_values(k) and self.material_nodes[k].params.get("pattern") == 0
+            plain = not reads[k] and self.material_nodes[k].params.get("pattern") == 0
             # (a plain folded Material is constants: adding it costs less than a branch)
             self.lines.append(add if plain else f"if ({w} > 0.0) {{ {add} }}")
         if len(read) > 1:
@@ -678,7 +680,7 @@ class _Emitter:
             # picks (its body is inlined once), the context's where the instance has none.
             q, who, g, own = self.fresh("q"), self.fresh("who"), self.fresh("s"), self.fresh("o")
             share, context = self.fresh("w"), self.fresh("s")
-            default = "SdfSurface(sdf_default_material(), 0)"
+            default = self.materialize(DEFAULT_SURFACE)
             self.lines.append(f"SdfSurface {g}[2] = SdfSurface[2]({default}, {default});")
             self.lines.append(f"bool {own}[2] = bool[2](false, false);")
             body = [f"ivec2 {who} = {q} == 0 ? {first} : {second};"]
