@@ -31,6 +31,12 @@ float sdf_fresnel_dielectric(float cos_i, float eta) {
     return 0.5 * (rs * rs + rp * rp);
 }
 
+// The half vector of v and l. why not normalize(): v + l is 0 where the two oppose, and
+// normalize(0) is NaN, which would poison the pixel (Direct's sdf_specular reads it too).
+vec3 sdf_half(vec3 v, vec3 l) {
+    return (v + l) * inversesqrt(max(dot(v + l, v + l), 1e-30));
+}
+
 vec3 sdf_schlick(vec3 f0, float grazing, float cosine) {
     return f0 + (grazing - f0) * pow(1.0 - clamp(cosine, 0.0, 1.0), 5.0);
 }
@@ -117,7 +123,7 @@ vec3 sdf_bsdf_reflect(SdfLobes b, vec3 n, vec3 v, vec3 l, out float pdf) {
     if (nl <= 0.0) {
         return vec3(0.0);
     }
-    vec3 h = normalize(v + l);
+    vec3 h = sdf_half(v, l);
     float nh = max(dot(n, h), 0.0);
     float vh = max(dot(v, h), 1e-4);
     float d = sdf_ggx(nh, b.alpha);

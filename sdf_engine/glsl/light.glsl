@@ -77,7 +77,7 @@ vec3 sdf_world(vec3 d) {
 
 // Microfacet specular (GGX distribution, Smith-Schlick masking, Schlick Fresnel) times n.l.
 vec3 sdf_specular(vec3 n, vec3 v, vec3 l, float roughness, vec3 f0) {
-    vec3 h = normalize(v + l);
+    vec3 h = sdf_half(v, l);
     float a = max(roughness * roughness, 1e-3);
     float a2 = a * a;
     float nh = max(dot(n, h), 0.0);
@@ -90,7 +90,8 @@ vec3 sdf_specular(vec3 n, vec3 v, vec3 l, float roughness, vec3 f0) {
     // Schlick's Fresnel; below 2% reflectance no real material exists, so the grazing rise
     // fades out with f0 and Specular 0 means no specular at all (as in Blender).
     float grazing = clamp(50.0 * max(f0.r, max(f0.g, f0.b)), 0.0, 1.0);
-    vec3 fresnel = f0 + (grazing - f0) * pow(1.0 - max(dot(v, h), 0.0), 5.0);
+    // (sdf_schlick clamps: where v = l, v.h rounds above 1, and pow() of a negative is NaN)
+    vec3 fresnel = sdf_schlick(f0, grazing, dot(v, h));
     return distribution * masking * fresnel / (4.0 * nv);
 }
 
