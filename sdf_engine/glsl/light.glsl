@@ -63,7 +63,10 @@ float sdf_ambient_occlusion(vec3 p, vec3 n) {
     float reach = F.sampling.z;
     for (int i = 1; i <= 5; i++) {
         float h = reach * float(i * i) / 25.0;
-        occlusion += weight * max(h - sdf_map_within(p + n * h, 2.0 * reach), 0.0) / max(reach, 1e-6);
+        // exact below h is all a tap needs: a value at or above h adds nothing, and a field
+        // exact below S returns at least min(f, S) (joins' grids, bounds' boxes), so a tap
+        // near the surface reads the fine grid (at 2 reach: 35 of 1,024 bodies a tap)
+        occlusion += weight * max(h - sdf_map_within(p + n * h, h), 0.0) / max(reach, 1e-6);
         weight *= 0.6;
     }
     return clamp(1.0 - 1.9 * occlusion * F.world.w, 0.0, 1.0);
