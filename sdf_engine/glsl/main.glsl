@@ -221,6 +221,12 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         // the hit threshold, which with acceleration is the pixel cone's footprint (a ray that
         // started within it would hit its own surface at once).
         vec3 facing = inside ? -n : n;
+        if (tracing && dot(n, n) < 0.25) {
+            // a flat field (in an escape-time fractal's shell) has no gradient, and a bounce
+            // sampled around n = 0 is NaN, which would poison the pixel: the path goes on
+            // around the way it came (Direct lights such a point by ambient only)
+            facing = -rd;
+        }
         float lift = max(4.0 * eps, 2.0 * sdf_hit_epsilon() * (h.t + travelled));
         // Shading happens on the surface: a hit is declared up to the threshold (with
         // acceleration half a pixel's footprint) before it, and a light that close moves with

@@ -300,3 +300,26 @@ def test_adaptive_sampling_stops_pixels_whose_noise_is_below_the_threshold(tmp_p
     adaptive = render_passes(scene, tmp_path / "adaptive.exr")["Combined"]
     assert not np.array_equal(adaptive, full) and not np.array_equal(adaptive, thirty_two)
     assert light_scenes.psnr(adaptive, full) > light_scenes.psnr(thirty_two, full) + 3.0
+
+
+def test_paths_through_a_fractal_leave_no_pixel_nan(tmp_path):
+    """A Mandelbulb's estimate is flat (no gradient) in a shell of points that do not escape,
+    and a bounce sampled around a zero normal was NaN: 5% of S3_mandelbulb's pixels, path
+    traced, were NaN (the NaN then spread through the denoiser and the compositor)."""
+    bulb = node(
+        "material",
+        node("transform", node("mandelbulb"), location=(0.0, 0.0, 1.3)),
+        base_color=(0.85, 0.5, 0.3),
+        roughness=0.5,
+    )
+    scene = new_scene(
+        node("union", node("plane"), bulb),
+        size=(120, 68),
+        camera_location=(0.0, -3.4, 2.0),
+        camera_rotation=(1.34, 0.0, 0.0),
+    )
+    scene.sdf.integrator = 'PATH'
+    scene.sdf.samples = 2
+    image = render_passes(scene, tmp_path / "bulb.exr")["Combined"]
+    assert np.isfinite(image).all(), f"{(~np.isfinite(image)).any(axis=-1).sum()} pixels"
+    assert image[..., :3].mean() > 0.05  # lit, not a black image
