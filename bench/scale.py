@@ -12,8 +12,9 @@ standalone runner (moderngl, EGL: llvmpipe here, the GPU on a device machine):
 
 Both lay the bodies on a square grid of spacing 1 and scale the camera with the square, so
 every N has the same framing. Per N: GLSL lines, compile plus first draw less a frame (Mesa's
-shader cache off; llvmpipe compiles at the first draw), the median frame, evaluations per
-pixel (a counting build). Writes the "scale" section of bench/results.json.
+shader cache off; llvmpipe compiles at the first draw; the faster of COMPILES), the median
+frame, evaluations per pixel (a counting build). Writes the "scale" section of
+bench/results.json.
 Usage: scale.py [--frames N] [--only bodies|instances|houses] [--max N]"""
 
 from __future__ import annotations
@@ -49,6 +50,10 @@ BODIES = (8, 16, 64, 256, 1024)
 INSTANCES = (10, 100, 1_000, 10_000, 100_000)
 HOUSES = (8, 64, 1024)
 RADIUS = 0.35  # of the spacing, 1
+# Compiles of each program, the fastest kept: one compile of the very same program moved by
+# 20% within a run (instances of 10 and 10,000 generate the same source: 3.9 and 4.3 s, then
+# 2.5 and 2.6 s), which the "within 10%" target would read as growth.
+COMPILES = 2
 
 # Targets (issue 13), ratios within this run: label -> test on the section.
 TARGETS = {
@@ -159,19 +164,23 @@ def measure(runner, root: ir.Node, f: Frame, frames: int) -> dict:
     started = time.perf_counter()
     params = codegen.pack_params(root, ctx)
     build_ms = 1e3 * (time.perf_counter() - started)
-    started = time.perf_counter()
-    program = codegen.generate(root)
-    compiled = runner.compile(program)
-    runner.render(compiled, frame.pack(f), params, *SIZE)
-    compile_ms = 1e3 * (time.perf_counter() - started)
+    compiles = []
+    for _ in range(COMPILES):
+        started = time.perf_counter()
+        program = codegen.generate(root)
+        compiled = runner.compile(program)
+        runner.render(compiled, frame.pack(f), params, *SIZE)
+        compiles.append(1e3 * (time.perf_counter() - started))
     times = [runner.render(compiled, frame.pack(f), params, *SIZE)[1] for _ in range(frames)]
     # why less a frame: the first draw traces a frame too (and llvmpipe compiles at it)
-    compile_ms -= statistics.median(times)
+    compiles = [ms - statistics.median(times) for ms in compiles]
+    compile_ms = min(compiles)
     counting = runner.compile(program, count_evals=True)
     images, _ = runner.render(counting, frame.pack(f), params, *SIZE, ("emission", "aux"))
     return {
         "glsl_lines": program.source.count("\n"),
         "compile_ms": compile_ms,
+        "compile_ms_all": compiles,
         "frame_ms": statistics.median(times),
         "frame_ms_all": times,
         "evals_per_px": float(images["emission"][..., 3].mean()),
