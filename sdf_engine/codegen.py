@@ -679,34 +679,43 @@ class _Emitter:
             # Each pick of a group's instance: its surface, evaluated once in a loop over the
             # picks (its body is inlined once), the context's where the instance has none.
             q, who, g, own = self.fresh("q"), self.fresh("who"), self.fresh("s"), self.fresh("o")
-            share, context = self.fresh("w"), self.fresh("s")
+            share, context, tint = self.fresh("w"), self.fresh("s"), self.fresh("c")
             default = self.materialize(DEFAULT_SURFACE)
             self.lines.append(f"SdfSurface {g}[2] = SdfSurface[2]({default}, {default});")
             self.lines.append(f"bool {own}[2] = bool[2](false, false);")
-            body = [f"ivec2 {who} = {q} == 0 ? {first} : {second};"]
+            body = [
+                f"ivec2 {who} = {q} == 0 ? {first} : {second};",
+                f"float {share} = 0.0;  // the context's share",
+            ]
+            tinted = any(joins.colored(member) for _, member in groups)
+            if tinted:  # the points' colours tint the context's share too
+                body.append(f"vec3 {tint} = vec3(1.0);")
             branch = "if"
             for j, member in groups:
                 h = self.group_slot[member.index]  # values row: h0.w, stride: h3.x
                 body.append(f"{branch} ({who}.x == {j} && {who}.y >= 0) {{")
                 body.append(f"    int row = int(SDF_P({h}).w) + {who}.y * int(SDF_P({h + 3}).x);")
-                body.append(f"    float {share};  // the context's share")
                 body.append(
                     f"    {g}[{q}] = sdf_group{member.index}_surface(p, {p}, row, {share});"
                 )
                 body.append(f"    {own}[{q}] = true;")
-                body.append(f"    if ({share} > 0.0) {{")
-                body.append(f"        SdfSurface {context} = {self.materialize(material)};")
-                body.append(f"        {g}[{q}].material = sdf_add_material(sdf_scaled_material(")
-                body.append(
-                    f"            {g}[{q}].material, 1.0 - {share}), {context}.material, {share});"
-                )
-                body.append(f"        {g}[{q}].id = {g}[{q}].id < 0 ? {context}.id : {g}[{q}].id;")
-                body.append("    }")
-                if joins.colored(member):  # the points' colours tint the context's share too
+                if joins.colored(member):
                     colour = f"sdf_data(row + {joins.template_layout(member)[1]}).xyz"
-                    body.append(f"    {g}[{q}].material.base_color *= {colour};")
+                    body.append(f"    {tint} = {colour};")
                 body.append("}")
                 branch = "else if"
+            # why after the picks' branches: the context's Material is then inlined once,
+            # not once per group
+            body.append(f"if ({share} > 0.0) {{")
+            body.append(f"    SdfSurface {context} = {self.materialize(material)};")
+            body.append(f"    {g}[{q}].material = sdf_add_material(sdf_scaled_material(")
+            body.append(
+                f"        {g}[{q}].material, 1.0 - {share}), {context}.material, {share});"
+            )
+            body.append(f"    {g}[{q}].id = {g}[{q}].id < 0 ? {context}.id : {g}[{q}].id;")
+            body.append("}")
+            if tinted:
+                body.append(f"{g}[{q}].material.base_color *= {tint};")
             self.lines.append(f"for (int {q} = 0; {q} < {len(whos)}; {q}++) {{")
             self.lines.extend("    " + line for line in body)
             self.lines.append("}")

@@ -71,7 +71,32 @@ def street_root(mode, n=24):
     return node("material", node("union", floor, street), base_color=(0.9, 0.9, 0.2))
 
 
-ROOTS = {"join": (scene_root, 1), "nested": (nested_root, 3), "houses": (street_root, 1)}
+def context_root(mode, n=24):
+    """Two groups whose instances have no Material of their own, under one Material: both take
+    the context's (inlined once for the two), the points' colours tinting it."""
+    from spheretracer.sdf_engine import points
+
+    rng = np.random.default_rng(7)
+    plain = [
+        node("transform", node("sphere", radius=0.12), location=tuple(rng.uniform(-1.2, 1.2, 3)))
+        for _ in range(n)
+    ]
+    m = np.tile(np.eye(4), (12, 1, 1))
+    m[:, :3, 3] = rng.uniform(-1.0, 1.0, (12, 3))
+    placed, _ = points.cleaned(m, rng.uniform(0, 1, (12, 3)))
+    box = node("box", half_size=(0.1, 0.1, 0.1))
+    scattered = node("instance_on_points", box, points=placed, mode=mode, k=0.1, color=1)
+    floor = node("material", node("plane", offset=-1.3), base_color=(0.5, 0.5, 0.5))
+    joined = ir.Node("join", {"mode": mode, "k": 0.1}, (floor, *plain, scattered))
+    return node("material", joined, base_color=(0.9, 0.6, 0.2))
+
+
+ROOTS = {
+    "join": (scene_root, 1),
+    "nested": (nested_root, 3),
+    "houses": (street_root, 1),
+    "context": (context_root, 2),
+}
 
 
 @pytest.mark.parametrize("nested", list(ROOTS))
