@@ -709,9 +709,7 @@ class _Emitter:
             body.append(f"if ({share} > 0.0) {{")
             body.append(f"    SdfSurface {context} = {self.materialize(material)};")
             body.append(f"    {g}[{q}].material = sdf_add_material(sdf_scaled_material(")
-            body.append(
-                f"        {g}[{q}].material, 1.0 - {share}), {context}.material, {share});"
-            )
+            body.append(f"        {g}[{q}].material, 1.0 - {share}), {context}.material, {share});")
             body.append(f"    {g}[{q}].id = {g}[{q}].id < 0 ? {context}.id : {g}[{q}].id;")
             body.append("}")
             if tinted:

@@ -218,7 +218,8 @@ def test_the_specular_highlight_stays_finite_where_view_and_light_meet():
     probe = (
         "vec3 v = normalize(vec3(pixel - 16.0, 7.0));"
         "float same = sdf_specular(vec3(0.0, 0.0, 1.0), v, v, 0.4, vec3(0.04)).r;"
-        "float opposed = sdf_specular(normalize(v + vec3(0.0, 0.0, 9.0)), v, -v, 0.4, vec3(0.04)).r;"
+        "vec3 n = normalize(v + vec3(0.0, 0.0, 9.0));"
+        "float opposed = sdf_specular(n, v, -v, 0.4, vec3(0.04)).r;"
         "out_color = vec4(same, opposed, 0.0, 1.0);"
     )
     fragment = source.fragment.replace("out_color = vec4(sum.radiance, sum.alpha);", probe)
