@@ -8,7 +8,8 @@ standalone runner (moderngl, EGL: llvmpipe here, the GPU on a device machine):
 - instances: Instance on Points of a sphere, smooth-unioned (k = 0.1), on a floor seen from
   above, with the CPU build of the grids (codegen.pack_params) timed apart;
 - houses: N bodies that are each a Join of three parts (walls, a roof and a door, two with a
-  Material of their own), chained on a floor: instances that hold a Join form a group too.
+  Material of their own), chained on a floor: instances that hold a Join form a group too;
+  then N houses of walls and 16 windows each, whose windows inline so that the houses group.
 
 Both lay the bodies on a square grid of spacing 1 and scale the camera with the square, so
 every N has the same framing. Per N: GLSL lines, compile plus first draw less a frame (Mesa's
@@ -136,6 +137,35 @@ def houses(n: int) -> ir.Node:
     return root
 
 
+def windowed_houses(n: int, windows: int = 16) -> ir.Node:
+    """N houses of walls and `windows` windows each (a Transform > Material > Box), chained on
+    a floor: each house's windows would be a group of their own, so the street groups the
+    houses instead, every house's windows inline in it (joins._grouped)."""
+    shapes = []
+    for x, y in _grid(n):
+        walls = node(
+            "material", node("box", half_size=(0.25, 0.2, 0.2)), base_color=(0.8, 0.75, 0.7)
+        )
+        panes = [
+            node(
+                "transform",
+                node(
+                    "material",
+                    node("box", half_size=(0.03, 0.01, 0.04)),
+                    base_color=(0.2, 0.3, 0.6),
+                ),
+                location=(-0.2 + 0.4 * k / (windows - 1), -0.2, 0.05 * (k % 2)),
+            )
+            for k in range(windows)
+        ]
+        house = node("join", walls, *panes, mode=0)
+        shapes.append(node("transform", house, location=(float(x), float(y), 0.2)))
+    root = node("union", _floor(), shapes[0])
+    for s in shapes[1:]:
+        root = node("union", root, s)
+    return root
+
+
 def instances(n: int) -> ir.Node:
     matrices = np.tile(np.eye(4), (n, 1, 1))
     matrices[:, :2, 3] = _grid(n)
@@ -239,6 +269,10 @@ def main(argv: list[str]) -> int:
             row = measure(runner, houses(n), view(n, False), args.frames)
             result["houses"][str(n)] = row
             print(f"houses {n}: {_line(row)}", file=sys.stderr)
+        for n in filter(keep, HOUSES):
+            row = measure(runner, windowed_houses(n), view(n, False), args.frames)
+            result["houses"][f"windowed_{n}"] = row
+            print(f"houses with 16 windows {n}: {_line(row)}", file=sys.stderr)
     met = {}
     for label, test in TARGETS.items():
         try:

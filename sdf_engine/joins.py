@@ -38,6 +38,9 @@ PLACE = "transform"  # a point's map is what a Transform node packs: rows r0..r2
 # candidate's values are divergent fetches); 64 inline 770 ms but 18 s to compile, grouped
 # 910 ms and 3.1 s. Below this count a body's code is cheaper than its loop.
 MIN_GROUP = 16
+# The most nodes an instance may have to inline a group of its own, so that its copies form a
+# group (joins._grouped): beyond it, the instances stay inline code, each with its group.
+MAX_TEMPLATE_NODES = 256
 HEAD_SLOTS = 4  # a group's header rows before its level table (see pack_group)
 # Rows before an instance's values: the ball around its box (centre, radius), so the search
 # culls a candidate with one fetch (on llvmpipe each divergent fetch costs; measured: the
@@ -169,18 +172,45 @@ def plan(root: ir.Node) -> Plan:
 
 
 def _plan(root: ir.Node) -> Plan:
+    # Joins that keep their inputs inline so that the instances holding them form a group, and
+    # those instances' classes ((Join, topology)), grouped from two on: found, and the plan
+    # made again, until none is left to find
+    inline: set[int] = set()
+    eager: set[tuple] = set()
+    while True:
+        members, groups, more_inline, more_eager = _grouped(root, inline, eager)
+        if not more_inline:
+            break
+        inline |= more_inline
+        eager |= more_eager
+    return _planned(root, members, groups)
+
+
+def _grouped(root: ir.Node, inline: set[int], eager: set[tuple]):
+    """Each Join's members and the groups, the Joins in `inline` grouping nothing and the
+    classes in `eager` grouped from two instances on; and what to add to those two: inputs of
+    an outer Join that hold groups, two or more of one topology and each of at most
+    MAX_TEMPLATE_NODES nodes, inline their groups and form one. A street of houses whose
+    windows would be a group in each house: one group of houses, each with its windows inline,
+    one body of code for the street instead of a group's code (inlined at every field call of
+    the tracer) per house; measured on llvmpipe, 8 such houses compiled in 41 s before.
+    -> (members, groups, Joins for `inline`, classes for `eager`)."""
     members: dict[int, tuple] = {}
     groups: list[Group] = []
     # Subtrees whose values cannot all live in an instance's rows: they place points, read
-    # data rows of their own, or hold a group (that would need rows of rows). A Join whose
-    # members are all inline can: a house of a few parts is an instance of a street.
+    # data rows of their own (`fixed`), or hold a group (that would need rows of rows). A Join
+    # whose members are all inline can: a house of a few parts is an instance of a street.
     rowless: set[int] = set()
+    fixed: set[int] = set()
+    grouping: set[int] = set()  # Joins that formed a group
+    more_inline: set[int] = set()
+    more_eager: set[tuple] = set()
     for n in ir.walk(root):  # children first
-        if (
-            points_of(n) is not None
-            or n.definition.data is not None
-            or any(id(c) in rowless for c in n.inputs)
-        ):
+        if points_of(n) is not None or n.definition.data is not None:
+            fixed.add(id(n))
+        if any(id(c) in fixed for c in n.inputs):
+            fixed.add(id(n))
+        if id(n) in fixed or any(id(c) in rowless for c in n.inputs):
             rowless.add(id(n))
         placed = points_of(n)
         if placed is not None:
@@ -189,6 +219,7 @@ def _plan(root: ir.Node) -> Plan:
         if n.op != JOIN:
             continue
         by_shape: dict[tuple, list[ir.Node]] = {}
+        held: dict[tuple, list[ir.Node]] = {}  # inputs that hold groups, by topology
         order: list[tuple] = []
         for c in n.inputs:
             key = tuple(ir.topology(c)) if id(c) not in rowless else ("inline", id(c))
@@ -196,17 +227,33 @@ def _plan(root: ir.Node) -> Plan:
                 by_shape[key] = []
                 order.append(key)
             by_shape[key].append(c)
+            if id(c) in rowless and id(c) not in fixed and id(n) not in inline:
+                held.setdefault(tuple(ir.topology(c)), []).append(c)
         out: list = []
         for key in order:
             same = by_shape[key]
-            if key[0] != "inline" and len(same) >= MIN_GROUP:
+            fewest = 2 if (id(n), key) in eager else MIN_GROUP
+            if key[0] != "inline" and len(same) >= fewest and id(n) not in inline:
                 group = Group(n, tuple(same), len(groups))
                 groups.append(group)
                 out.append(group)
                 rowless.add(id(n))
+                grouping.add(id(n))
             else:
                 out.extend(same)
         members[id(n)] = tuple(out)
+        for key, same in held.items():
+            if len(same) >= 2 and _size(same[0]) <= MAX_TEMPLATE_NODES:
+                more_inline |= {id(m) for c in same for m in ir.walk(c) if id(m) in grouping}
+                more_eager.add((id(n), key))
+    return members, groups, more_inline, more_eager
+
+
+def _size(n: ir.Node) -> int:
+    return sum(1 for _ in ir.walk(n))
+
+
+def _planned(root: ir.Node, members: dict[int, tuple], groups: list[Group]) -> Plan:
     # Nodes reachable from the root without entering a group's instances keep their slots.
     outside: set[int] = set()
     stack = [root]

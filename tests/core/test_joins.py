@@ -95,13 +95,39 @@ def test_instances_that_hold_a_join_of_inline_members_form_a_group():
     )
 
 
-def test_instances_that_hold_a_group_of_their_own_stay_inline():
-    # rings of spheres, each ring a group: a group of rings would need rows of rows
-    rings = [
-        node("transform", chained(scattered(joins.MIN_GROUP, seed=i)), location=(i, 0, 0))
-        for i in range(joins.MIN_GROUP)
+def _rings(n_rings, per_ring):
+    return [
+        node("transform", chained(scattered(per_ring, seed=i)), location=(i, 0, 0))
+        for i in range(n_rings)
     ]
+
+
+def test_instances_that_hold_a_group_of_their_own_inline_it_and_form_one_group():
+    # rings of spheres, each of which would be a group: one group of rings instead, each ring's
+    # spheres inline in it (a group of groups would need rows of rows), so the code is one
+    # ring's whatever the count, where a group per ring made the code grow with the rings
+    rings = _rings(joins.MIN_GROUP, joins.MIN_GROUP)
     flat = joins.flatten(chained(rings))
+    plan = joins.plan(flat)
+    (group,) = plan.groups
+    assert group.join is flat and group.count == joins.MIN_GROUP
+    inner = group.template.inputs[0]
+    assert inner.op == "join" and all(isinstance(m, ir.Node) for m in plan.members[id(inner)])
+    small = codegen.generate(chained(rings)).source.count("\n")
+    assert codegen.generate(chained(_rings(64, joins.MIN_GROUP))).source.count("\n") == small
+
+
+def test_even_two_instances_that_hold_groups_form_one():
+    # below MIN_GROUP too: each would otherwise bring a group's code of its own, inlined at
+    # every field call of the tracer (8 houses of 16 windows compiled in 41 s on llvmpipe)
+    flat = joins.flatten(chained(_rings(2, joins.MIN_GROUP) + [node("box")]))
+    (group,) = joins.plan(flat).groups
+    assert group.count == 2 and group.join is flat
+
+
+def test_instances_too_large_to_inline_their_groups_stay_inline(monkeypatch):
+    monkeypatch.setattr(joins, "MAX_TEMPLATE_NODES", 3 * joins.MIN_GROUP)  # below a ring's
+    flat = joins.flatten(chained(_rings(joins.MIN_GROUP, joins.MIN_GROUP)))
     plan = joins.plan(flat)
     assert len(plan.groups) == joins.MIN_GROUP  # one per ring...
     assert all(g.join is not flat for g in plan.groups)  # ...and none of the rings

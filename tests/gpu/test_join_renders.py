@@ -91,7 +91,38 @@ def context_root(mode, n=24):
     return node("material", joined, base_color=(0.9, 0.6, 0.2))
 
 
+def windows_root(mode, n=16):
+    """Houses whose windows would each make a group: the street groups the houses instead,
+    every house's windows inline in it (joins._grouped)."""
+    rng = np.random.default_rng(11)
+
+    def house():
+        walls = node("material", node("box", half_size=(0.15, 0.1, 0.1)), base_color=(0.8,) * 3)
+        panes = [
+            node(
+                "transform",
+                node(
+                    "material",
+                    node("box", half_size=(0.02, 0.02, 0.02)),
+                    base_color=(0.1, 0.2, 0.6),
+                ),
+                location=(
+                    -0.12 + 0.24 * k / (joins.MIN_GROUP - 1),
+                    -0.1,
+                    float(rng.uniform(-0.05, 0.05)),
+                ),
+            )
+            for k in range(joins.MIN_GROUP)
+        ]
+        parts = ir.Node("join", {"mode": mode, "k": 0.02}, (walls, *panes))
+        return node("transform", parts, location=tuple(rng.uniform(-1.2, 1.2, 3)))
+
+    floor = node("material", node("plane", offset=-1.3), base_color=(0.5, 0.5, 0.5))
+    return ir.Node("join", {"mode": mode, "k": 0.1}, (floor, *(house() for _ in range(n))))
+
+
 ROOTS = {
+    "windows": (windows_root, 1),
     "join": (scene_root, 1),
     "nested": (nested_root, 3),
     "houses": (street_root, 1),
