@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections import OrderedDict
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -225,11 +226,27 @@ def all_bounds(root: ir.Node, ctx: FrameContext) -> dict[int, Bound]:
         free[id(n)] = not n.definition.reads_frame and all(free[id(c)] for c in n.inputs)
         b = _FRAME_FREE.get(n) if free[id(n)] else None
         if b is None:
-            b = of_node(n, [out[id(c)] for c in n.inputs], ctx)
+            children = [out[id(c)] for c in n.inputs]
+            value = ir.value_key(n) if free[id(n)] else None
+            key = None if value is None else (value, *children)
+            b = _BY_VALUE.get(key) if key is not None else None
+            if b is None:
+                b = of_node(n, children, ctx)
+                if key is not None:
+                    _BY_VALUE[key] = b
+                    while len(_BY_VALUE) > MAX_BY_VALUE:  # the oldest go first
+                        _BY_VALUE.popitem(last=False)
             if free[id(n)]:
                 _FRAME_FREE[n] = b
         out[id(n)] = b
     return out
+
+
+# By value (the op, its values and its children's bounds) too: many nodes of a tree share them
+# (a street's windows), and the tree built again after a value edit shares all but one. The
+# newest MAX_BY_VALUE, since a slider drag makes new values at every step.
+_BY_VALUE: OrderedDict[tuple, Bound] = OrderedDict()
+MAX_BY_VALUE = 1 << 16
 
 
 # Which subtrees test their box (topology only): those worth more than the test itself.

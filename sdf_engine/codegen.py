@@ -15,8 +15,11 @@ Everything here walks trees without recursion (trampoline.py): a tree may be 10,
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import hashlib
 import weakref
+from collections import OrderedDict
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -90,7 +93,25 @@ def pack_params(root: ir.Node, ctx: FrameContext | None = None) -> np.ndarray:
     frame (the ops' arguments, the groups' headers, the bounding boxes of bounds.pack), then
     the rest of the data texture (the groups' grids and instance rows, joins.pack_group). The
     GPU runtime uploads the first n_slots rows as the block and all of them as the texture."""
-    ctx = ctx or FrameContext()
+    with _cycles_uncollected():
+        return _pack_params(root, ctx or FrameContext())
+
+
+@contextlib.contextmanager
+def _cycles_uncollected():
+    """Python's cyclic garbage collector paused: packing allocates a few objects per node and
+    makes no cycles, yet the collector scanned the growing heap again and again (measured:
+    1,024 houses of 16 windows packed in 5.7-6.0 s paused, 7.1-11.8 s not)."""
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if paused:
+            gc.enable()
+
+
+def _pack_params(root: ir.Node, ctx: FrameContext) -> np.ndarray:
     flat, plan = prepared(root)
     frame_free = _PACKED.get(flat)
     if frame_free is not None:
@@ -202,18 +223,31 @@ def data_texture(packed: np.ndarray) -> np.ndarray:
 
 
 def _rows(n: ir.Node, ctx: FrameContext) -> np.ndarray:
-    """A node's packed argument rows, cached where they read no frame context."""
-    own = None if n.definition.reads_frame else _ROWS.get(n)
+    """A node's packed argument rows, cached where they read no frame context: by node, and by
+    value (many nodes of one tree share their values: a street's windows)."""
+    if n.definition.reads_frame:
+        return _node_rows(n, n.definition.arguments(), ctx)
+    own = _ROWS.get(n)
     if own is None:
-        own = _node_rows(n, n.definition.arguments(), ctx)
-        if not n.definition.reads_frame:
-            _ROWS[n] = own
+        key = ir.value_key(n)
+        own = _ROWS_BY_VALUE.get(key) if key is not None else None
+        if own is None:
+            own = _node_rows(n, n.definition.arguments(), ctx)
+            own.setflags(write=False)  # why: shared by every node of these values
+            if key is not None:
+                _ROWS_BY_VALUE[key] = own
+                while len(_ROWS_BY_VALUE) > MAX_ROWS_BY_VALUE:  # the oldest go first
+                    _ROWS_BY_VALUE.popitem(last=False)
+        _ROWS[n] = own
     return own
 
 
 # A node's packed rows where they read no frame context: nodes are immutable, and the viewport
-# packs the same tree every frame.
+# packs the same tree every frame. By value too, the newest MAX_ROWS_BY_VALUE of them (a slider
+# drag makes new values at every step: the cache must not grow with the session).
 _ROWS: weakref.WeakKeyDictionary[ir.Node, np.ndarray] = weakref.WeakKeyDictionary()
+_ROWS_BY_VALUE: OrderedDict[tuple, np.ndarray] = OrderedDict()
+MAX_ROWS_BY_VALUE = 1 << 16
 
 
 def _node_rows(n: ir.Node, args: list[GpuArg], ctx: FrameContext) -> np.ndarray:

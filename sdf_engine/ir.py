@@ -51,10 +51,24 @@ class Node:
             self, "params", {p.name: p.coerce(full[p.name]) for p in definition.params}
         )
         object.__setattr__(self, "op", definition.id)  # resolves aliases to the current id
+        # why kept: every pass asks each node for it, some thirty times a node (measured: a
+        # quarter of packing 1,024 houses of 16 windows was these registry lookups)
+        object.__setattr__(self, "_definition", definition)
 
     @property
     def definition(self) -> registry.Op:
-        return registry.get(self.op)
+        return self._definition
+
+
+def value_key(n: Node) -> tuple | None:
+    """The node's op and values, hashable (None where a value is not: a points array), so
+    that packing computes a value once for the many nodes that share it (a house's windows)."""
+    key = (n.op, *n.params.values())
+    try:
+        hash(key)
+    except TypeError:
+        return None
+    return key
 
 
 def node(op_id: str, *inputs: Node, **params: Any) -> Node:

@@ -166,3 +166,38 @@ def test_extreme_values_pack_finite():
         node("union", node("sphere"), node("transform", node("menger"), location=far)),
     ):
         assert np.isfinite(codegen.pack_params(root)).all()
+
+
+def _street(radius: float, n: int = 24):
+    """A group of houses whose parts share their values, and one value that an edit moves."""
+    houses = []
+    for i in range(n):
+        walls = node("material", node("box", half_size=(0.3, 0.2, 0.2)), base_color=(0.8,) * 3)
+        knob = node(
+            "transform", node("sphere", radius=radius if i == 3 else 0.05), location=(0.3, 0, 0)
+        )
+        houses.append(node("transform", node("union", walls, knob), location=(float(i), 0.0, 0.0)))
+    root = houses[0]
+    for h in houses[1:]:
+        root = node("union", root, h)
+    return root
+
+
+def test_packing_by_value_equals_packing_afresh():
+    # rows and bounds are kept by value (a tree built again after an edit shares all but the
+    # edited node's): a repack after an edit must be what a fresh process packs
+    before = codegen.pack_params(_street(0.05))
+    edited = codegen.pack_params(_street(0.08))
+    codegen._ROWS_BY_VALUE.clear()
+    bounds._BY_VALUE.clear()
+    fresh = codegen.pack_params(_street(0.08))
+    assert not np.array_equal(before, edited)
+    assert np.array_equal(edited, fresh)
+
+
+def test_the_caches_by_value_stay_bounded(monkeypatch):
+    monkeypatch.setattr(codegen, "MAX_ROWS_BY_VALUE", 8)
+    monkeypatch.setattr(bounds, "MAX_BY_VALUE", 8)
+    for k in range(5):  # a slider drag: new values at every step
+        codegen.pack_params(_street(0.05 + 0.01 * k))
+    assert len(codegen._ROWS_BY_VALUE) <= 8 and len(bounds._BY_VALUE) <= 8
