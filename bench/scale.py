@@ -44,7 +44,7 @@ from spheretracer.sdf_engine.frame import Frame, Settings  # noqa: E402
 from spheretracer.sdf_engine.ir import node  # noqa: E402
 
 from bench.machine import RESULTS, cpu_model, store  # noqa: E402
-from bench.scenes import WORLD, look_at, sun  # noqa: E402
+from bench.scenes import WORLD, house_with_windows, look_at, sun  # noqa: E402
 
 SIZE = (640, 360)
 BODIES = (8, 16, 64, 256, 1024)
@@ -137,29 +137,11 @@ def houses(n: int) -> ir.Node:
     return root
 
 
-def windowed_houses(n: int, windows: int = 16) -> ir.Node:
-    """N houses of walls and `windows` windows each (a Transform > Material > Box), chained on
-    a floor: each house's windows would be a group of their own, so the street groups the
-    houses instead, every house's windows inline in it (joins._grouped)."""
-    shapes = []
-    for x, y in _grid(n):
-        walls = node(
-            "material", node("box", half_size=(0.25, 0.2, 0.2)), base_color=(0.8, 0.75, 0.7)
-        )
-        panes = [
-            node(
-                "transform",
-                node(
-                    "material",
-                    node("box", half_size=(0.03, 0.01, 0.04)),
-                    base_color=(0.2, 0.3, 0.6),
-                ),
-                location=(-0.2 + 0.4 * k / (windows - 1), -0.2, 0.05 * (k % 2)),
-            )
-            for k in range(windows)
-        ]
-        house = node("join", walls, *panes, mode=0)
-        shapes.append(node("transform", house, location=(float(x), float(y), 0.2)))
+def windowed_houses(n: int) -> ir.Node:
+    """N houses of walls and 16 windows each, chained on a floor: each house's windows would
+    be a group of their own, so the street groups the houses instead, every house's windows
+    inline in it (joins._grouped)."""
+    shapes = [house_with_windows((float(x), float(y), 0.2)) for x, y in _grid(n)]
     root = node("union", _floor(), shapes[0])
     for s in shapes[1:]:
         root = node("union", root, s)

@@ -83,6 +83,19 @@ def menger_sponge():
     )
 
 
+def house_with_windows(location, windows: int = 16, mode: int = 0) -> ir.Node:
+    """Walls and `windows` windows (each a Transform > Material > Box) in a Join of `mode`,
+    moved to `location`: a body whose windows would be a group of their own (bench/scale.py's
+    streets of them, tests/gpu/test_join_renders.py)."""
+    walls = node("material", node("box", half_size=(0.25, 0.2, 0.2)), base_color=(0.8, 0.75, 0.7))
+    pane = node("material", node("box", half_size=(0.03, 0.01, 0.04)), base_color=(0.2, 0.3, 0.6))
+    panes = [
+        node("transform", pane, location=(-0.2 + 0.4 * k / (windows - 1), -0.2, 0.05 * (k % 2)))
+        for k in range(windows)
+    ]
+    return node("transform", node("join", walls, *panes, mode=mode, k=0.02), location=location)
+
+
 def s1_primitives() -> BenchScene:
     blob = node(
         "smooth_union",

@@ -178,6 +178,35 @@ def probe_field(root, tmp_path: Path, *, width=48, band=24, slices=4, extent=1.5
     }
 
 
+def glsl_probe(statements: str, size: tuple[int, int], samples=(0,)) -> np.ndarray:
+    """The tracer's own GLSL functions run per pixel: `statements` replace the colour output
+    of a sphere's program (they see `pixel` and write `out_color`), drawn by the standalone
+    runner at `size` once per sample index. -> (len(samples), H, W, 4) colour."""
+    import pytest
+
+    pytest.importorskip("moderngl", reason="the standalone runner's development dependency")
+    from dataclasses import replace
+
+    from spheretracer.sdf_engine import codegen, shader, standalone
+    from spheretracer.sdf_engine import frame as fr
+    from spheretracer.sdf_engine.camera import Camera, Film
+    from spheretracer.sdf_engine.ir import node
+
+    runner = standalone.Runner()
+    root = node("sphere")
+    source = shader.assemble(codegen.generate(root, None), False, runner.local_params)
+    fragment = source.fragment.replace("out_color = vec4(sum.radiance, sum.alpha);", statements)
+    assert fragment != source.fragment
+    compiled = runner.compile_source(replace(source, fragment=fragment))
+    camera, film = Camera(tuple(tuple(r) for r in np.eye(4))), Film(*size)
+    params = codegen.pack_params(root, fr.frame_context(camera, film, fr.Settings()))
+    draws = []
+    for k in samples:
+        block = fr.pack(fr.Frame(camera, film, sample_index=k))
+        draws.append(runner.render(compiled, block, params, *size)[0]["color"])
+    return np.array(draws)
+
+
 def _with_meshes(scene, root):
     """A tree with Mesh Object nodes gets a mesh for each (an ico sphere of radius 0.5: the
     IR's default grid cannot be built back into a mesh). -> the IR the render converts, for

@@ -2,13 +2,17 @@
 Join node's multi-input socket, and renders that do not depend on how the bodies are stored
 (grouped rows, inline code, or a parameter block read from the data texture)."""
 
+import sys
 from dataclasses import replace
 
 import numpy as np
 import pytest
 from spheretracer.sdf_engine import codegen, evaluate, ir, joins
 from spheretracer.sdf_engine.ir import node
-from support import new_scene, render_passes, save_failure
+from support import ROOT, new_scene, render_passes, save_failure
+
+sys.path.insert(0, str(ROOT))
+from bench.scenes import house_with_windows  # noqa: E402
 
 # float32 GPU against float64 numpy, over the probe box [-1.5, 1.5]^3 (test_op_glsl's)
 TOLERANCE = 1e-4 * 3.0
@@ -95,30 +99,9 @@ def windows_root(mode, n=16):
     """Houses whose windows would each make a group: the street groups the houses instead,
     every house's windows inline in it (joins._grouped)."""
     rng = np.random.default_rng(11)
-
-    def house():
-        walls = node("material", node("box", half_size=(0.15, 0.1, 0.1)), base_color=(0.8,) * 3)
-        panes = [
-            node(
-                "transform",
-                node(
-                    "material",
-                    node("box", half_size=(0.02, 0.02, 0.02)),
-                    base_color=(0.1, 0.2, 0.6),
-                ),
-                location=(
-                    -0.12 + 0.24 * k / (joins.MIN_GROUP - 1),
-                    -0.1,
-                    float(rng.uniform(-0.05, 0.05)),
-                ),
-            )
-            for k in range(joins.MIN_GROUP)
-        ]
-        parts = ir.Node("join", {"mode": mode, "k": 0.02}, (walls, *panes))
-        return node("transform", parts, location=tuple(rng.uniform(-1.2, 1.2, 3)))
-
+    houses = (house_with_windows(tuple(rng.uniform(-1.2, 1.2, 3)), mode=mode) for _ in range(n))
     floor = node("material", node("plane", offset=-1.3), base_color=(0.5, 0.5, 0.5))
-    return ir.Node("join", {"mode": mode, "k": 0.1}, (floor, *(house() for _ in range(n))))
+    return ir.Node("join", {"mode": mode, "k": 0.1}, (floor, *houses))
 
 
 ROOTS = {

@@ -5,7 +5,7 @@ import bpy
 import numpy as np
 import pytest
 from spheretracer.sdf_engine.ir import node
-from support import new_scene, render_passes, set_world_color
+from support import glsl_probe, new_scene, render_passes, set_world_color
 
 SIZE = (96, 54)
 CAMERA = {"camera_location": (0.0, -7.0, 4.0), "camera_rotation": (1.05, 0.0, 0.0)}
@@ -205,16 +205,6 @@ def test_the_specular_highlight_stays_finite_where_view_and_light_meet():
     """sdf_specular where the view and the light directions coincide (the sun behind the
     camera: v.h rounds above 1, and pow of a negative base is NaN) or oppose (v + l = 0).
     Found as two NaN pixels of bench/scale.py's eight spheres, on the floor."""
-    pytest.importorskip("moderngl", reason="the standalone runner's development dependency")
-    from dataclasses import replace
-
-    from spheretracer.sdf_engine import codegen, shader, standalone
-    from spheretracer.sdf_engine import frame as fr
-    from spheretracer.sdf_engine.camera import Camera, Film
-
-    runner = standalone.Runner()
-    root = node("sphere")
-    source = shader.assemble(codegen.generate(root, None), False, runner.local_params)
     probe = (
         "vec3 v = normalize(vec3(pixel - 16.0, 7.0));"
         "float same = sdf_specular(vec3(0.0, 0.0, 1.0), v, v, 0.4, vec3(0.04)).r;"
@@ -222,12 +212,6 @@ def test_the_specular_highlight_stays_finite_where_view_and_light_meet():
         "float opposed = sdf_specular(n, v, -v, 0.4, vec3(0.04)).r;"
         "out_color = vec4(same, opposed, 0.0, 1.0);"
     )
-    fragment = source.fragment.replace("out_color = vec4(sum.radiance, sum.alpha);", probe)
-    assert fragment != source.fragment
-    compiled = runner.compile_source(replace(source, fragment=fragment))
-    camera, film = Camera(tuple(tuple(r) for r in np.eye(4))), Film(32, 32)
-    params = codegen.pack_params(root, fr.frame_context(camera, film, fr.Settings()))
-    block = fr.pack(fr.Frame(camera, film))
-    values = runner.render(compiled, block, params, 32, 32)[0]["color"]
+    values = glsl_probe(probe, (32, 32))[0]
     assert np.isfinite(values).all(), f"{np.isnan(values[..., :2]).sum(axis=(0, 1))} NaN"
     assert (values[..., 0] > 0.0).all()  # the highlight's peak: it is there

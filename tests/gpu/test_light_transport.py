@@ -9,7 +9,15 @@ import bpy
 import numpy as np
 import pytest
 from spheretracer.sdf_engine.ir import node
-from support import ROOT, blur_radius_px, new_scene, point_scene, render_passes, set_world_color
+from support import (
+    ROOT,
+    blur_radius_px,
+    glsl_probe,
+    new_scene,
+    point_scene,
+    render_passes,
+    set_world_color,
+)
 
 sys.path.insert(0, str(ROOT))
 from bench import light_scenes  # noqa: E402
@@ -163,30 +171,11 @@ def test_a_glass_sphere_refracts_the_checker_floor_as_cycles_does(tmp_path):
 def test_sample_sequences_are_stratified_per_pixel_and_differ_between_pixels():
     """The numbers sdf_random2 gives a pixel over 64 samples: one in each 1/64 of [0, 1) in
     every dimension (Sobol points are (0, m, 2)-nets), shuffled differently per pixel."""
-    pytest.importorskip("moderngl", reason="the standalone runner's development dependency")
-    from dataclasses import replace
-
-    from spheretracer.sdf_engine import codegen, shader, standalone
-    from spheretracer.sdf_engine import frame as fr
-    from spheretracer.sdf_engine.camera import Camera, Film
-
-    runner = standalone.Runner()
-    root = node("sphere")
-    source = shader.assemble(codegen.generate(root, None), False, runner.local_params)
     probe = (
         "sdf_begin_sample(pixel, int(F.sampling.w));"
         "out_color = vec4(sdf_random2(), sdf_random2());"
     )
-    fragment = source.fragment.replace("out_color = vec4(sum.radiance, sum.alpha);", probe)
-    assert fragment != source.fragment
-    compiled = runner.compile_source(replace(source, fragment=fragment))
-    camera, film = Camera(tuple(tuple(r) for r in np.eye(4))), Film(8, 8)
-    params = codegen.pack_params(root, fr.frame_context(camera, film, fr.Settings()))
-    draws = []
-    for k in range(64):
-        block = fr.pack(fr.Frame(camera, film, sample_index=k))
-        draws.append(runner.render(compiled, block, params, 8, 8)[0]["color"])
-    values = np.array(draws)  # (sample, y, x, dimension)
+    values = glsl_probe(probe, (8, 8), range(64))  # (sample, y, x, dimension)
     cells = np.floor(values * 64).astype(int)
     for y, x, d in np.ndindex(8, 8, 4):
         assert len(set(cells[:, y, x, d])) == 64  # every cell once
