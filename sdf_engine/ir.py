@@ -61,14 +61,19 @@ class Node:
 
 
 def value_key(n: Node) -> tuple | None:
-    """The node's op and values, hashable (None where a value is not: a points array), so
-    that packing computes a value once for the many nodes that share it (a house's windows)."""
-    key = (n.op, *n.params.values())
-    try:
-        hash(key)
-    except TypeError:
-        return None
-    return key
+    """The node's op and values, so that packing computes a value once for the many nodes
+    that share it (a house's windows); None where a value is no plain number, vector or name
+    (points, a mesh's grid: a cache must not keep megabytes alive by them)."""
+    values = tuple(n.params.values())
+    if all(_is_plain(v) for v in values):
+        return (n.op, *values)
+    return None
+
+
+def _is_plain(v: Any) -> bool:
+    if isinstance(v, tuple):
+        return all(isinstance(x, int | float) for x in v)
+    return isinstance(v, int | float | str)
 
 
 def node(op_id: str, *inputs: Node, **params: Any) -> Node:

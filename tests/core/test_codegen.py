@@ -201,3 +201,11 @@ def test_the_caches_by_value_stay_bounded(monkeypatch):
     for k in range(5):  # a slider drag: new values at every step
         codegen.pack_params(_street(0.05 + 0.01 * k))
     assert len(codegen._ROWS_BY_VALUE) <= 8 and len(bounds._BY_VALUE) <= 8
+
+
+def test_only_plain_values_key_the_caches():
+    from spheretracer.sdf_engine import points
+
+    assert ir.value_key(node("sphere", radius=0.5)) == ("sphere", 0.5)
+    placed, _ = points.cleaned(np.tile(np.eye(4), (3, 1, 1)))
+    assert ir.value_key(node("instance_on_points", node("sphere"), points=placed)) is None
