@@ -304,11 +304,19 @@ SKIP_BEYOND = 0.5  # of the box's half diagonal: nearer, a box is too loose to s
 SLOTS = 3  # vec4s per box in the parameter block: (lo, rate), (hi, margin), (scale, 0, 0, 0)
 
 
-def pack(root: ir.Node, ctx: FrameContext, inside: frozenset[int] = frozenset()) -> np.ndarray:
+def pack(
+    root: ir.Node,
+    ctx: FrameContext,
+    inside: frozenset[int] = frozenset(),
+    known: tuple[dict[int, Bound], dict[int, tuple[float, float]]] | None = None,
+) -> np.ndarray:
     """(SLOTS * (len(tested) + 1), 4) float32: per tested subtree, then the root. The margin
-    and scale are in the root's distance units (see glsl/march.glsl, sdf_far)."""
-    bounds = all_bounds(root, ctx)
-    to_root_of = to_root(root, bounds)
+    and scale are in the root's distance units (see glsl/march.glsl, sdf_far). `known`: the
+    caller's all_bounds and to_root of this root and context, if it has them."""
+    if known is None:
+        found = all_bounds(root, ctx)
+        known = (found, to_root(root, found))
+    bounds, to_root_of = known
     rows = []
     for n in tested(root, inside) + [root]:
         b = bounds[id(n)]

@@ -117,13 +117,13 @@ def _pack_params(root: ir.Node, ctx: FrameContext) -> np.ndarray:
     if frame_free is not None:
         return frame_free
     layout = list(slot_layout(root))
-    boxes = bounds.pack(flat, ctx, plan.inside)
+    all_bounds = bounds.all_bounds(flat, ctx)
+    to_root = bounds.to_root(flat, all_bounds)
+    boxes = bounds.pack(flat, ctx, plan.inside, (all_bounds, to_root))
     size = block_size(root)
     rows, data = _op_rows(layout, ctx, size)
     headers = []
     if plan.groups:
-        all_bounds = bounds.all_bounds(flat, ctx)
-        to_root = bounds.to_root(flat, all_bounds)
         material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(flat))}
         row = size + sum(len(d) for d in data)
         for group in plan.groups:

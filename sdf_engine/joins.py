@@ -222,13 +222,14 @@ def _grouped(root: ir.Node, inline: set[int], eager: set[tuple]):
         held: dict[tuple, list[ir.Node]] = {}  # inputs that hold groups, by topology
         order: list[tuple] = []
         for c in n.inputs:
-            shape = tuple(ir.topology(c))
+            holds = id(c) in rowless and id(c) not in fixed and id(n) not in inline
+            shape = tuple(ir.topology(c)) if id(c) not in rowless or holds else None
             key = shape if id(c) not in rowless else ("inline", id(c))
             if key not in by_shape:
                 by_shape[key] = []
                 order.append(key)
             by_shape[key].append(c)
-            if id(c) in rowless and id(c) not in fixed and id(n) not in inline:
+            if holds:
                 held.setdefault(shape, []).append(c)
         out: list = []
         for key in order:
