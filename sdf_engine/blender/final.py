@@ -47,8 +47,8 @@ class FinalRender:
         warnings += [undrawn] if undrawn else []
         for warning in warnings:
             self.engine.report({'WARNING'}, f"Spheretracer: {warning}")
-        settings = settings_of(scene)
         root = conversion.root
+        settings = settings_of(scene, root, final=True)
         program = None
         views = self._views(depsgraph.view_layer)
         for index, view in enumerate(views):

@@ -3,6 +3,7 @@
 import bpy
 
 from ...node_tree.tree import TREE_IDNAME
+from .. import ir
 from ..frame import Settings
 
 _DEFAULTS = Settings()
@@ -276,13 +277,26 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         name="Probe Max", default=(1.0, 1.0, 1.0), subtype='TRANSLATION', size=3
     )
     probe_slices: bpy.props.IntProperty(name="Slices", default=4, min=1, max=1024)
-    coverage: bpy.props.BoolProperty(
+    coverage: bpy.props.EnumProperty(
         name="Coverage",
         description="Camera rays composite each surface they meet by the share of their "
         "pixel it covers (eight taps across the pixel), then go on behind it: averaged edges "
         "and fractal detail from one sample, at about three samples' cost (Direct, with "
         "Acceleration)",
-        default=_DEFAULTS.coverage,
+        # (numbered: a file saved when this was a switch stored 0 or 1, and reads as Off or On)
+        items=[
+            ('OFF', "Off", "Plain samples", 0),
+            ('ON', "On", "Coverage tracing in final renders and the viewport", 1),
+            (
+                'AUTO',
+                "Auto",
+                "Coverage tracing in final renders of trees whose Level of Detail nodes are in "
+                "effect: it keeps the darkness of the holes they close (the viewport previews "
+                "with plain samples)",
+                2,
+            ),
+        ],
+        default='AUTO',
     )
     accelerate: bpy.props.BoolProperty(
         name="Acceleration",
@@ -309,7 +323,9 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
     )
 
 
-def settings_of(scene) -> Settings:
+def settings_of(scene, root: ir.Node | None = None, final: bool = False) -> Settings:
+    """The engine's settings from the scene's; `root` and `final` (a final render, not the
+    viewport) decide what Coverage's Auto means."""
     s = scene.sdf
     return Settings(
         max_steps=s.max_steps,
@@ -334,11 +350,27 @@ def settings_of(scene) -> Settings:
         film_transparent=scene.render.film_transparent,
         lod_scale=s.lod_scale,
         accelerate=s.accelerate,
-        coverage=s.coverage,
+        coverage=s.coverage == 'ON' or (s.coverage == 'AUTO' and final and _lod_in_effect(root, s)),
         probe_slices=s.probe_slices if s.debug_mode == 'FIELD' else 0,
         probe_min=tuple(s.probe_min),
         probe_max=tuple(s.probe_max),
     )
+
+
+def _lod_in_effect(root: ir.Node | None, s) -> bool:
+    """Whether a Level of Detail node of the tree thickens it. Why Coverage's Auto follows it:
+    the LOD operator closes the holes finer than a pixel, which then come out lit (the face-on
+    sponge 30% too bright), and coverage decides on the exact surface (within 1%;
+    BENCHMARKS.md, image quality)."""
+    if root is None or s.lod_scale <= 0.0:
+        return False
+    for node in ir.walk(root):
+        if node.op == "lod":
+            q = node.params
+            k = q.get("factor", 1.0) if q.get("pixel_footprint", True) else q.get("strength", 1.0)
+            if not isinstance(k, int | float) or k > 0.0:  # (a driven value may be anything)
+                return True
+    return False
 
 
 def _passes_changed(self, context):

@@ -40,7 +40,7 @@ def test_one_covered_sample_comes_closer_to_many_samples_than_one_plain_sample(t
     scene.sdf.accelerate = True
     scene.sdf.samples = 1
     plain = render_passes(scene, tmp_path / "plain.exr")
-    scene.sdf.coverage = True
+    scene.sdf.coverage = 'ON'
     covered = render_passes(scene, tmp_path / "covered.exr")
     error = {
         name: np.abs(passes["Combined"] - reference)
@@ -79,20 +79,28 @@ def test_one_covered_sample_comes_closer_to_many_samples_than_one_plain_sample(t
 def test_coverage_keeps_the_brightness_that_the_lod_operator_closes_away(tmp_path):
     """The LOD operator thickens a fractal by about a pixel, closing the holes finer than
     that: the face-on sponge comes out much too bright. Coverage decides on the exact surface,
-    so the holes it averages keep their darkness; the LOD field still carries every other ray."""
+    so the holes it averages keep their darkness; the LOD field still carries every other ray.
+    Coverage's default, Auto, traces it for this tree: the defaults render the right
+    brightness (and a tree whose LOD nodes do nothing the plain image, at plain cost)."""
     sponge = node("material", node("menger", iterations=10), base_color=(0.9, 0.72, 0.5))
     scene = new_scene(node("lod", sponge), size=(192, 108), camera_location=(0.0, -3.2, 0.0))
+    assert scene.sdf.coverage == 'AUTO' and scene.sdf.lod_scale == 1.0  # the defaults
     scene.sdf.adaptive_threshold = 0.0
     scene.sdf.samples, scene.sdf.accelerate, scene.sdf.lod_scale = 64, False, 0.0
     reference = render_passes(scene, tmp_path / "reference.exr")["Combined"][..., :3].mean()
-    scene.sdf.samples, scene.sdf.accelerate, scene.sdf.lod_scale = 4, True, 1.0
-    bias = {}
-    for coverage in (False, True):
-        scene.sdf.coverage = coverage
-        image = render_passes(scene, tmp_path / f"{coverage}.exr")["Combined"][..., :3]
-        bias[coverage] = image.mean() / reference - 1.0
-    assert bias[False] > 0.15, bias  # (what the LOD operator does alone)
-    assert abs(bias[True]) < 0.05, bias
+    scene.sdf.samples, scene.sdf.accelerate = 4, True
+    images = {}
+    settings = ((1.0, 'OFF'), (1.0, 'ON'), (1.0, 'AUTO'), (0.0, 'OFF'), (0.0, 'AUTO'))
+    for lod_scale, coverage in settings:
+        scene.sdf.lod_scale, scene.sdf.coverage = lod_scale, coverage
+        path = tmp_path / f"{lod_scale}-{coverage}.exr"
+        images[lod_scale, coverage] = render_passes(scene, path)["Combined"][..., :3]
+    bias = {key: image.mean() / reference - 1.0 for key, image in images.items()}
+    assert bias[1.0, 'OFF'] > 0.15, bias  # (what the LOD operator does alone)
+    assert abs(bias[1.0, 'ON']) < 0.05, bias
+    assert np.array_equal(images[1.0, 'AUTO'], images[1.0, 'ON'])
+    assert np.array_equal(images[0.0, 'AUTO'], images[0.0, 'OFF'])
+    assert not np.array_equal(images[0.0, 'OFF'], images[1.0, 'OFF'])  # (LOD did something)
 
 
 def test_coverage_on_a_panorama_keeps_the_image(tmp_path):
@@ -108,7 +116,7 @@ def test_coverage_on_a_panorama_keeps_the_image(tmp_path):
     exact = render_passes(scene, tmp_path / "exact.exr")["Combined"]
     scene.sdf.accelerate = True
     plain = render_passes(scene, tmp_path / "plain.exr")["Combined"]
-    scene.sdf.coverage = True
+    scene.sdf.coverage = 'ON'
     covered = render_passes(scene, tmp_path / "covered.exr")["Combined"]
     assert np.all(np.isfinite(covered))
     assert exact[..., 3].mean() > 0.08  # (the bodies are in view)
@@ -119,3 +127,21 @@ def test_coverage_on_a_panorama_keeps_the_image(tmp_path):
     assert abs(coverage["covered"] - exact[..., 3].mean()) < abs(
         coverage["plain"] - exact[..., 3].mean()
     )
+
+
+def test_auto_coverage_is_for_final_renders_of_trees_whose_lod_is_in_effect():
+    from spheretracer.sdf_engine.blender.properties import settings_of
+
+    sphere = node("sphere")
+    scene = new_scene(node("lod", sphere))
+    traced = lambda root, final=True: settings_of(scene, root, final).coverage  # noqa: E731
+    assert traced(node("lod", sphere)) and not traced(node("lod", sphere), final=False)
+    assert not traced(sphere) and not traced(node("lod", sphere, factor=0.0))
+    assert traced(node("lod", sphere, pixel_footprint=False, strength=0.01))
+    assert not traced(node("lod", sphere, pixel_footprint=False, strength=0.0))
+    scene.sdf.lod_scale = 0.0
+    assert not traced(node("lod", sphere))
+    scene.sdf.lod_scale, scene.sdf.coverage = 1.0, 'ON'
+    assert traced(sphere) and traced(sphere, final=False)
+    scene.sdf.coverage = 'OFF'
+    assert not traced(node("lod", sphere))

@@ -172,7 +172,7 @@ def test_the_converged_viewport_matches_a_final_render_of_the_same_camera(tmp_pa
     if kind == "ORTHO":  # level, so that the upper rows miss
         scene.camera.data.type, scene.camera.data.ortho_scale = 'ORTHO', 6.0
         scene.camera.rotation_euler.x, scene.camera.location.z = 1.5708, 0.3
-    scene.sdf.coverage = kind == "COVERAGE"  # (its taps: the same pattern in both)
+    scene.sdf.coverage = 'ON' if kind == "COVERAGE" else 'OFF'  # (its taps: the same in both)
     scene.view_layers[0].use_pass_z = True
     scene.sdf.viewport_samples = 1  # sample 0 is the pixel centre: a 1-sample final render
     scene.sdf.fold_constants = False  # then the viewport can reuse the final render's shader
