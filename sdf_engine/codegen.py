@@ -111,37 +111,94 @@ def _cycles_uncollected():
             gc.enable()
 
 
-def _pack_params(root: ir.Node, ctx: FrameContext) -> np.ndarray:
+def _pack_params(root: ir.Node, ctx: FrameContext, closing=None):
+    """pack_params; with `closing` (the tree and its context at the shutter's close) the pair
+    of pack_motion."""
     flat, plan = prepared(root)
-    frame_free = _PACKED.get(flat)
+    frame_free = _PACKED.get(flat) if closing is None else None
     if frame_free is not None:
         return frame_free
-    layout = list(slot_layout(root))
-    all_bounds = bounds.all_bounds(flat, ctx)
-    to_root = bounds.to_root(flat, all_bounds)
-    boxes = bounds.pack(flat, ctx, plan.inside, (all_bounds, to_root))
     size = block_size(root)
-    rows, data = _op_rows(layout, ctx, size)
+    times = [_At.of(tree, c, size) for tree, c in [(root, ctx), *([closing] if closing else [])]]
+    data = list(times[0].data)  # (the open's: the ops' own rows, a mesh's grid, hold still)
     headers = []
-    if plan.groups:
-        material_index = {id(m): i + 1 for i, m in enumerate(ir.materials(flat))}
-        row = size + sum(len(d) for d in data)
-        for group in plan.groups:
-            if group.points is None:
-                rows_of = lambda n: _rows(n, ctx)  # noqa: E731
-                instances = joins.node_instances(group, all_bounds, material_index, rows_of)
-            else:
-                instances = joins.point_instances(group, all_bounds)
-            grid = joins.pack_group(group, instances, row, to_root[id(group.join)])
-            headers.append(grid.header)
-            data.append(grid.rows)
-            row += len(grid.rows)
-    parts = rows + headers + [boxes] + data
-    packed = np.concatenate(parts) if parts else np.zeros((0, 4), dtype=np.float32)
+    row = size + sum(len(d) for d in data)
+    for i, group in enumerate(plan.groups):
+        found = [t.instances(i) for t in times]
+        if len({len(values) for *_, values in found}) > 1:
+            raise ValueError("the instances of a Join or Instance on Points change in number")
+        margin = max(t.to_root[id(t.plan.groups[i].join)][0] for t in times)
+        scale = times[0].to_root[id(group.join)][1]
+        grid = joins.pack_group(group, found[0], row, (margin, scale), *found[1:])
+        headers.append(grid.header)
+        data.append(grid.rows)
+        row += len(grid.rows)
+    packed = [np.concatenate([*t.rows, *headers, t.boxes, *data]) for t in times]
+    if closing is not None:
+        return _boxes_of_both(root, *packed)
     if not any(n.definition.reads_frame for n in ir.walk(flat)):
-        packed.setflags(write=False)  # why: shared by every frame of this tree
-        _PACKED[flat] = packed
-    return packed
+        packed[0].setflags(write=False)  # why: shared by every frame of this tree
+        _PACKED[flat] = packed[0]
+    return packed[0]
+
+
+@dataclass(frozen=True)
+class _At:
+    """A tree's values at one time (its frame context): the ops' rows and own data rows, the
+    bodies' bounds and the block's boxes, and the groups' instances on demand."""
+
+    plan: joins.Plan
+    ctx: FrameContext
+    all_bounds: dict
+    to_root: dict
+    boxes: np.ndarray
+    rows: list[np.ndarray]
+    data: list[np.ndarray]
+    material_index: dict[int, int]
+
+    @classmethod
+    def of(cls, root: ir.Node, ctx: FrameContext, size: int) -> _At:
+        flat, plan = prepared(root)
+        all_bounds = bounds.all_bounds(flat, ctx)
+        to_root = bounds.to_root(flat, all_bounds)
+        boxes = bounds.pack(flat, ctx, plan.inside, (all_bounds, to_root))
+        rows, data = _op_rows(list(slot_layout(root)), ctx, size)
+        index = {id(m): i + 1 for i, m in enumerate(ir.materials(flat))} if plan.groups else {}
+        return cls(plan, ctx, all_bounds, to_root, boxes, rows, data, index)
+
+    def instances(self, i: int):
+        """Group i's (lo, hi, rate, values): joins.node_instances or point_instances."""
+        group = self.plan.groups[i]
+        if group.points is not None:
+            return joins.point_instances(group, self.all_bounds)
+        rows_of = lambda n: _rows(n, self.ctx)  # noqa: E731
+        return joins.node_instances(group, self.all_bounds, self.material_index, rows_of)
+
+
+def pack_motion(
+    opened: ir.Node, ctx_open: FrameContext, closed: ir.Node, ctx_close: FrameContext
+) -> tuple[np.ndarray, np.ndarray]:
+    """Motion blur's packing of one topology at the shutter's open and close, each as
+    pack_params' (the close's texture rows are the open's; only its block is read). A sample
+    mixes the two blocks at its time (glsl/prelude.glsl, SDF_P), so the bounding boxes hold
+    both times (no box clips a moving body), and so do the groups' headers, grids and
+    instance balls: each group is built over its instances' boxes at both times, and its
+    instance values are written twice, the close's a header-given number of rows after the
+    open's (SDF_DM mixes them as SDF_P does). Raises ValueError where the instances change in
+    number (no blur then: the caller says so)."""
+    with _cycles_uncollected():
+        return _pack_params(opened, ctx_open, (closed, ctx_close))
+
+
+def _boxes_of_both(root: ir.Node, opened: np.ndarray, closed: np.ndarray):
+    """The block's boxes widened to hold both times (a sample between them mixes the values,
+    and its shapes lie in between)."""
+    boxes = box_rows(root)
+    lo, hi = slice(boxes.start, boxes.stop, 2), slice(boxes.start + 1, boxes.stop, 2)
+    for rows, pick in ((lo, np.minimum), (hi, np.maximum)):
+        both = pick(opened[rows, :3], closed[rows, :3])
+        opened[rows, :3] = closed[rows, :3] = both
+    return opened, closed
 
 
 # The whole packing of trees that read no frame context (no LOD node), by flattened root: the
@@ -166,19 +223,6 @@ def box_rows(root: ir.Node) -> slice:
     flat, plan = prepared(root)
     start = op_slot_count(root) + joins.GROUP_SLOTS * len(plan.groups)
     return slice(start, block_size(root))
-
-
-def motion_params(root: ir.Node, opened: np.ndarray, closed: np.ndarray) -> np.ndarray:
-    """Motion blur's two blocks, from pack_params at the shutter's open and close: the boxes
-    widened to hold both (a sample between them mixes the values, and its shapes lie in
-    between), so that no box clips a moving body. -> (open, close) of the same length."""
-    opened, closed = opened.copy(), closed.copy()
-    boxes = box_rows(root)
-    lo, hi = slice(boxes.start, boxes.stop, 2), slice(boxes.start + 1, boxes.stop, 2)
-    for rows, pick in ((lo, np.minimum), (hi, np.maximum)):
-        both = pick(opened[rows, :3], closed[rows, :3])
-        opened[rows, :3] = closed[rows, :3] = both
-    return opened, closed
 
 
 def _op_rows(layout, ctx: FrameContext, first: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -522,7 +566,7 @@ class _Emitter:
     def _reads_values(self, k: int) -> bool:
         """Whether the k-th Material reads values at run time (else they are all literals)."""
         texts = self.argument_text[id(self.material_nodes[k])]
-        return any("SDF_P(" in a or "sdf_data(" in a for a in texts)
+        return any(any(read in a for read in ("SDF_P(", "sdf_data(", "_value(")) for a in texts)
 
     def _material_call(self, k: int, q: str) -> str:
         node = self.material_nodes[k]
@@ -734,7 +778,8 @@ class _Emitter:
                 )
                 body.append(f"    {own}[{q}] = true;")
                 if joins.colored(member):
-                    colour = f"sdf_data(row + {joins.template_layout(member)[1]}).xyz"
+                    at = joins.template_layout(member)[1]
+                    colour = f"sdf_group{member.index}_value(row + {at}).xyz"
                     body.append(f"    {tint} = {colour};")
                 body.append("}")
                 branch = "else if"
@@ -835,8 +880,9 @@ def _group_functions(
     (the fallback c R where there are fewer, joins.py) and their instance indices (-1: none)."""
     g, header = group.index, headers[group.index]
     layout, material_row, _ = joins.template_layout(group)
+    value = f"sdf_group{g}_value"
     args = {
-        id(n): [_read(a, f"sdf_data(row + {off})", _menu_literal(n, a)) for a, off in slots]
+        id(n): [_read(a, f"{value}(row + {off})", _menu_literal(n, a)) for a, off in slots]
         for n, slots in layout
     }
     if group.points is None:  # the instances' Material nodes: their indices are values
@@ -846,7 +892,7 @@ def _group_functions(
             for i in range(len(materials))
         ]
         first = {id(n): slots[0][1] for n, slots in layout if slots}
-        rows, read = [f"row + {first[id(n)]}" for n in materials], "sdf_data"
+        rows, read = [f"row + {first[id(n)]}" for n in materials], value
         # Joins inside the instances have inline members only (joins._plan): no box tests
         # (the instances' values are rows, not block slots)
         nested = (plan, None, None)
@@ -919,7 +965,9 @@ def _group_functions(
     return m;
 }}
 """
-    return distance + "\n" + surface + "\n" + search
+    # (the material indices and balls are read unmixed: the same at both times)
+    reader = f"vec4 {value}(int i) {{\n    return SDF_DM(i, SDF_P({header}).x);\n}}\n"
+    return reader + distance + "\n" + surface + "\n" + search
 
 
 def generate(

@@ -444,18 +444,26 @@ def pack_group(
     instances: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     first_row: int,
     to_root: tuple[float, float] = (0.0, 1.0),
+    closing: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> Packed:
     """The group's header (parameter block) and data rows, which start at `first_row` of the
     data texture. `instances`: (lo, hi, rate, values) from node_instances or point_instances;
     `to_root` the Join's (margin, scale) in the root's distance units (bounds.to_root), which
     convert the caller's slack into the Join's units.
 
-    header: (0, level count, exactness unit c edge0 / 2, values row), (hull lo, c), (hull hi,
-    number of `always` instances), (stride, margin, scale, 0), then LEVEL_ROWS per level.
-    Data: per level one row per cell (list start, count) and its lists (LIST_WIDTH indices a
-    row, the `always` ones first); then per instance its box rows and its values."""
+    `closing`: the instances at the shutter's close (motion blur): the grids and balls are
+    then built over the boxes of both times, and the close's values follow the open's.
+
+    header: (rows from the values to the close's, or 0, level count, exactness unit c edge0 /
+    2, values row), (hull lo, c), (hull hi, number of `always` instances), (stride, margin,
+    scale, 0), then LEVEL_ROWS per level. Data: per level one row per cell (list start, count)
+    and its lists (LIST_WIDTH indices a row, the `always` ones first); then per instance its
+    box rows and its values (then the close's)."""
     k = group.join.params["k"] if group.smooth else 0.0
     lo, hi, rate, values = instances
+    if closing is not None:  # motion blur: grids and balls that hold both times
+        lo, hi = np.minimum(lo, closing[0]), np.maximum(hi, closing[1])
+        rate = np.minimum(rate, closing[2])
     levels, always, c, h_lo, h_hi = build_levels(lo, hi, rate, k)
     table = np.zeros((LEVEL_ROWS * (MAX_GRID_LEVELS + 1), 4), dtype=np.float32)
     chunks: list[np.ndarray] = []
@@ -481,9 +489,13 @@ def pack_group(
     values[:, 0, :3] = (lo_ + hi_) / 2.0
     values[:, 0, 3] = np.minimum(np.linalg.norm(hi_ - lo_, axis=1) / 2.0, bounds.BIG)
     unit = 0.5 * c * levels[0].edge if len(levels) > 1 else bounds.BIG
+    ending = []
+    if closing is not None:  # the values at the close, after the open's (the same balls)
+        ending = [closing[3].copy()]
+        ending[0][:, 0] = values[:, 0]
     head = np.array(
         [
-            (0.0, len(levels), unit, row),
+            (values.size // 4 if ending else 0.0, len(levels), unit, row),
             (*h_lo, c),
             (*h_hi, len(always)),
             (stride, min(to_root[0], bounds.BIG), to_root[1], 0.0),
@@ -491,7 +503,7 @@ def pack_group(
         dtype=np.float32,
     )
     header = np.concatenate([head, table])
-    return Packed(header, np.concatenate([*chunks, values.reshape(-1, 4)]))
+    return Packed(header, np.concatenate([*chunks, *(v.reshape(-1, 4) for v in [values, *ending])]))
 
 
 EVERYTHING = 1e29  # a slack from this on evaluates every instance (plain tracing: 1e30)

@@ -18,6 +18,14 @@ class SceneError(Exception):
     pass
 
 
+def tree_of(depsgraph):
+    """The scene's node tree as the depsgraph evaluated it (None: none chosen): its animated
+    values at the depsgraph's time. Why not the original: a render's depsgraph (motion blur's
+    shutter times) does not write its animation back to it."""
+    tree = depsgraph.scene.sdf.node_tree
+    return tree.evaluated_get(depsgraph) if tree is not None else None
+
+
 def scene_context_of(depsgraph, used: set[str] | None = None) -> SceneContext:
     """Time and evaluated object matrices for Input nodes (animation and drivers applied).
     `used` collects the names of the objects the tree reads (see undrawn_warning)."""

@@ -36,7 +36,8 @@ class FinalRender:
         try:
             film = extract.film_of(scene)
             used: set[str] = set()
-            conversion = convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph, used))
+            context = extract.scene_context_of(depsgraph, used)
+            conversion = convert(extract.tree_of(depsgraph), context)
             lights = extract.lights_of(depsgraph, warnings)
             world = extract.world_color_of(scene, warnings)
         except (TreeError, extract.SceneError) as error:
@@ -151,25 +152,25 @@ class FinalRender:
                 whole = math.floor(time)
                 self.engine.frame_set(whole, time - whole)
                 camera = extract.camera_of(depsgraph, self.engine)
-                shape = convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph)).root
-                ctx = frame_context(camera, film, settings)
-                found.append((camera, shape, codegen.pack_params(shape, ctx)))
+                context = extract.scene_context_of(depsgraph)
+                shape = convert(extract.tree_of(depsgraph), context).root
+                found.append((camera, shape, frame_context(camera, film, settings)))
         finally:
             self.engine.frame_set(frame, subframe)
-        (camera_open, opened, p_open), (camera_close, closed, p_close) = found
+        (camera_open, opened, ctx_open), (camera_close, closed, ctx_close) = found
         key = ir.topology_key(root)
-        if (
-            ir.topology_key(opened) != key
-            or ir.topology_key(closed) != key
-            or (p_open.shape != p_close.shape)
-        ):
+        try:
+            if ir.topology_key(opened) != key or ir.topology_key(closed) != key:
+                raise ValueError("its nodes or menus differ")
+            p_open, p_close = codegen.pack_motion(opened, ctx_open, closed, ctx_close)
+        except ValueError as error:
             self.engine.report(
                 {'WARNING'},
-                "Spheretracer: the node tree changes its shape within the shutter (nodes, "
-                "menus or instance counts): rendered without motion blur",
+                f"Spheretracer: the node tree changes its shape within the shutter ({error}): "
+                "rendered without motion blur",
             )
             return None
-        return (camera_open, camera_close, *codegen.motion_params(root, p_open, p_close))
+        return camera_open, camera_close, p_open, p_close
 
     def _trace(
         self,

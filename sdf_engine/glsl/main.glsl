@@ -408,7 +408,7 @@ void main() {
         sdf_time = sdf_random2().x;
 #if defined(SDF_LOCAL_PARAMS) && !defined(SDF_PARAMS_IN_DATA)
         for (int i = 0; i < SDF_N_SLOTS; i++) {
-            sdf_p[i] = mix(P.v[i], Q.v[i], sdf_time);
+            sdf_p[i] = sdf_mixed(P.v[i], Q.v[i]);
         }
 #endif
 #endif

@@ -58,6 +58,11 @@ vec4 sdf_data(int i) {
 // With motion blur (SDF_MOTION) block Q holds the values at the shutter's close and P at its
 // open: each sample reads them mixed at its own time, so everything a value moves blurs.
 float sdf_time = 0.0;  // the sample's time within the shutter, 0 to 1
+// A value at the sample's time: exactly the value where it holds still (why: an index or a
+// count mixed with itself can come out a hair below it, and int() would take the one before)
+vec4 sdf_mixed(vec4 opened, vec4 closed) {
+    return mix(opened, closed, vec4(notEqual(opened, closed)) * sdf_time);
+}
 // The pixel cone's angle per unit of distance (radians) of the ray being traced: the frame's
 // for perspective cameras, each ray's own for panoramas (set by camera.glsl; 0 in the probe)
 float sdf_cone = 0.0;
@@ -77,7 +82,7 @@ float sdf_lod_share() {
 vec4 sdf_p[SDF_N_SLOTS];
 #define SDF_P(i) sdf_p[i]
 #elif defined(SDF_MOTION)
-#define SDF_P(i) mix(P.v[i], Q.v[i], sdf_time)
+#define SDF_P(i) sdf_mixed(P.v[i], Q.v[i])
 #else
 #define SDF_P(i) P.v[i]
 #endif
@@ -89,9 +94,17 @@ vec4 sdf_p[SDF_N_SLOTS];
 #if defined(SDF_PARAMS_IN_DATA)
 #define SDF_PV(i) sdf_data(i)
 #elif defined(SDF_MOTION)
-#define SDF_PV(i) mix(P.v[i], Q.v[i], sdf_time)
+#define SDF_PV(i) sdf_mixed(P.v[i], Q.v[i])
 #else
 #define SDF_PV(i) P.v[i]
+#endif
+
+// A group instance's value row (joins.pack_group): with motion blur mixed with its row at the
+// shutter's close, `delta` rows on (the group header's h0.x).
+#ifdef SDF_MOTION
+#define SDF_DM(i, delta) sdf_mixed(sdf_data(i), sdf_data((i) + int(delta)))
+#else
+#define SDF_DM(i, delta) sdf_data(i)
 #endif
 
 // Bounding boxes (bounds.py). The slack is how close to the true field a caller needs values

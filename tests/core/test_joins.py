@@ -287,3 +287,37 @@ def test_a_smooth_join_stays_one_lipschitz_however_many_bodies_meet(n, k, seed):
 
     slope = np.abs(field(x) - field(y)) / np.linalg.norm(x - y, axis=1)
     assert slope.max() <= 1.0 + 1e-9
+
+
+def _row_of_bodies(shift: float, count: int = 20):
+    body = lambda z: node("transform", node("sphere", radius=0.2), location=(shift, 0.0, z))  # noqa: E731
+    return node("join", *(body(z) for z in np.linspace(-2.0, 2.0, count)))
+
+
+def test_motion_blur_packs_a_group_once_for_both_times():
+    """Motion blur mixes the two blocks at each sample's time: a group's header, grids and
+    balls must be the same in both and hold the bodies wherever they are in the shutter,
+    and its instance values are there twice, the close's h0.x rows after the open's."""
+    opened, closed = _row_of_bodies(-1.0), _row_of_bodies(1.0)
+    ctx = codegen.FrameContext()
+    p, q = codegen.pack_motion(opened, ctx, closed, ctx)
+    (group,) = joins.plan(opened).groups
+    h = codegen.op_slot_count(opened) + joins.GROUP_SLOTS * group.index
+    header = slice(h, h + joins.GROUP_SLOTS)
+    assert np.array_equal(p[header], q[header])
+    delta, values, stride = int(p[h, 0]), int(p[h, 3]), int(p[h + 3, 0])
+    assert delta == group.count * stride
+    for tree, at in ((opened, values), (closed, values + delta)):
+        alone = codegen.pack_params(tree, ctx)
+        own = int(alone[h, 3])  # (its own grid is smaller: its values start sooner)
+        for i in range(group.count):  # (the rows after each instance's ball)
+            mine, its = at + i * stride, own + i * stride
+            assert np.array_equal(p[mine + 1 : mine + stride], alone[its + 1 : its + stride])
+    # each ball holds the instance at both times (x from -1.2 to 1.2 for a ball of 0.2)
+    ball = p[values]
+    assert ball[3] >= 1.2 - 1e-6 and abs(ball[0]) < 1e-6
+    assert np.array_equal(p[values + delta], ball)
+    # the hull (h1, h2) spans both
+    assert p[h + 1, 0] <= -1.2 + 1e-6 and p[h + 2, 0] >= 1.2 - 1e-6
+    with pytest.raises(ValueError):
+        codegen.pack_motion(opened, ctx, _row_of_bodies(1.0, count=21), ctx)

@@ -185,15 +185,31 @@ def test_sample_sequences_are_stratified_per_pixel_and_differ_between_pixels():
 
 def _moving_scene(what: str):
     """A ball of radius 0.3 before an orthographic camera 4 m wide (32 px a metre), moved by
-    an Empty through Object Info (or the camera moves), 2 m a frame along X."""
+    an Empty through Object Info (or the camera moves), 2 m a frame along X. "points": a
+    column of 20 small balls on the vertices of a moving object (Instance on Points); "join":
+    20 such balls, each in a Transform whose Location is animated (the Join makes them a
+    group, whose values live in the data texture, and the tree's own animation moves them)."""
     from spheretracer.node_tree.nodes import node_idname
+    from spheretracer.sdf_engine.points import Points
 
-    scene = new_scene(node("material", node("sphere", radius=0.3)), size=(128, 64))
+    ball = node("material", node("sphere", radius=0.15 if what in ("points", "join") else 0.3))
+    heights = np.linspace(-1.8, 1.8, 20)
+    if what == "points":
+        matrices = np.tile(np.eye(4), (len(heights), 1, 1))
+        matrices[:, 2, 3] = heights
+        root = node("instance_on_points", ball, points=Points(matrices))
+    elif what == "join":
+        root = node("join", *(node("transform", ball, location=(0.0, 0.0, z)) for z in heights))
+    else:
+        root = ball
+    scene = new_scene(root, size=(128, 64))
     scene.camera.data.type, scene.camera.data.ortho_scale = 'ORTHO', 4.0
     scene.render.film_transparent = True
     scene.sdf.samples = 64
     scene.sdf.adaptive_threshold = 0.0
     mover = scene.camera
+    if what == "points":
+        mover = next(o for o in scene.objects if o.type == 'MESH')
     if what == "object":
         tree = scene.sdf.node_tree
         mover = bpy.data.objects.new("Mover", None)
@@ -205,9 +221,17 @@ def _moving_scene(what: str):
         tree.links.new(output.inputs[0].links[0].from_socket, moved.inputs["shape"])
         tree.links.new(info.outputs["matrix"], moved.inputs["matrix"])
         tree.links.new(moved.outputs["shape"], output.inputs[0])
-    for frame, x in ((1, -2.0), (3, 2.0)):
-        mover.location.x = x
-        mover.keyframe_insert("location", index=0, frame=frame)
+    if what == "join":
+        tree = scene.sdf.node_tree
+        for socket in (n.inputs["location"] for n in tree.nodes if n.sdf_op == "transform"):
+            for frame, x in ((1, -2.0), (3, 2.0)):
+                socket.default_value[0] = x
+                socket.keyframe_insert("default_value", index=0, frame=frame)
+        mover = tree
+    else:
+        for frame, x in ((1, -2.0), (3, 2.0)):
+            mover.location.x = x
+            mover.keyframe_insert("location", index=0, frame=frame)
     for curve in _fcurves(mover):
         for key in curve.keyframe_points:
             key.interpolation = 'LINEAR'
@@ -235,11 +259,13 @@ def _spread_px(alpha) -> tuple[float, float]:
     return float(column.sum()), float((column * (x - mean) ** 2).sum() / column.sum())
 
 
-@pytest.mark.parametrize("what", ["object", "camera"])
+@pytest.mark.parametrize("what", ["object", "camera", "points", "join"])
 @pytest.mark.parametrize("integrator", ['DIRECT', 'PATH'])
 def test_motion_blur_smears_a_moving_body_over_its_travel_in_the_shutter(
     what, integrator, tmp_path
 ):
+    """(Before, the bodies of a group (joins.py), whose values are in the data texture, held
+    still at the shutter's open and lost two thirds of their coverage.)"""
     scene = _moving_scene(what)
     scene.sdf.integrator = integrator
     still = render_passes(scene, tmp_path / "still.exr")["Combined"][..., 3]
