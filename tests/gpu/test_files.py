@@ -137,3 +137,30 @@ def test_a_file_saved_by_an_earlier_version_renders(tmp_path):
     bpy.ops.wm.open_mainfile(filepath=str(copy))
     combined = render_passes(bpy.context.scene, tmp_path / "v1.exr")["Combined"]
     assert combined[..., :3].std() > 0.02
+
+
+def test_an_animation_render_follows_the_tree_s_own_keyframes(tmp_path):
+    """What `blender -b file.blend -a` does: each frame renders the node values keyed for it.
+    (A render's depsgraph does not write animation back to the original tree, which the
+    engine read: every frame rendered the first's.)"""
+    import OpenImageIO as oiio
+
+    scene = new_scene(node("transform", node("material", node("sphere", radius=0.3))))
+    scene.camera.data.type, scene.camera.data.ortho_scale = 'ORTHO', 4.0  # (16 px a metre)
+    scene.render.film_transparent = True
+    moved = next(n for n in scene.sdf.node_tree.nodes if getattr(n, "sdf_op", "") == "transform")
+    for frame, x in ((1, -1.0), (3, 1.0)):
+        moved.inputs["location"].default_value[0] = x
+        moved.inputs["location"].keyframe_insert("default_value", index=0, frame=frame)
+    scene.frame_start, scene.frame_end = 1, 3
+    scene.frame_set(1)
+    scene.render.image_settings.color_mode = 'RGBA'
+    scene.render.filepath = str(tmp_path / "frame_")
+    bpy.ops.render.render(animation=True)
+    centres = []
+    for frame in (1, 2, 3):
+        alpha = oiio.ImageBuf(str(tmp_path / f"frame_{frame:04d}.png")).get_pixels(oiio.FLOAT)
+        column = alpha[..., 3].sum(axis=0)
+        centres.append(float((column * np.arange(len(column))).sum() / column.sum()))
+    steps = np.diff(centres)  # 1 m a frame (Bezier keys: faster in the middle)
+    assert np.all(steps > 10.0), centres
