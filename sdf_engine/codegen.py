@@ -119,10 +119,13 @@ def _pack_params(root: ir.Node, ctx: FrameContext, closing=None):
     if frame_free is not None:
         return frame_free
     size = block_size(root)
-    times = [_At.of(tree, c, size) for tree, c in [(root, ctx), *([closing] if closing else [])]]
+    # where the data rows start: after the block, or with motion blur of a block read from the
+    # texture after both blocks (the close's is read SDF_BLOCK_ROWS rows after the open's)
+    start = 2 * size if closing is not None and size > MAX_UNIFORM_SLOTS else size
+    times = [_At.of(tree, c, start) for tree, c in [(root, ctx), *([closing] if closing else [])]]
     data = list(times[0].data)  # (the open's: the ops' own rows, a mesh's grid, hold still)
     headers = []
-    row = size + sum(len(d) for d in data)
+    row = start + sum(len(d) for d in data)
     for i, group in enumerate(plan.groups):
         found = [t.instances(i) for t in times]
         if len({len(values) for *_, values in found}) > 1:
@@ -135,7 +138,10 @@ def _pack_params(root: ir.Node, ctx: FrameContext, closing=None):
         row += len(grid.rows)
     packed = [np.concatenate([*t.rows, *headers, t.boxes, *data]) for t in times]
     if closing is not None:
-        return _boxes_of_both(root, *packed)
+        opened, closed = _boxes_of_both(root, *packed)
+        if start > size:
+            opened = np.concatenate([opened[:size], closed[:size], opened[size:]])
+        return opened, closed
     if not any(n.definition.reads_frame for n in ir.walk(flat)):
         packed[0].setflags(write=False)  # why: shared by every frame of this tree
         _PACKED[flat] = packed[0]
@@ -179,7 +185,9 @@ def pack_motion(
     opened: ir.Node, ctx_open: FrameContext, closed: ir.Node, ctx_close: FrameContext
 ) -> tuple[np.ndarray, np.ndarray]:
     """Motion blur's packing of one topology at the shutter's open and close, each as
-    pack_params' (the close's texture rows are the open's; only its block is read). A sample
+    pack_params' (the close's texture rows are the open's; only its block is read, and where
+    the blocks are read from the texture (MAX_UNIFORM_SLOTS), the open's texture holds the
+    close's block right after its own). A sample
     mixes the two blocks at its time (glsl/prelude.glsl, SDF_P), so the bounding boxes hold
     both times (no box clips a moving body), and so do the groups' headers, grids and
     instance balls: each group is built over its instances' boxes at both times, and its
@@ -1034,4 +1042,4 @@ def generate(
         folded = b"".join(np.int32(i).tobytes() + v.tobytes() for i, v in sorted(constants.items()))
         key += "-" + hashlib.sha1(folded).hexdigest()[:12]
     in_data = n_block > MAX_UNIFORM_SLOTS
-    return Program(key, functions, scene, n_block, in_data, motion and not in_data)
+    return Program(key, functions, scene, n_block, in_data, motion)

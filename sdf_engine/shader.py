@@ -73,10 +73,11 @@ def assemble_scene(
     (generated, or written by hand for the benchmark). `params_in_data`: the block is too
     large for a uniform buffer and is read from the data texture (codegen.MAX_UNIFORM_SLOTS);
     the uniform block then has one unused slot. `motion`: motion blur, the values mixed
-    between block P (the shutter's open) and block Q (its close) at each sample's time."""
+    between block P (the shutter's open) and block Q (its close) at each sample's time (with
+    `params_in_data`, Q's rows follow P's in the texture: codegen.pack_motion)."""
     slots = 1 if params_in_data else max(n_slots, 1)  # why: GLSL has no zero-length arrays
     typedefs = frame.glsl_struct() + f"struct SdfParams {{\n    vec4 v[{slots}];\n}};\n"
-    defines = f"#define SDF_N_SLOTS {slots}\n"
+    defines = f"#define SDF_N_SLOTS {slots}\n#define SDF_BLOCK_ROWS {n_slots}\n"
     defines += "#define SDF_COUNT_EVALS\n" if count_evals else ""
     defines += "#define SDF_LOCAL_PARAMS\n" if local_params else ""
     defines += "#define SDF_PARAMS_IN_DATA\n" if params_in_data else ""

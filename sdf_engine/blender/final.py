@@ -125,14 +125,7 @@ class FinalRender:
         except gpu_runtime.ShaderError as error:
             self.fail(f"internal error, please report it: {error}")
             return None
-        params_end = motion[3] if motion is not None and program.motion else None
-        if motion is not None and not program.motion:  # (too large a block: codegen)
-            self.engine.report(
-                {'WARNING'},
-                f"Spheretracer: motion blur: the tree's {program.n_slots} value slots are read "
-                "from a texture, which holds one time only: the camera blurs, the bodies hold "
-                "still",
-            )
+        params_end = motion[3] if motion is not None else None
         self._trace(compiled, frame, params, depsgraph.view_layer, scene, params_end, view)
         return program
 

@@ -56,7 +56,8 @@ vec4 sdf_data(int i) {
 // the block into a private array: reading the block inside the tracing loops made the demo
 // scene three times slower there (measured), where a GPU reads its constant cache as fast.
 // With motion blur (SDF_MOTION) block Q holds the values at the shutter's close and P at its
-// open: each sample reads them mixed at its own time, so everything a value moves blurs.
+// open (a block read from the data texture: the close's rows follow the open's there): each
+// sample reads them mixed at its own time, so everything a value moves blurs.
 float sdf_time = 0.0;  // the sample's time within the shutter, 0 to 1
 // A value at the sample's time: exactly the value where it holds still (why: an index or a
 // count mixed with itself can come out a hair below it, and int() would take the one before)
@@ -76,7 +77,9 @@ float sdf_lod_share() {
     float share = sdf_cone > 0.0 && F.film.z > 0.0 ? min(sdf_cone / F.film.z, 1.0) : 1.0;
     return sdf_exact ? 0.0 : share;
 }
-#if defined(SDF_PARAMS_IN_DATA)
+#if defined(SDF_PARAMS_IN_DATA) && defined(SDF_MOTION)
+#define SDF_P(i) sdf_mixed(sdf_data(i), sdf_data((i) + SDF_BLOCK_ROWS))
+#elif defined(SDF_PARAMS_IN_DATA)
 #define SDF_P(i) sdf_data(i)
 #elif defined(SDF_LOCAL_PARAMS)
 vec4 sdf_p[SDF_N_SLOTS];
@@ -92,7 +95,7 @@ vec4 sdf_p[SDF_N_SLOTS];
 // indexing the private copy at run time moves all of it to memory (measured: the demo's
 // compile and first draw 1.3 -> 7.4 s).
 #if defined(SDF_PARAMS_IN_DATA)
-#define SDF_PV(i) sdf_data(i)
+#define SDF_PV(i) SDF_P(i)
 #elif defined(SDF_MOTION)
 #define SDF_PV(i) sdf_mixed(P.v[i], Q.v[i])
 #else

@@ -321,3 +321,17 @@ def test_motion_blur_packs_a_group_once_for_both_times():
     assert p[h + 1, 0] <= -1.2 + 1e-6 and p[h + 2, 0] >= 1.2 - 1e-6
     with pytest.raises(ValueError):
         codegen.pack_motion(opened, ctx, _row_of_bodies(1.0, count=21), ctx)
+
+
+def test_motion_blur_of_a_block_in_the_data_texture_puts_both_blocks_first(monkeypatch):
+    monkeypatch.setattr(codegen, "MAX_UNIFORM_SLOTS", 4)
+    lifted = lambda z, x: node("transform", _row_of_bodies(x), location=(0.0, 0.0, z))  # noqa: E731
+    opened, closed = lifted(-0.5, -1.0), lifted(0.5, 1.0)  # (the block moves, and the group)
+    ctx = codegen.FrameContext()
+    p, q = codegen.pack_motion(opened, ctx, closed, ctx)
+    size = codegen.block_size(opened)
+    assert codegen.generate(opened, motion=True).params_in_data
+    assert np.array_equal(p[size : 2 * size], q[:size])  # (read SDF_BLOCK_ROWS on)
+    assert not np.array_equal(p[:size], q[:size])
+    h = codegen.op_slot_count(opened)
+    assert int(p[h, 3]) >= 2 * size  # the data rows start after both blocks

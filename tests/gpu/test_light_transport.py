@@ -268,6 +268,19 @@ def test_motion_blur_smears_a_moving_body_over_its_travel_in_the_shutter(
     still at the shutter's open and lost two thirds of their coverage.)"""
     scene = _moving_scene(what)
     scene.sdf.integrator = integrator
+    _assert_smeared_over_its_travel(scene, tmp_path)
+
+
+def test_motion_blur_of_a_block_read_from_the_data_texture(tmp_path, monkeypatch):
+    """A tree too large for the uniform block reads its values from the data texture, which
+    then holds both times' blocks (it held the bodies still before, with a warning)."""
+    from spheretracer.sdf_engine import codegen
+
+    monkeypatch.setattr(codegen, "MAX_UNIFORM_SLOTS", 4)
+    _assert_smeared_over_its_travel(_moving_scene("object"), tmp_path)
+
+
+def _assert_smeared_over_its_travel(scene, tmp_path):
     still = render_passes(scene, tmp_path / "still.exr")["Combined"][..., 3]
     scene.render.use_motion_blur = True
     scene.render.motion_blur_shutter = 0.5  # centred on frame 2: x from -0.5 m to +0.5 m
