@@ -49,7 +49,7 @@ class FinalRender:
         for warning in warnings:
             self.engine.report({'WARNING'}, f"Spheretracer: {warning}")
         root = conversion.root
-        settings = settings_of(scene, root, final=True)
+        settings = settings_of(scene, root)
         program = None
         views = self._views(depsgraph.view_layer)
         for index, view in enumerate(views):

@@ -286,13 +286,12 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         # (numbered: a file saved when this was a switch stored 0 or 1, and reads as Off or On)
         items=[
             ('OFF', "Off", "Plain samples", 0),
-            ('ON', "On", "Coverage tracing in final renders and the viewport", 1),
+            ('ON', "On", "Coverage tracing", 1),
             (
                 'AUTO',
                 "Auto",
-                "Coverage tracing in final renders of trees whose Level of Detail nodes are in "
-                "effect: it keeps the darkness of the holes they close (the viewport previews "
-                "with plain samples)",
+                "Coverage tracing where the tree's Level of Detail nodes are in effect: it keeps "
+                "the darkness of the holes they close; plain samples elsewhere",
                 2,
             ),
         ],
@@ -323,9 +322,9 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
     )
 
 
-def settings_of(scene, root: ir.Node | None = None, final: bool = False) -> Settings:
-    """The engine's settings from the scene's; `root` and `final` (a final render, not the
-    viewport) decide what Coverage's Auto means."""
+def settings_of(scene, root: ir.Node | None = None) -> Settings:
+    """The engine's settings from the scene's; the tree `root` decides what Coverage's Auto
+    means (without it, plain samples)."""
     s = scene.sdf
     return Settings(
         max_steps=s.max_steps,
@@ -350,7 +349,7 @@ def settings_of(scene, root: ir.Node | None = None, final: bool = False) -> Sett
         film_transparent=scene.render.film_transparent,
         lod_scale=s.lod_scale,
         accelerate=s.accelerate,
-        coverage=s.coverage == 'ON' or (s.coverage == 'AUTO' and final and _lod_in_effect(root, s)),
+        coverage=s.coverage == 'ON' or (s.coverage == 'AUTO' and _lod_in_effect(root, s)),
         probe_slices=s.probe_slices if s.debug_mode == 'FIELD' else 0,
         probe_min=tuple(s.probe_min),
         probe_max=tuple(s.probe_max),

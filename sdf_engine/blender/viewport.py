@@ -436,7 +436,7 @@ class ViewportSession:
             self.error = str(error)
             return
         root = conversion.root
-        settings = replace(settings_of(scene), samples=1)
+        settings = replace(settings_of(scene, root), samples=1)
         # (the integrator is compiled in: switching it is a new program, as a topology is)
         key = ir.topology_key(root) + ("-path" if settings.integrator == 'PATH' else "")
         key += "-coverage" if settings.coverage_traced else ""

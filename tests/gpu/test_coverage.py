@@ -129,19 +129,19 @@ def test_coverage_on_a_panorama_keeps_the_image(tmp_path):
     )
 
 
-def test_auto_coverage_is_for_final_renders_of_trees_whose_lod_is_in_effect():
+def test_auto_coverage_is_for_trees_whose_lod_is_in_effect():
     from spheretracer.sdf_engine.blender.properties import settings_of
 
     sphere = node("sphere")
     scene = new_scene(node("lod", sphere))
-    traced = lambda root, final=True: settings_of(scene, root, final).coverage  # noqa: E731
-    assert traced(node("lod", sphere)) and not traced(node("lod", sphere), final=False)
-    assert not traced(sphere) and not traced(node("lod", sphere, factor=0.0))
+    traced = lambda root: settings_of(scene, root).coverage  # noqa: E731
+    assert traced(node("lod", sphere)) and not traced(sphere)
+    assert not traced(node("lod", sphere, factor=0.0))
     assert traced(node("lod", sphere, pixel_footprint=False, strength=0.01))
     assert not traced(node("lod", sphere, pixel_footprint=False, strength=0.0))
     scene.sdf.lod_scale = 0.0
     assert not traced(node("lod", sphere))
     scene.sdf.lod_scale, scene.sdf.coverage = 1.0, 'ON'
-    assert traced(sphere) and traced(sphere, final=False)
+    assert traced(sphere)
     scene.sdf.coverage = 'OFF'
     assert not traced(node("lod", sphere))

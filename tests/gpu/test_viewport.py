@@ -166,13 +166,15 @@ def test_the_rate_control_settles_where_the_trace_fits_the_budget():
 
 
 # Drawing --------------------------------------------------------------------------------------
-@pytest.mark.parametrize("kind", ["PERSP", "ORTHO", "COVERAGE"])
+@pytest.mark.parametrize("kind", ["PERSP", "ORTHO", "COVERAGE", "AUTO_LOD"])
 def test_the_converged_viewport_matches_a_final_render_of_the_same_camera(tmp_path, kind):
-    scene = new_scene(SIMPLE, size=SIZE, **VIEW)
+    """(AUTO_LOD: Coverage's default traces a tree under a LOD node in both alike.)"""
+    scene = new_scene(node("lod", SIMPLE) if kind == "AUTO_LOD" else SIMPLE, size=SIZE, **VIEW)
     if kind == "ORTHO":  # level, so that the upper rows miss
         scene.camera.data.type, scene.camera.data.ortho_scale = 'ORTHO', 6.0
         scene.camera.rotation_euler.x, scene.camera.location.z = 1.5708, 0.3
-    scene.sdf.coverage = 'ON' if kind == "COVERAGE" else 'OFF'  # (its taps: the same in both)
+    # (coverage's taps: the same pattern in both)
+    scene.sdf.coverage = {"COVERAGE": 'ON', "AUTO_LOD": 'AUTO'}.get(kind, 'OFF')
     scene.view_layers[0].use_pass_z = True
     scene.sdf.viewport_samples = 1  # sample 0 is the pixel centre: a 1-sample final render
     scene.sdf.fold_constants = False  # then the viewport can reuse the final render's shader
