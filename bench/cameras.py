@@ -1,9 +1,10 @@
 """`make bench` (cameras part, issue 16): the demo scene through its own camera, perspective at
 1280x720, equirectangular (the whole sphere around the same point) at 4096x2048 and the
-perspective's view through the equirectangular mapping at 1280x720, each
-rendered by bpy.ops.render.render() into memory. The cost per pixel of each, in one process,
-alternating, the fastest of `--repeat` renders (the shader is compiled once, by a warm-up
-render: the camera is frame data, so all cameras share it), and the steps a primary ray takes.
+perspective's view through the equirectangular mapping at 1280x720, each rendered by
+bpy.ops.render.render() into memory (plain samples: Coverage Off). The cost per pixel of
+each, in one process, alternating, the fastest of `--repeat` renders (the shader is compiled
+once, by a warm-up render: the camera is frame data, so all cameras share it), and the steps a
+primary ray takes.
 
 Writes the "cameras" section of bench/results.json. Usage:
 cameras.py [--repeat N] [--scale F] (F scales both frames, for a quick look)"""
@@ -87,6 +88,9 @@ def main(argv: list[str]) -> int:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     setup_demo_scene(scene)
+    # plain samples, as in every run before Coverage's Auto (the demo's sponge is under a LOD
+    # node): this part compares cameras, and coverage's cost is image_quality's to measure
+    scene.sdf.coverage = 'OFF'
     scene.view_layers[0].sdf.use_pass_steps = True
     _setup(scene, "perspective", 0.1)
     _render(bpy)  # the warm-up: the shader's compile
