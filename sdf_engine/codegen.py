@@ -122,30 +122,66 @@ def _pack_params(root: ir.Node, ctx: FrameContext, closing=None):
     # where the data rows start: after the block, or with motion blur of a block read from the
     # texture after both blocks (the close's is read SDF_BLOCK_ROWS rows after the open's)
     start = 2 * size if closing is not None and size > MAX_UNIFORM_SLOTS else size
-    times = [_At.of(tree, c, start) for tree, c in [(root, ctx), *([closing] if closing else [])]]
-    data = list(times[0].data)  # (the open's: the ops' own rows, a mesh's grid, hold still)
+    opened = _At.of(root, ctx, start)
+    times = [opened]
+    if closing is not None:  # (its ops' data rows are the open's: a mesh's grid holds still)
+        times.append(_At.of(*closing, start, [len(d) for d in opened.data]))
+    data = list(opened.data)
     headers = []
     row = start + sum(len(d) for d in data)
     for i, group in enumerate(plan.groups):
         found = [t.instances(i) for t in times]
         if len({len(values) for *_, values in found}) > 1:
-            raise ValueError("the instances of a Join or Instance on Points change in number")
-        margin = max(t.to_root[id(t.plan.groups[i].join)][0] for t in times)
-        scale = times[0].to_root[id(group.join)][1]
-        grid = joins.pack_group(group, found[0], row, (margin, scale), *found[1:])
+            raise MotionError("the instances of a Join or Instance on Points change in number")
+        # (the conservative units of both times: the larger margin, the smaller scale)
+        units = [t.to_root[id(t.plan.groups[i].join)] for t in times]
+        to_root = (max(u[0] for u in units), min(u[1] for u in units))
+        grid = joins.pack_group(group, found[0], row, to_root, *found[1:])
         headers.append(grid.header)
         data.append(grid.rows)
         row += len(grid.rows)
-    packed = [np.concatenate([*t.rows, *headers, t.boxes, *data]) for t in times]
-    if closing is not None:
-        opened, closed = _boxes_of_both(root, *packed)
-        if start > size:
-            opened = np.concatenate([opened[:size], closed[:size], opened[size:]])
-        return opened, closed
-    if not any(n.definition.reads_frame for n in ir.walk(flat)):
-        packed[0].setflags(write=False)  # why: shared by every frame of this tree
-        _PACKED[flat] = packed[0]
-    return packed[0]
+    if closing is None:
+        packed = np.concatenate([*opened.rows, *headers, opened.boxes, *data])
+        if not any(n.definition.reads_frame for n in ir.walk(flat)):
+            packed.setflags(write=False)  # why: shared by every frame of this tree
+            _PACKED[flat] = packed
+        return packed
+    blocks = [np.concatenate([*t.rows, *headers, t.boxes]) for t in times]
+    _boxes_of_both(root, *blocks)
+    both = blocks if start > size else blocks[:1]
+    return np.concatenate([*both, *data]), blocks[1]
+
+
+class MotionError(ValueError):
+    """The tree differs in shape between the shutter's open and close: no motion blur."""
+
+
+def pack_motion(
+    opened: ir.Node, ctx_open: FrameContext, closed: ir.Node, ctx_close: FrameContext
+) -> tuple[np.ndarray, np.ndarray]:
+    """Motion blur's packing of one topology at the shutter's open and close: (all of
+    pack_params at the open, the block at the close); where the blocks are read from the
+    texture (MAX_UNIFORM_SLOTS), the open's texture holds the close's block right after its
+    own. A sample mixes the two blocks at its time (glsl/prelude.glsl, SDF_P), so the
+    bounding boxes hold both times (no box clips a moving body), and so do the groups'
+    headers, grids and instance balls: each group is built over its instances' boxes at both
+    times, and its instance values are written twice where they move, the close's a
+    header-given number of rows after the open's (SDF_DM mixes them as SDF_P does). Raises
+    MotionError where the instances change in number (no blur then: the caller says so)."""
+    with _cycles_uncollected():
+        return _pack_params(opened, ctx_open, (closed, ctx_close))
+
+
+def _boxes_of_both(root: ir.Node, opened: np.ndarray, closed: np.ndarray) -> None:
+    """Widens the blocks' boxes (bounds.pack: (lo, rate), (hi, margin), (scale, ...)) to hold
+    both times: a sample between them mixes the values, and its shapes lie in between. The
+    rates and scales are the smaller, the margins the larger: a bound that holds at both."""
+    boxes = box_rows(root)
+    rows = [slice(boxes.start + k, boxes.stop, bounds.SLOTS) for k in range(3)]
+    lo, hi, scale = rows
+    opened[lo] = closed[lo] = np.minimum(opened[lo], closed[lo])
+    opened[hi] = closed[hi] = np.maximum(opened[hi], closed[hi])
+    opened[scale, 0] = closed[scale, 0] = np.minimum(opened[scale, 0], closed[scale, 0])
 
 
 @dataclass(frozen=True)
@@ -163,12 +199,14 @@ class _At:
     material_index: dict[int, int]
 
     @classmethod
-    def of(cls, root: ir.Node, ctx: FrameContext, size: int) -> _At:
+    def of(cls, root: ir.Node, ctx: FrameContext, first: int, lengths=None) -> _At:
+        """`first`: the data texture's row of the ops' data; `lengths`: another time's data
+        lengths to place them by instead (none are made then)."""
         flat, plan = prepared(root)
         all_bounds = bounds.all_bounds(flat, ctx)
         to_root = bounds.to_root(flat, all_bounds)
         boxes = bounds.pack(flat, ctx, plan.inside, (all_bounds, to_root))
-        rows, data = _op_rows(list(slot_layout(root)), ctx, size)
+        rows, data = _op_rows(list(slot_layout(root)), ctx, first, lengths)
         index = {id(m): i + 1 for i, m in enumerate(ir.materials(flat))} if plan.groups else {}
         return cls(plan, ctx, all_bounds, to_root, boxes, rows, data, index)
 
@@ -179,34 +217,6 @@ class _At:
             return joins.point_instances(group, self.all_bounds)
         rows_of = lambda n: _rows(n, self.ctx)  # noqa: E731
         return joins.node_instances(group, self.all_bounds, self.material_index, rows_of)
-
-
-def pack_motion(
-    opened: ir.Node, ctx_open: FrameContext, closed: ir.Node, ctx_close: FrameContext
-) -> tuple[np.ndarray, np.ndarray]:
-    """Motion blur's packing of one topology at the shutter's open and close, each as
-    pack_params' (the close's texture rows are the open's; only its block is read, and where
-    the blocks are read from the texture (MAX_UNIFORM_SLOTS), the open's texture holds the
-    close's block right after its own). A sample
-    mixes the two blocks at its time (glsl/prelude.glsl, SDF_P), so the bounding boxes hold
-    both times (no box clips a moving body), and so do the groups' headers, grids and
-    instance balls: each group is built over its instances' boxes at both times, and its
-    instance values are written twice, the close's a header-given number of rows after the
-    open's (SDF_DM mixes them as SDF_P does). Raises ValueError where the instances change in
-    number (no blur then: the caller says so)."""
-    with _cycles_uncollected():
-        return _pack_params(opened, ctx_open, (closed, ctx_close))
-
-
-def _boxes_of_both(root: ir.Node, opened: np.ndarray, closed: np.ndarray):
-    """The block's boxes widened to hold both times (a sample between them mixes the values,
-    and its shapes lie in between)."""
-    boxes = box_rows(root)
-    lo, hi = slice(boxes.start, boxes.stop, 2), slice(boxes.start + 1, boxes.stop, 2)
-    for rows, pick in ((lo, np.minimum), (hi, np.maximum)):
-        both = pick(opened[rows, :3], closed[rows, :3])
-        opened[rows, :3] = closed[rows, :3] = both
-    return opened, closed
 
 
 # The whole packing of trees that read no frame context (no LOD node), by flattened root: the
@@ -227,24 +237,29 @@ def block_size(root: ir.Node) -> int:
 
 
 def box_rows(root: ir.Node) -> slice:
-    """The block's bounding boxes (bounds.SLOTS rows each: lo, then hi): its last rows."""
+    """The block's bounding boxes (bounds.SLOTS rows each, bounds.pack): its last rows."""
     flat, plan = prepared(root)
     start = op_slot_count(root) + joins.GROUP_SLOTS * len(plan.groups)
     return slice(start, block_size(root))
 
 
-def _op_rows(layout, ctx: FrameContext, first: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+def _op_rows(
+    layout, ctx: FrameContext, first: int, lengths: list[int] | None = None
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """The ops' slot rows, and their own data rows (Op.data: a mesh's grid) from row `first`
     of the data texture on, each op's `data` argument set to where its rows start (why not in
-    _rows: where depends on the whole tree; the rows do not)."""
+    _rows: where depends on the whole tree; the rows do not). With `lengths` (the data's row
+    counts, in order) the rows are placed by them and no data is made."""
     rows, data = [], []
+    sizes = iter(lengths) if lengths is not None else None
     for n, args in layout:
         own = _rows(n, ctx)
         if n.definition.data is not None:
             own = own.copy()
             own[[a.name for a, _ in args].index("data")] = (first, 0.0, 0.0, 0.0)
-            data.append(op_data(n))
-            first += len(data[-1])
+            if sizes is None:
+                data.append(op_data(n))
+            first += next(sizes) if sizes is not None else len(data[-1])
         rows.append(own)
     return rows, data
 
@@ -574,7 +589,7 @@ class _Emitter:
     def _reads_values(self, k: int) -> bool:
         """Whether the k-th Material reads values at run time (else they are all literals)."""
         texts = self.argument_text[id(self.material_nodes[k])]
-        return any(any(read in a for read in ("SDF_P(", "sdf_data(", "_value(")) for a in texts)
+        return any("SDF_P(" in a or "_value(" in a for a in texts)
 
     def _material_call(self, k: int, q: str) -> str:
         node = self.material_nodes[k]

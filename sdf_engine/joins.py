@@ -452,7 +452,8 @@ def pack_group(
     convert the caller's slack into the Join's units.
 
     `closing`: the instances at the shutter's close (motion blur): the grids and balls are
-    then built over the boxes of both times, and the close's values follow the open's.
+    then built over the boxes of both times, and the close's values follow the open's where
+    any of them differ.
 
     header: (rows from the values to the close's, or 0, level count, exactness unit c edge0 /
     2, values row), (hull lo, c), (hull hi, number of `always` instances), (stride, margin,
@@ -489,10 +490,11 @@ def pack_group(
     values[:, 0, :3] = (lo_ + hi_) / 2.0
     values[:, 0, 3] = np.minimum(np.linalg.norm(hi_ - lo_, axis=1) / 2.0, bounds.BIG)
     unit = 0.5 * c * levels[0].edge if len(levels) > 1 else bounds.BIG
-    ending = []
-    if closing is not None:  # the values at the close, after the open's (the same balls)
-        ending = [closing[3].copy()]
-        ending[0][:, 0] = values[:, 0]
+    # the values at the close after the open's, where they move (its balls: read unmixed)
+    moving = closing is not None and not np.array_equal(
+        closing[3][:, HEAD_ROWS:], values[:, HEAD_ROWS:]
+    )
+    ending = [closing[3]] if moving else []
     head = np.array(
         [
             (values.size // 4 if ending else 0.0, len(levels), unit, row),

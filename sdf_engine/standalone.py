@@ -138,17 +138,18 @@ class Runner:
         f: frame.Frame,
         params: np.ndarray,
         outputs: tuple[str, ...] = ("color",),
+        params_end: np.ndarray | None = None,
     ) -> tuple[dict[str, np.ndarray], float]:
         """A final render's frame, as gpu_runtime.draw_tiles draws one tile: with adaptive
         sampling (adaptive.passes) a centre sample, the mask, then the samples where it marks;
-        -> (images, milliseconds of all passes)."""
+        -> (images, milliseconds of all passes). `params_end`: as render()'s."""
         pair = adaptive.passes(f)
         width, height = f.film.width, f.film.height
         if pair is None:
             blocks = [frame.pack(d) for d in frame.draws(f)]
-            return self.render(compiled, blocks, params, width, height, outputs)
+            return self.render(compiled, blocks, params, width, height, outputs, params_end)
         first, ms_first = self.render(
-            compiled, frame.pack(pair[0]), params, width, height, shader.OUTPUTS
+            compiled, frame.pack(pair[0]), params, width, height, shader.OUTPUTS, params_end
         )
         started = time.perf_counter()
         mask = self._mask(first, f.settings.adaptive_threshold, width, height)
@@ -161,6 +162,7 @@ class Runner:
             width,
             height,
             shader.OUTPUTS,
+            params_end,
         )
         values = np.frombuffer(mask.read(), dtype="f4").reshape(height, width)
         mask.release()
@@ -168,15 +170,24 @@ class Runner:
         return {name: images[name] for name in outputs}, ms_first + ms_mask + ms_rest
 
     def render_progressive(
-        self, compiled: StandaloneShader, f: frame.Frame, params: np.ndarray, samples: int
+        self,
+        compiled: StandaloneShader,
+        f: frame.Frame,
+        params: np.ndarray,
+        samples: int,
+        params_end: np.ndarray | None = None,
     ) -> tuple[np.ndarray, float]:
         """The colour of a frame as a progressive (path-traced) final render draws it: one
-        sample a draw, sample index 0, 1, ..., averaged. -> ((h, w, 4), milliseconds)."""
+        sample a draw, sample index 0, 1, ..., averaged. -> ((h, w, 4), milliseconds).
+        `params_end`: as render()'s."""
         total, ms = None, 0.0
         one = replace(f, settings=replace(f.settings, samples=1))
         for k in range(samples):
             block = frame.pack(replace(one, sample_index=k))
-            images, took = self.render(compiled, block, params, f.film.width, f.film.height)
+            width, height = f.film.width, f.film.height
+            images, took = self.render(
+                compiled, block, params, width, height, params_end=params_end
+            )
             total = images["color"] if total is None else total + images["color"]
             ms += took
         return total / samples, ms

@@ -29,7 +29,7 @@ def tree_of(depsgraph):
 def scene_context_of(depsgraph, used: set[str] | None = None) -> SceneContext:
     """Time and evaluated object matrices for Input nodes (animation and drivers applied).
     `used` collects the names of the objects the tree reads (see undrawn_warning)."""
-    scene = depsgraph.scene
+    scene = depsgraph.scene_eval
     fps = scene.render.fps / scene.render.fps_base
     used = set() if used is None else used
 
@@ -247,7 +247,7 @@ def camera_of(depsgraph, engine=None) -> Camera:
     multiview sets it (RenderEngine.active_view_set): the view's own camera object (Multi-View)
     or the stereo eye's matrix and shift (Stereo 3D); a spherical stereo eye offsets each ray
     instead (`Camera.stereo`)."""
-    scene = depsgraph.scene
+    scene = depsgraph.scene_eval
     original = (engine.camera_override if engine is not None else None) or scene.camera
     if original is None:
         raise SceneError("the scene has no active camera (Scene Properties > Camera)")

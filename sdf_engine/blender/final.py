@@ -31,7 +31,7 @@ class FinalRender:
         self.engine.error_set(f"Spheretracer: {message}")
 
     def render(self, depsgraph) -> None:
-        scene = depsgraph.scene
+        scene = depsgraph.scene_eval
         warnings: list[str] = []
         try:
             film = extract.film_of(scene)
@@ -93,9 +93,13 @@ class FinalRender:
         """One view's frame: its parameters (the LOD operator reads the camera), motion and
         shader, traced into the result. -> the program (a later view with no motion and the
         same folded constants reuses it), or None after an error was reported."""
-        scene, settings, camera, film = depsgraph.scene, frame.settings, frame.camera, frame.film
+        scene, settings, camera, film = (
+            depsgraph.scene_eval,
+            frame.settings,
+            frame.camera,
+            frame.film,
+        )
         ctx = frame_context(camera, film, settings)
-        params = codegen.pack_params(root, ctx)
         motion = None
         if scene.render.use_motion_blur and settings.probe_slices == 0:
             try:
@@ -103,6 +107,7 @@ class FinalRender:
             except (TreeError, extract.SceneError) as error:
                 self.fail(f"at the shutter's open or close: {error}")
                 return None
+        params = codegen.pack_params(root, ctx) if motion is None else None
         constants = codegen.constant_slots(root, ctx) if scene.sdf.fold_constants else None
         if motion is not None:
             camera_open, camera_close, params, params_end = motion
@@ -134,7 +139,7 @@ class FinalRender:
         (camera, camera, parameters, parameters), or None where the tree changes its shape
         within the shutter (a warning; no blur). The engine's frame_set re-evaluates the
         depsgraph at each time (animation, drivers, simulations) and puts the frame back."""
-        scene = depsgraph.scene
+        scene = depsgraph.scene_eval
         r = scene.render
         start = {'START': 0.0, 'CENTER': -0.5, 'END': -1.0}.get(r.motion_blur_position, -0.5)
         frame, subframe = scene.frame_current, scene.frame_subframe
@@ -154,9 +159,9 @@ class FinalRender:
         key = ir.topology_key(root)
         try:
             if ir.topology_key(opened) != key or ir.topology_key(closed) != key:
-                raise ValueError("its nodes or menus differ")
+                raise codegen.MotionError("its nodes or menus differ")
             p_open, p_close = codegen.pack_motion(opened, ctx_open, closed, ctx_close)
-        except ValueError as error:
+        except codegen.MotionError as error:
             self.engine.report(
                 {'WARNING'},
                 f"Spheretracer: the node tree changes its shape within the shutter ({error}): "

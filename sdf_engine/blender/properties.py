@@ -290,8 +290,9 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
             (
                 'AUTO',
                 "Auto",
-                "Coverage tracing where the tree's Level of Detail nodes are in effect: it keeps "
-                "the darkness of the holes they close; plain samples elsewhere",
+                "Coverage tracing for trees with a Level of Detail node (and LOD Scale above 0): "
+                "it keeps the darkness of the holes the LOD operator closes; plain samples "
+                "elsewhere",
                 2,
             ),
         ],
@@ -357,19 +358,12 @@ def settings_of(scene, root: ir.Node | None = None) -> Settings:
 
 
 def _lod_in_effect(root: ir.Node | None, s) -> bool:
-    """Whether a Level of Detail node of the tree thickens it. Why Coverage's Auto follows it:
-    the LOD operator closes the holes finer than a pixel, which then come out lit (the face-on
-    sponge 30% too bright), and coverage decides on the exact surface (within 1%;
-    BENCHMARKS.md, image quality)."""
-    if root is None or s.lod_scale <= 0.0:
-        return False
-    for node in ir.walk(root):
-        if node.op == "lod":
-            q = node.params
-            k = q.get("factor", 1.0) if q.get("pixel_footprint", True) else q.get("strength", 1.0)
-            if not isinstance(k, int | float) or k > 0.0:  # (a driven value may be anything)
-                return True
-    return False
+    """Whether the tree has a Level of Detail node and LOD Scale lets it act. Why Coverage's
+    Auto follows it: the LOD operator closes the holes finer than a pixel, which then come
+    out lit (the face-on sponge 30% too bright), and coverage decides on the exact surface
+    (within 1%; BENCHMARKS.md, image quality). Not the nodes' values: a value edit never
+    compiles, and coverage is compiled in."""
+    return root is not None and s.lod_scale > 0.0 and any(n.op == "lod" for n in ir.walk(root))
 
 
 def _passes_changed(self, context):

@@ -313,14 +313,17 @@ def test_motion_blur_packs_a_group_once_for_both_times():
         for i in range(group.count):  # (the rows after each instance's ball)
             mine, its = at + i * stride, own + i * stride
             assert np.array_equal(p[mine + 1 : mine + stride], alone[its + 1 : its + stride])
-    # each ball holds the instance at both times (x from -1.2 to 1.2 for a ball of 0.2)
+    # each ball holds the instance at both times (x from -1.2 to 1.2 for a ball of 0.2; read
+    # unmixed, so only the open's rows hold it)
     ball = p[values]
     assert ball[3] >= 1.2 - 1e-6 and abs(ball[0]) < 1e-6
-    assert np.array_equal(p[values + delta], ball)
     # the hull (h1, h2) spans both
     assert p[h + 1, 0] <= -1.2 + 1e-6 and p[h + 2, 0] >= 1.2 - 1e-6
-    with pytest.raises(ValueError):
+    with pytest.raises(codegen.MotionError):
         codegen.pack_motion(opened, ctx, _row_of_bodies(1.0, count=21), ctx)
+    # bodies that hold still (a moving camera's street) are written once
+    still, _ = codegen.pack_motion(opened, ctx, _row_of_bodies(-1.0), ctx)
+    assert still[h, 0] == 0.0 and len(still) == len(codegen.pack_params(opened, ctx))
 
 
 def test_motion_blur_of_a_block_in_the_data_texture_puts_both_blocks_first(monkeypatch):
@@ -335,3 +338,25 @@ def test_motion_blur_of_a_block_in_the_data_texture_puts_both_blocks_first(monke
     assert not np.array_equal(p[:size], q[:size])
     h = codegen.op_slot_count(opened)
     assert int(p[h, 3]) >= 2 * size  # the data rows start after both blocks
+
+
+def test_motion_blur_widens_every_bounding_box_to_hold_both_times():
+    """(Every second box was narrowed to the overlap of the two times', as if boxes were two
+    rows, not bounds.SLOTS: a body moving farther than its size vanished from the blur.)"""
+    from spheretracer.sdf_engine import bounds
+
+    def scene(x: float):
+        body = lambda z: node("transform", node("menger", iterations=2), location=(x, 0.0, z))  # noqa: E731
+        return node("union", node("union", body(0.0), body(3.0)), body(6.0))
+
+    ctx = codegen.FrameContext()
+    opened, closed = scene(-2.0), scene(2.0)
+    p, q = codegen.pack_motion(opened, ctx, closed, ctx)
+    rows = codegen.box_rows(opened)
+    assert (rows.stop - rows.start) // bounds.SLOTS >= 3  # (the bodies' boxes and the root's)
+    at_open, at_close = codegen.pack_params(opened, ctx), codegen.pack_params(closed, ctx)
+    for first in range(rows.start, rows.stop, bounds.SLOTS):
+        lo, hi = first, first + 1
+        assert np.all(p[lo, :3] <= np.minimum(at_open[lo, :3], at_close[lo, :3]))
+        assert np.all(p[hi, :3] >= np.maximum(at_open[hi, :3], at_close[hi, :3]))
+        assert np.array_equal(p[first : first + bounds.SLOTS], q[first : first + bounds.SLOTS])

@@ -136,9 +136,7 @@ def test_auto_coverage_is_for_trees_whose_lod_is_in_effect():
     scene = new_scene(node("lod", sphere))
     traced = lambda root: settings_of(scene, root).coverage  # noqa: E731
     assert traced(node("lod", sphere)) and not traced(sphere)
-    assert not traced(node("lod", sphere, factor=0.0))
-    assert traced(node("lod", sphere, pixel_footprint=False, strength=0.01))
-    assert not traced(node("lod", sphere, pixel_footprint=False, strength=0.0))
+    assert traced(node("union", sphere, node("lod", sphere, factor=0.0)))  # (by nodes, not values)
     scene.sdf.lod_scale = 0.0
     assert not traced(node("lod", sphere))
     scene.sdf.lod_scale, scene.sdf.coverage = 1.0, 'ON'

@@ -8,6 +8,7 @@ import textwrap
 
 import bpy
 import numpy as np
+import pytest
 from spheretracer.sdf_engine.ir import node
 from support import CURRENT_NAMES, ROOT, new_scene, read_exr, render_passes
 
@@ -139,28 +140,34 @@ def test_a_file_saved_by_an_earlier_version_renders(tmp_path):
     assert combined[..., :3].std() > 0.02
 
 
-def test_an_animation_render_follows_the_tree_s_own_keyframes(tmp_path):
-    """What `blender -b file.blend -a` does: each frame renders the node values keyed for it.
-    (A render's depsgraph does not write animation back to the original tree, which the
-    engine read: every frame rendered the first's.)"""
-    import OpenImageIO as oiio
-
+def test_an_animation_render_follows_the_keyframes_of_the_tree_and_the_world(tmp_path):
+    """What `blender -b file.blend -a` does: each frame renders the node values and the world
+    colour keyed for it. (A render's depsgraph does not write animation back to the original
+    tree and world, which the engine read: every frame rendered the first's.)"""
     scene = new_scene(node("transform", node("material", node("sphere", radius=0.3))))
     scene.camera.data.type, scene.camera.data.ortho_scale = 'ORTHO', 4.0  # (16 px a metre)
-    scene.render.film_transparent = True
     moved = next(n for n in scene.sdf.node_tree.nodes if getattr(n, "sdf_op", "") == "transform")
-    for frame, x in ((1, -1.0), (3, 1.0)):
+    background = scene.world.node_tree.nodes["Background"].inputs["Color"]
+    for frame, x, grey in ((1, -1.0, 0.1), (3, 1.0, 0.5)):
         moved.inputs["location"].default_value[0] = x
         moved.inputs["location"].keyframe_insert("default_value", index=0, frame=frame)
+        background.default_value = (grey, grey, grey, 1.0)
+        background.keyframe_insert("default_value", frame=frame)
     scene.frame_start, scene.frame_end = 1, 3
     scene.frame_set(1)
-    scene.render.image_settings.color_mode = 'RGBA'
+    scene.view_layers[0].use_pass_z = True
+    from spheretracer.sdf_engine.blender.image_formats import use_multilayer_exr
+
+    use_multilayer_exr(scene.render.image_settings)
     scene.render.filepath = str(tmp_path / "frame_")
     bpy.ops.render.render(animation=True)
-    centres = []
+    centres, skies = [], []
     for frame in (1, 2, 3):
-        alpha = oiio.ImageBuf(str(tmp_path / f"frame_{frame:04d}.png")).get_pixels(oiio.FLOAT)
-        column = alpha[..., 3].sum(axis=0)
+        passes = read_exr(tmp_path / f"frame_{frame:04d}.exr")
+        body = passes["Depth"][..., 0] < 1e9
+        column = body.sum(axis=0)
         centres.append(float((column * np.arange(len(column))).sum() / column.sum()))
-    steps = np.diff(centres)  # 1 m a frame (Bezier keys: faster in the middle)
-    assert np.all(steps > 10.0), centres
+        skies.append(float(passes["Combined"][~body][:, 0].mean()))
+    assert np.all(np.diff(centres) > 10.0), centres  # 1 m a frame (Bezier keys, symmetric)
+    assert skies[0] == pytest.approx(0.1, rel=0.01) and skies[2] == pytest.approx(0.5, rel=0.01)
+    assert 0.2 < skies[1] < 0.4, skies
