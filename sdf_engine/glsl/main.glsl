@@ -33,11 +33,17 @@ vec3 sdf_clamped(vec3 value, bool direct) {
 
 #ifdef SDF_COVERAGE
 #define SDF_COVERAGE_LAYERS 2  // surfaces a camera ray composites before the one it ends on
-#define SDF_COVERAGE_TAPS 8
+#define SDF_COVERAGE_TAPS 8  // the most a sample takes: the bits of its `open` mask
+// The taps a sample takes: all of them alone, half where a frame has 4 samples or more, whose
+// strata then hold 16 or more across the pixel (measured, bench/image_quality.py: the same
+// PSNR to 0.1 dB at 4 and 16 samples, 20% to 25% faster; at 1 sample 8 taps gain 0.2-0.6 dB)
+int sdf_coverage_taps() {
+    return F.sampling.x >= 4.0 ? SDF_COVERAGE_TAPS / 2 : SDF_COVERAGE_TAPS;
+}
 // Coverage tracing (after Keinert et al. 2014, "Enhanced Sphere Tracing"): a camera ray stops
 // within a quarter of its sample's footprint of a surface (the accelerated hit), and the share of
 // the pixel that surface covers decides how much of it the pixel shows. The share comes from
-// SDF_COVERAGE_TAPS rays through a stratified pattern over the pixel's square (a sample's stratum
+// sdf_coverage_taps() rays through a stratified pattern over the pixel's square (a sample's stratum
 // of it), each marching the exact field a few steps through the hit's depth slab: a tap that meets
 // a surface there is covered. (Keinert's closest-approach estimate, one straight edge a pixel,
 // measured worse on fractals, whose pixels hold many holes: too dark, and flickering more than
@@ -68,13 +74,14 @@ float sdf_coverage(vec3 ro, vec3 rd, float t, float rate, uvec3 key, inout uint 
     rd_behind = rd;
     t_behind = t1;
     bool found = false;
-    for (int i = 0; i < SDF_COVERAGE_TAPS; i++) {
+    int taps = sdf_coverage_taps();
+    for (int i = 0; i < taps; i++) {
         if ((open & (1u << uint(i))) == 0u) {
             continue;
         }
         tried += 1;
         // a Hammersley set of the square, shifted (Cranley-Patterson) per pixel and sample
-        vec2 u = fract(vec2((float(i) + 0.5) / float(SDF_COVERAGE_TAPS),
+        vec2 u = fract(vec2((float(i) + 0.5) / float(taps),
                             float(sdf_reverse_bits(uint(i)) >> 8u) / 16777216.0) + shift) - 0.5;
         vec3 dir = normalize(rd + (u.x * right + u.y * up) * size);
         float s = t0;
@@ -139,7 +146,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
 #ifdef SDF_COVERAGE
     most += SDF_COVERAGE_LAYERS;
     vec3 rd_pixel = rd;
-    uint open = (1u << uint(SDF_COVERAGE_TAPS)) - 1u;  // the taps nothing in front covers
+    uint open = (1u << uint(sdf_coverage_taps())) - 1u;  // the taps nothing in front covers
     bool behind = false;  // the last surface covered part of the pixel: go on behind it
 #endif
     for (int bounce = 0; bounce <= most; bounce++) {
