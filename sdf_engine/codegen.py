@@ -167,7 +167,12 @@ def pack_motion(
     headers, grids and instance balls: each group is built over its instances' boxes at both
     times, and its instance values are written twice where they move, the close's a
     header-given number of rows after the open's (SDF_DM mixes them as SDF_P does). Raises
-    MotionError where the instances change in number (no blur then: the caller says so)."""
+    MotionError where the topology or the instances' number differ (no blur then: the caller
+    says so). The values mix linearly: a body that turns within the shutter reads a mix of
+    two inverse maps, so it swells a little at mid-shutter (by 1 / cos(a / 2) across a turn of
+    a: 1% at 16 degrees), beyond boxes that hold where it is at either end."""
+    if ir.topology_key(opened) != ir.topology_key(closed):
+        raise MotionError("its nodes or menus differ")
     with _cycles_uncollected():
         return _pack_params(opened, ctx_open, (closed, ctx_close))
 

@@ -107,9 +107,10 @@ class FinalRender:
             except (TreeError, extract.SceneError) as error:
                 self.fail(f"at the shutter's open or close: {error}")
                 return None
-        params = codegen.pack_params(root, ctx) if motion is None else None
         constants = codegen.constant_slots(root, ctx) if scene.sdf.fold_constants else None
-        if motion is not None:
+        if motion is None:
+            params, params_end = codegen.pack_params(root, ctx), None
+        else:
             camera_open, camera_close, params, params_end = motion
             frame = replace(frame, camera=camera_open, camera_end=camera_close)
             if constants:  # only values that hold still fold
@@ -130,7 +131,6 @@ class FinalRender:
         except gpu_runtime.ShaderError as error:
             self.fail(f"internal error, please report it: {error}")
             return None
-        params_end = motion[3] if motion is not None else None
         self._trace(compiled, frame, params, depsgraph.view_layer, scene, params_end, view)
         return program
 
@@ -158,7 +158,7 @@ class FinalRender:
         (camera_open, opened, ctx_open), (camera_close, closed, ctx_close) = found
         key = ir.topology_key(root)
         try:
-            if ir.topology_key(opened) != key or ir.topology_key(closed) != key:
+            if ir.topology_key(opened) != key:  # (the program is the frame's)
                 raise codegen.MotionError("its nodes or menus differ")
             p_open, p_close = codegen.pack_motion(opened, ctx_open, closed, ctx_close)
         except codegen.MotionError as error:

@@ -280,7 +280,7 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
     coverage: bpy.props.EnumProperty(
         name="Coverage",
         description="Camera rays composite each surface they meet by the share of their "
-        "pixel it covers (eight taps across the pixel), then go on behind it: averaged edges "
+        "pixel it covers (four to eight taps across it), then go on behind it: averaged edges "
         "and fractal detail from one sample, at about three samples' cost (Direct, with "
         "Acceleration)",
         # (numbered: a file saved when this was a switch stored 0 or 1, and reads as Off or On)

@@ -147,12 +147,16 @@ def test_an_animation_render_follows_the_keyframes_of_the_tree_and_the_world(tmp
     scene = new_scene(node("transform", node("material", node("sphere", radius=0.3))))
     scene.camera.data.type, scene.camera.data.ortho_scale = 'ORTHO', 4.0  # (16 px a metre)
     moved = next(n for n in scene.sdf.node_tree.nodes if getattr(n, "sdf_op", "") == "transform")
-    background = scene.world.node_tree.nodes["Background"].inputs["Color"]
+    world = scene.world  # (4.5's new world has no nodes: its colour is the background)
+    nodes = getattr(world, "node_tree", None)
+    sky, key = (
+        (nodes.nodes["Background"].inputs["Color"], "default_value") if nodes else (world, "color")
+    )
     for frame, x, grey in ((1, -1.0, 0.1), (3, 1.0, 0.5)):
         moved.inputs["location"].default_value[0] = x
         moved.inputs["location"].keyframe_insert("default_value", index=0, frame=frame)
-        background.default_value = (grey, grey, grey, 1.0)
-        background.keyframe_insert("default_value", frame=frame)
+        setattr(sky, key, (grey, grey, grey, 1.0)[: len(getattr(sky, key))])
+        sky.keyframe_insert(key, frame=frame)
     scene.frame_start, scene.frame_end = 1, 3
     scene.frame_set(1)
     scene.view_layers[0].use_pass_z = True
