@@ -264,7 +264,9 @@ def _op_rows(
             own[[a.name for a, _ in args].index("data")] = (first, 0.0, 0.0, 0.0)
             if sizes is None:
                 data.append(op_data(n))
-            first += next(sizes) if sizes is not None else len(data[-1])
+                first += len(data[-1])
+            else:
+                first += next(sizes)
         rows.append(own)
     return rows, data
 
@@ -594,7 +596,7 @@ class _Emitter:
     def _reads_values(self, k: int) -> bool:
         """Whether the k-th Material reads values at run time (else they are all literals)."""
         texts = self.argument_text[id(self.material_nodes[k])]
-        return any("SDF_P(" in a or "_value(" in a for a in texts)
+        return any("SDF_P(" in a or "sdf_group" in a for a in texts)  # (a group's rows)
 
     def _material_call(self, k: int, q: str) -> str:
         node = self.material_nodes[k]
