@@ -1,11 +1,15 @@
-"""Before a headless render: can EGL give Blender an OpenGL 4.3 context? A broken EGL aborts
-the whole process inside Blender (a libepoxy assertion), so the engine asks first, through
-ctypes, without touching Blender's gpu module. SPHERETRACER_EGL names another libEGL."""
+"""Before a headless render: can Blender make a GPU context? On Linux with the OpenGL backend
+Blender makes it through EGL, and a broken EGL aborts the whole process inside Blender (a
+libepoxy assertion), so the engine asks EGL first, through ctypes, without touching Blender's
+gpu module. Everywhere else (Windows' WGL, macOS' Metal, Vulkan on any system) Blender's own
+context creation decides, and the render reports a context it could not make
+(`context_problem`). SPHERETRACER_EGL names another libEGL."""
 
 from __future__ import annotations
 
 import ctypes
 import os
+import sys
 
 EGL_DEFAULT_DISPLAY = 0
 EGL_PLATFORM_SURFACELESS_MESA = 0x31DD
@@ -44,6 +48,47 @@ def _display(egl):
 
 
 _RESULTS: dict[str, str | None] = {}
+
+
+def selected_backend(argv: list[str] | None = None, preference: str = "OPENGL") -> str:
+    """The backend Blender starts with, as an enum name of `preferences.system.gpu_backend`:
+    `--gpu-backend NAME` on its command line (Blender's own sys.argv holds it) overrides the
+    preference, as it does in Blender."""
+    argv = sys.argv if argv is None else argv
+    for i, arg in enumerate(argv[:-1]):
+        if arg == "--gpu-backend":
+            return argv[i + 1].upper()
+    return preference.upper()
+
+
+def needs_egl_probe(platform: str, backend: str) -> bool:
+    """Whether a headless Blender makes its context through EGL: only on Linux (and the BSDs)
+    with OpenGL. Windows makes OpenGL contexts with WGL, macOS has only Metal, and Vulkan
+    needs no window system at all; probing libEGL.so.1 there refused every render."""
+    return backend == "OPENGL" and not platform.startswith(("win", "cygwin", "darwin"))
+
+
+def headless_problem(platform: str, backend: str) -> str | None:
+    """None where a headless render may start; else one line saying what is missing."""
+    return missing_gpu() if needs_egl_probe(platform, backend) else None
+
+
+def context_problem() -> str | None:
+    """Inside RenderEngine.render: None if Blender made the GPU context the render asked for;
+    else one line. Where no probe ran (or a driver failed after it), Blender prints why in
+    its log and leaves the gpu module unusable; this says so instead of a later traceback."""
+    import gpu
+
+    try:
+        gpu.platform.backend_type_get()
+    except SystemError as error:
+        backend = selected_backend()
+        return (
+            f"no usable GPU: Blender could not create a GPU context ({backend} backend on "
+            f"{sys.platform}: {error}); its log above says why; install or update the GPU "
+            "driver, or choose another backend (Preferences > System > Backend)"
+        )
+    return None
 
 
 def missing_gpu(library: str | None = None) -> str | None:

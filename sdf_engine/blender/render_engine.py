@@ -24,7 +24,12 @@ class SDFRenderEngine(bpy.types.RenderEngine):
     def render(self, depsgraph):
         from .bake import take_gpu_job
         from .final import FinalRender
+        from .gpu_check import context_problem
 
+        problem = context_problem()
+        if problem is not None:
+            _refuse(self, problem)
+            return
         job = take_gpu_job()
         if job is not None:  # a bake in background mode borrows this GPU context (bake.py)
             job()
@@ -83,15 +88,20 @@ class SDFRenderEngine(bpy.types.RenderEngine):
             )
 
 
+def _refuse(engine, problem: str) -> None:
+    """A render that cannot start: one line in the log (a farm's), the report and the image."""
+    message = f"Spheretracer: {problem}"
+    print(message)
+    engine.report({'ERROR'}, message)
+    engine.error_set(message)
+
+
 def _without_gpu(problem: str) -> type:
     """The engine as registered where headless EGL cannot work: Blender would abort the process
     creating the GPU context, so this one asks for none and reports the problem instead."""
 
     def render(self, depsgraph):
-        message = f"Spheretracer: {problem}"
-        print(message)
-        self.report({'ERROR'}, message)
-        self.error_set(message)
+        _refuse(self, problem)
 
     return type(
         "SDFRenderEngine", (SDFRenderEngine,), {"bl_use_gpu_context": False, "render": render}
@@ -102,10 +112,13 @@ _REGISTERED: list[type] = []
 
 
 def register() -> None:
-    from .gpu_check import missing_gpu
+    import sys
+
+    from .gpu_check import headless_problem, selected_backend
 
     # Only headless sessions create their context through EGL; a UI session has its window's.
-    problem = missing_gpu() if bpy.app.background else None
+    backend = selected_backend(preference=bpy.context.preferences.system.gpu_backend)
+    problem = headless_problem(sys.platform, backend) if bpy.app.background else None
     _REGISTERED[:] = [_without_gpu(problem) if problem else SDFRenderEngine]
     bpy.utils.register_class(_REGISTERED[0])
 
