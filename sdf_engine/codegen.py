@@ -789,8 +789,13 @@ class _Emitter:
             q, who, g, own = self.fresh("q"), self.fresh("who"), self.fresh("s"), self.fresh("o")
             share, context, tint = self.fresh("w"), self.fresh("s"), self.fresh("c")
             default = self.materialize(DEFAULT_SURFACE)
-            self.lines.append(f"SdfSurface {g}[2] = SdfSurface[2]({default}, {default});")
-            self.lines.append(f"bool {own}[2] = bool[2](false, false);")
+            # (element by element: Metal takes no array constructors, glsl/prelude.glsl)
+            self.lines.append(f"SdfSurface {g}[2];")
+            self.lines.append(f"{g}[0] = {default};")
+            self.lines.append(f"{g}[1] = {default};")
+            self.lines.append(f"bool {own}[2];")
+            self.lines.append(f"{own}[0] = false;")
+            self.lines.append(f"{own}[1] = false;")
             body = [
                 f"ivec2 {who} = {q} == 0 ? {first} : {second};",
                 f"float {share} = 0.0;  // the context's share",

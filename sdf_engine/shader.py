@@ -18,6 +18,41 @@ STAGES = ("random", "camera", "march", "bsdf", "light", "probe", "main")
 # material index and hit; position and shadow; emission (and the counting build's evaluations);
 # the first hit's albedo (the denoiser's guide).
 OUTPUTS = ("color", "normal", "aux", "position", "emission", "albedo")
+# The colour targets one draw binds at most where a device's limits are the portable ones:
+# Vulkan guarantees 4 attachments and Apple GPUs blend 512 bits a pixel (4 RGBA32F). There the
+# outputs are drawn in pages of this many (SDF_OUTPUT_PAGES: the push constant sdf_output_page
+# picks which outputs go to slots 0 to 3), a second draw only where a pass needs a later one.
+PAGE_SIZE = 4
+
+
+def output_pages(paged: bool) -> tuple[tuple[str, ...], ...]:
+    """The outputs each draw writes, in its slot order: all in one, or PAGE_SIZE at a time."""
+    if not paged:
+        return (OUTPUTS,)
+    return tuple(OUTPUTS[i : i + PAGE_SIZE] for i in range(0, len(OUTPUTS), PAGE_SIZE))
+
+
+# The resources every tracer program declares, as gpu.types.GPUShaderCreateInfo takes them
+# (gpu_runtime.CompiledShader) and as the cross-backend check declares them for each backend
+# (tools/shader_check.py): uniform blocks (binding, struct, name), push constants (type, name),
+# samplers (binding, name).
+# fmt: off
+UNIFORM_BLOCKS = ((0, "SdfFrame", "F"),    # the frame: camera, lights, settings (frame.py)
+                  (1, "SdfParams", "P"),   # node values (codegen.pack_params)
+                  (2, "SdfParams", "Q"))   # motion blur: the values at the shutter's close
+PUSH_CONSTANTS = (("VEC2", "tile_offset"),)
+PAGED_PUSH_CONSTANTS = (("INT", "sdf_output_page"),)
+SAMPLERS = ((0, "sdf_mask"),      # the adaptive pass's (adaptive.py)
+            (1, "sdf_data_tex"),  # groups, grids, a large block (joins.py)
+            (2, "sdf_points"))    # the probe's points (probe.glsl, bake.py)
+# fmt: on
+
+# What Blender's own prelude defines on OpenGL and Vulkan for the Metal rules our stages follow
+# (glsl/prelude.glsl): empty stubs. Compilers outside Blender (the standalone runner) need them.
+STUBS = "".join(
+    f"#define METAL_CONSTRUCTOR_{n}(name{''.join(f', t{i}, m{i}' for i in range(1, n + 1))})\n"
+    for n in range(1, 8)
+)
 
 
 @cache
@@ -31,6 +66,7 @@ class ShaderSource:
     fragment: str  # body without #version or resource declarations
     vertex: str
     n_param_slots: int
+    paged: bool = False  # the outputs go out in pages (output_pages)
 
 
 VERTEX = """
@@ -46,11 +82,12 @@ def is_software(renderer: str) -> bool:
 
 
 def assemble(
-    program: Program, count_evals: bool = False, local_params: bool = False
+    program: Program, count_evals: bool = False, local_params: bool = False, paged: bool = False
 ) -> ShaderSource:
     """`count_evals`: the benchmark's counting build, which writes the number of field
     evaluations of each pixel to the emission target's alpha. `local_params`: copy the
-    parameter block into a private array first (for CPU rasterizers, is_software())."""
+    parameter block into a private array first (for CPU rasterizers, is_software()).
+    `paged`: the outputs in pages of PAGE_SIZE targets (output_pages)."""
     return assemble_scene(
         program.source,
         program.n_slots,
@@ -58,6 +95,7 @@ def assemble(
         local_params,
         program.params_in_data,
         program.motion,
+        paged,
     )
 
 
@@ -68,6 +106,7 @@ def assemble_scene(
     local_params: bool = False,
     params_in_data: bool = False,
     motion: bool = False,
+    paged: bool = False,
 ) -> ShaderSource:
     """The full program around scene code that defines sdf_map, sdf_surface and SDF_SCENE_BOX
     (generated, or written by hand for the benchmark). `params_in_data`: the block is too
@@ -82,5 +121,6 @@ def assemble_scene(
     defines += "#define SDF_LOCAL_PARAMS\n" if local_params else ""
     defines += "#define SDF_PARAMS_IN_DATA\n" if params_in_data else ""
     defines += "#define SDF_MOTION\n" if motion else ""
+    defines += "#define SDF_OUTPUT_PAGES\n" if paged else ""
     parts = [defines + _stage("prelude"), _stage("noise"), scene] + [_stage(s) for s in STAGES]
-    return ShaderSource(typedefs, "\n".join(parts), VERTEX, slots)
+    return ShaderSource(typedefs, "\n".join(parts), VERTEX, slots, paged)

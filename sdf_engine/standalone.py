@@ -19,10 +19,11 @@ DATA_UNIT = 4  # the data texture's unit (the mask program uses 0 to 2)
 
 def fragment_source(src: shader.ShaderSource) -> str:
     outputs = "".join(
-        f"layout(location = {i}) out vec4 out_{name};\n" for i, name in enumerate(shader.OUTPUTS)
+        f"layout(location = {i}) out vec4 sdf_target{i};\n" for i in range(len(shader.OUTPUTS))
     )
     return (
         "#version 330\n"
+        + shader.STUBS
         + src.typedefs
         + "layout(std140) uniform SdfFrameBlock { SdfFrame F; };\n"
         + "layout(std140) uniform SdfParamsBlock { SdfParams P; };\n"

@@ -36,24 +36,46 @@ def tiles(width: int, height: int, size: int) -> Iterator[Tile]:
             yield Tile(x, y, min(size, width - x), min(size, height - y))
 
 
+@dataclass(frozen=True)
+class DeviceLimits:
+    """What one draw of the tracer may bind on this process's GPU."""
+
+    color_targets: int  # colour attachments at once (RGBA32F each)
+
+
+_LIMITS: list[DeviceLimits] = []  # the process's, once known: the backend does not change
+
+
+def device_limits() -> DeviceLimits:
+    """From the backend, since Blender reports no attachment limits: OpenGL 4.3 guarantees 8
+    draw buffers; Vulkan guarantees 4 colour attachments, and Metal on Apple GPUs blends at
+    most 512 bits a pixel, 4 RGBA32F targets (shader.PAGE_SIZE). Inside a GPU context."""
+    import gpu
+
+    if not _LIMITS:
+        opengl = gpu.platform.backend_type_get() == 'OPENGL'
+        _LIMITS.append(DeviceLimits(color_targets=8 if opengl else shader.PAGE_SIZE))
+    return _LIMITS[0]
+
+
 class CompiledShader:
-    def __init__(self, program: Program):
+    def __init__(self, program: Program, paged: bool = False):
         import gpu
         from gpu_extras.batch import batch_for_shader
 
-        src = shader.assemble(program, local_params=_software())
+        src = shader.assemble(program, local_params=_software(), paged=paged)
         info = gpu.types.GPUShaderCreateInfo()
         info.typedef_source(src.typedefs)
-        info.uniform_buf(0, "SdfFrame", "F")
-        info.uniform_buf(1, "SdfParams", "P")
-        info.uniform_buf(2, "SdfParams", "Q")  # motion blur: the values at the shutter's close
-        info.push_constant('VEC2', "tile_offset")
-        info.sampler(0, 'FLOAT_2D', "sdf_mask")  # the adaptive pass's (adaptive.py)
-        info.sampler(1, 'FLOAT_2D', "sdf_data_tex")  # groups, grids, a large block (joins.py)
-        info.sampler(2, 'FLOAT_2D', "sdf_points")  # the probe's points (probe.glsl, bake.py)
+        for binding, struct, name in shader.UNIFORM_BLOCKS:
+            info.uniform_buf(binding, struct, name)
+        for kind, name in shader.PUSH_CONSTANTS + (shader.PAGED_PUSH_CONSTANTS if paged else ()):
+            info.push_constant(kind, name)
+        for binding, name in shader.SAMPLERS:
+            info.sampler(binding, 'FLOAT_2D', name)
         info.vertex_in(0, 'VEC2', "pos")
-        for slot, name in enumerate(TARGETS):
-            info.fragment_out(slot, 'VEC4', f"out_{name}")
+        self.pages = shader.output_pages(paged)
+        for slot in range(len(self.pages[0])):  # (a page's outputs go to slots 0, 1, ...)
+            info.fragment_out(slot, 'VEC4', f"sdf_target{slot}")
         info.vertex_source(src.vertex)
         info.fragment_source(src.fragment)
         try:
@@ -66,6 +88,7 @@ class CompiledShader:
         self.batch = batch_for_shader(self.shader, 'TRIS', {"pos": [(-1, -1), (3, -1), (-1, 3)]})
         self.n_param_slots = src.n_param_slots
         self.params_in_data = program.params_in_data  # (the block is read from the texture)
+        self.paged = paged
 
 
 def _software() -> bool:
@@ -94,10 +117,13 @@ class ShaderCache:
         return self._shaders.get(key)
 
     def get(self, program: Program) -> CompiledShader:
-        code = (program.source, program.n_slots, program.params_in_data, program.motion)
-        compiled = self._shaders.pop(program.key, None) or self._by_code.get(code)
+        paged = device_limits().color_targets < len(TARGETS)
+        code = (program.source, program.n_slots, program.params_in_data, program.motion, paged)
+        compiled = self._shaders.pop(program.key, None)
+        if compiled is None or compiled.paged != paged:  # (a test may change the limits)
+            compiled = self._by_code.get(code)
         if compiled is None:
-            compiled = CompiledShader(program)
+            compiled = CompiledShader(program, paged)
             self.compiles += 1
         self._shaders[program.key] = compiled
         self._by_code[code] = compiled
@@ -159,21 +185,36 @@ def _read(texture, width: int, height: int) -> np.ndarray:
 
 class Targets:
     """RGBA32F textures for some of the tracer's outputs (`names`, a subset of TARGETS) at one
-    size, and a framebuffer with each in its output's slot. Outputs after the last one named
+    size, and a framebuffer for each page of outputs (`pages`: CompiledShader.pages) that holds
+    one of them, each texture in its output's slot there. Outputs after a page's last one named
     are dropped; those before it go to a one-byte texture (why: a framebuffer packs its slots,
-    so a gap would move the next output)."""
+    so a gap would move the next output). `framebuffers`: (page number, framebuffer) pairs, the
+    draws a frame of these outputs takes; `framebuffer` is the first page's (colour's)."""
 
-    def __init__(self, width: int, height: int, names: tuple[str, ...] = TARGETS):
+    def __init__(
+        self,
+        width: int,
+        height: int,
+        names: tuple[str, ...] = TARGETS,
+        pages: tuple[tuple[str, ...], ...] = (TARGETS,),
+    ):
         import gpu
 
         self.width, self.height = width, height
         self.textures = {n: gpu.types.GPUTexture((width, height), format='RGBA32F') for n in names}
-        last = max(TARGETS.index(n) for n in names)
-        slots = [
-            self.textures[n] if n in names else gpu.types.GPUTexture((width, height), format='R8')
-            for n in TARGETS[: last + 1]
-        ]
-        self.framebuffer = gpu.types.GPUFrameBuffer(color_slots=slots)
+        self.framebuffers = []
+        for number, page in enumerate(pages):
+            used = [i for i, n in enumerate(page) if n in names]
+            if not used:
+                continue
+            slots = [
+                self.textures[n]
+                if n in names
+                else gpu.types.GPUTexture((width, height), format='R8')
+                for n in page[: used[-1] + 1]
+            ]
+            self.framebuffers.append((number, gpu.types.GPUFrameBuffer(color_slots=slots)))
+        self.framebuffer = self.framebuffers[0][1]
 
     def read(self, name: str) -> np.ndarray:
         return _read(self.textures[name], self.width, self.height)
@@ -199,11 +240,15 @@ def draw_tracer(
     offset=(0.0, 0.0),
     mask=None,
     points=None,
+    page: int = 0,
 ) -> None:
     """One draw of the tracer over the bound framebuffer (or its scissor rectangle); `offset` is
     the framebuffer's origin in the film, in pixels; `mask` the adaptive pass's texture;
-    `points` the probe's (PointSampler). Blend and depth state are the caller's."""
+    `points` the probe's (PointSampler); `page` the outputs it writes (Targets.framebuffers).
+    Blend and depth state are the caller's."""
     compiled.shader.bind()
+    if compiled.paged:
+        compiled.shader.uniform_int("sdf_output_page", page)
     compiled.shader.uniform_block("F", frame_ubo)
     compiled.shader.uniform_block("P", params.block)
     compiled.shader.uniform_block("Q", params.end if params.end is not None else params.block)
@@ -232,7 +277,8 @@ class PointSampler:
         self.compiled, self.frame = compiled, frame
         self.params = upload_params(params, compiled.n_param_slots)
         self.rows = -(-BATCH // POINTS_WIDTH)
-        self._targets = Targets(POINTS_WIDTH, self.rows, ("color", "normal", "aux", "position"))
+        names = ("color", "normal", "aux", "position")  # (the first page's: one draw)
+        self._targets = Targets(POINTS_WIDTH, self.rows, names, compiled.pages)
 
     def __call__(self, points: np.ndarray, gradient_step: float = 0.0, surface: bool = False):
         from ..bake import Samples
@@ -371,24 +417,25 @@ def draw_tiles(
     def kept(kind: str, size: tuple[int, int]):  # the last size's: tiles repeat sizes by row
         if kind not in targets or targets[kind][0] != size:
             targets.pop(kind, None)  # why first: the old textures go before the new ones come
-            made = Mask(*size) if kind == "mask" else Targets(*size, names=names[kind])
+            made = Mask(*size) if kind == "mask" else Targets(*size, names[kind], compiled.pages)
             targets[kind] = (size, made)
         return targets[kind][1]
 
     def trace(target: Targets, ubos, offset, mask=None, rect=None) -> None:
-        with target.framebuffer.bind():
-            if mask is not None:  # the pass discards unmarked pixels: they must read 0
-                target.framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
-            gpu.state.depth_test_set('NONE')
-            if rect is not None:  # (the apron's marked pixels are the next tile's work)
-                gpu.state.scissor_test_set(True)
-                gpu.state.scissor_set(*rect)
-            for i, ubo in enumerate(ubos):  # the later draws add onto the first
-                gpu.state.blend_set('ADDITIVE_PREMULT' if i > 0 else 'NONE')
-                draw_tracer(compiled, ubo, param_ubo, offset, mask)
-            gpu.state.blend_set('NONE')
-            if rect is not None:
-                gpu.state.scissor_test_set(False)
+        for page, framebuffer in target.framebuffers:
+            with framebuffer.bind():
+                if mask is not None:  # the pass discards unmarked pixels: they must read 0
+                    framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
+                gpu.state.depth_test_set('NONE')
+                if rect is not None:  # (the apron's marked pixels are the next tile's work)
+                    gpu.state.scissor_test_set(True)
+                    gpu.state.scissor_set(*rect)
+                for i, ubo in enumerate(ubos):  # the later draws add onto the first
+                    gpu.state.blend_set('ADDITIVE_PREMULT' if i > 0 else 'NONE')
+                    draw_tracer(compiled, ubo, param_ubo, offset, mask, page=page)
+                gpu.state.blend_set('NONE')
+                if rect is not None:
+                    gpu.state.scissor_test_set(False)
 
     for tile in tiles(width, height, tile_size):
         if pair is None:
@@ -432,10 +479,11 @@ def _draw_progressive(compiled, frame, param_ubo, tile_size, on_tile, outputs, o
     for tile in tiles(frame.film.width, frame.film.height, tile_size):
         if target is None or (target.width, target.height) != (tile.width, tile.height):
             target = None  # why first: the old textures go before the new ones come
-            target = Targets(tile.width, tile.height, outputs)
+            target = Targets(tile.width, tile.height, outputs, compiled.pages)
         done = 0
-        with target.framebuffer.bind():
-            target.framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
+        for _, framebuffer in target.framebuffers:
+            with framebuffer.bind():
+                framebuffer.clear(color=(0.0, 0.0, 0.0, 0.0))
         count = np.zeros((tile.height, tile.width))
         active = np.ones((tile.height, tile.width), bool)
         then = count_then = mask = None
@@ -444,11 +492,12 @@ def _draw_progressive(compiled, frame, param_ubo, tile_size, on_tile, outputs, o
         while done < samples:
             block = pack(replace(one, sample_index=done, masked=mask is not None))
             ubos.append(_uniform_buffer(block, len(block)))
-            with target.framebuffer.bind():
-                gpu.state.blend_set('ADDITIVE_PREMULT')
-                gpu.state.depth_test_set('NONE')
-                draw_tracer(compiled, ubos[-1], param_ubo, (tile.x, tile.y), mask)
-                gpu.state.blend_set('NONE')
+            for page, framebuffer in target.framebuffers:
+                with framebuffer.bind():
+                    gpu.state.blend_set('ADDITIVE_PREMULT')
+                    gpu.state.depth_test_set('NONE')
+                    draw_tracer(compiled, ubos[-1], param_ubo, (tile.x, tile.y), mask, page=page)
+                    gpu.state.blend_set('NONE')
             done += 1
             count += active
             if done in checks:

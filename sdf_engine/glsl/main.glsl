@@ -11,6 +11,8 @@ struct SdfPath {
     float ao;
     float shadow;
     vec3 emission;
+    METAL_CONSTRUCTOR_5(SdfPath, vec3, radiance, float, alpha, float, ao, float, shadow,
+                        vec3, emission)
 };
 
 struct SdfFirstHit {
@@ -21,6 +23,8 @@ struct SdfFirstHit {
     vec3 normal;
     vec3 position;
     vec3 albedo;  // the Denoising Albedo pass: the surface's colour, or the world's on a miss
+    METAL_CONSTRUCTOR_7(SdfFirstHit, bool, hit, float, depth, int, steps, int, id, vec3, normal,
+                        vec3, position, vec3, albedo)
 };
 
 
@@ -374,7 +378,9 @@ vec2 sdf_progressive_jitter(int k) {
     return fract(vec2(sdf_radical_inverse(k, 2), sdf_radical_inverse(k, 3)) + 0.5) - 0.5;
 }
 
-void main() {
+// The pixel's six outputs (shader.OUTPUTS); main() writes them to the colour targets.
+void sdf_pixel(out vec4 out_color, out vec4 out_normal, out vec4 out_aux, out vec4 out_position,
+               out vec4 out_emission, out vec4 out_albedo) {
     // The adaptive pass (adaptive.py): only the pixels the mask marks, before any other work.
     // (Tracing a compacted list of them instead measured only 10% faster: marked pixels are
     // the costly ones, edges and detail.)
@@ -383,7 +389,9 @@ void main() {
         discard;
     }
 #if defined(SDF_LOCAL_PARAMS) && !defined(SDF_PARAMS_IN_DATA)
-    sdf_p = P.v;
+    for (int i = 0; i < SDF_N_SLOTS; i++) {  // (element by element: Metal assigns no arrays)
+        sdf_p[i] = P.v[i];
+    }
 #endif
     vec2 pixel = gl_FragCoord.xy + tile_offset;
 #ifdef SDF_PROBE
@@ -459,4 +467,26 @@ void main() {
         out_position = vec4(vec3(0.0), sum.shadow);
         out_albedo = vec4(0.0);
     }
+}
+
+// The colour targets are numbered by slot. All six in one draw, or (SDF_OUTPUT_PAGES, where a
+// device binds only four: shader.PAGE_SIZE) the first four in draw 0 and the last two in slots
+// 0 and 1 of draw 1; a slot the draw's framebuffer does not have drops what is written to it.
+void main() {
+    vec4 color, normal, aux, position, emission, albedo;
+    sdf_pixel(color, normal, aux, position, emission, albedo);
+#ifdef SDF_OUTPUT_PAGES
+    bool second = sdf_output_page > 0;
+    sdf_target0 = second ? emission : color;
+    sdf_target1 = second ? albedo : normal;
+    sdf_target2 = aux;
+    sdf_target3 = position;
+#else
+    sdf_target0 = color;
+    sdf_target1 = normal;
+    sdf_target2 = aux;
+    sdf_target3 = position;
+    sdf_target4 = emission;
+    sdf_target5 = albedo;
+#endif
 }

@@ -1,4 +1,12 @@
 // Types and constants shared by the generated scene functions and the tracer stages.
+//
+// Every stage follows Blender's cross-backend rules, since its Metal backend compiles this
+// GLSL as C++ (Metal Shading Language) inside a class (tools/shader_check.py enforces them):
+// - a struct built by a constructor call `T(a, b)` declares METAL_CONSTRUCTOR_n(T, type, member,
+//   ...) for all n of its members (n <= 7; Blender stubs the macro out on OpenGL and Vulkan);
+//   a larger struct is built member by member by a function (sdf_material below);
+// - no array constructors `T[n](...)` and no whole-array assignment: elements one by one;
+// - no implicit int/float conversions (C++ and GLSL ES resolve overloads differently).
 #define SDF_PI 3.14159265358979
 #define SDF_MISS_DEPTH 1e10
 
@@ -13,28 +21,44 @@ struct SdfMaterial {
     vec3 emission;  // radiance, W/(sr m^2)
 };
 
+// SdfMaterial's constructor: eight members are one more than METAL_CONSTRUCTOR_7 takes.
+SdfMaterial sdf_material(vec3 base_color, float metallic, float roughness, float specular,
+                         float reflectivity, float transmission, float ior, vec3 emission) {
+    SdfMaterial m;
+    m.base_color = base_color;
+    m.metallic = metallic;
+    m.roughness = roughness;
+    m.specular = specular;
+    m.reflectivity = reflectivity;
+    m.transmission = transmission;
+    m.ior = ior;
+    m.emission = emission;
+    return m;
+}
+
 // A surface: its material, blended where smooth operations meet, and the index of the
 // dominant Material node (0: none) for the material index pass.
 struct SdfSurface {
     SdfMaterial material;
     int id;
+    METAL_CONSTRUCTOR_2(SdfSurface, SdfMaterial, material, int, id)
 };
 
 // The surface of bodies under no Material node; evaluate.DEFAULT_MATERIAL is its twin.
 SdfMaterial sdf_default_material() {
-    return SdfMaterial(vec3(0.8), 0.0, 0.5, 0.5, 0.0, 0.0, 1.5, vec3(0.0));
+    return sdf_material(vec3(0.8), 0.0, 0.5, 0.5, 0.0, 0.0, 1.5, vec3(0.0));
 }
 
 // The material pass sums its Materials by weight (codegen._Emitter.materialize).
 SdfMaterial sdf_scaled_material(SdfMaterial a, float w) {
-    return SdfMaterial(a.base_color * w, a.metallic * w, a.roughness * w, a.specular * w,
-                       a.reflectivity * w, a.transmission * w, a.ior * w, a.emission * w);
+    return sdf_material(a.base_color * w, a.metallic * w, a.roughness * w, a.specular * w,
+                        a.reflectivity * w, a.transmission * w, a.ior * w, a.emission * w);
 }
 SdfMaterial sdf_add_material(SdfMaterial a, SdfMaterial b, float w) {
-    return SdfMaterial(a.base_color + b.base_color * w, a.metallic + b.metallic * w,
-                       a.roughness + b.roughness * w, a.specular + b.specular * w,
-                       a.reflectivity + b.reflectivity * w, a.transmission + b.transmission * w,
-                       a.ior + b.ior * w, a.emission + b.emission * w);
+    return sdf_material(a.base_color + b.base_color * w, a.metallic + b.metallic * w,
+                        a.roughness + b.roughness * w, a.specular + b.specular * w,
+                        a.reflectivity + b.reflectivity * w, a.transmission + b.transmission * w,
+                        a.ior + b.ior * w, a.emission + b.emission * w);
 }
 
 struct SdfHit {
@@ -42,6 +66,7 @@ struct SdfHit {
     int steps;
     bool hit;
     float radius;  // the last distance bound: at a hit, how far the surface may be at most
+    METAL_CONSTRUCTOR_4(SdfHit, float, t, int, steps, bool, hit, float, radius)
 };
 
 // The data texture (joins.py): rows of vec4, 1 << SDF_DATA_SHIFT to a texel row. It holds the groups'

@@ -97,8 +97,8 @@ SdfMaterial opMaterial(vec3 p, vec3 q, vec3 base_color, int pattern, vec3 color_
     } else if (pattern == 3) {
         t = clamp(0.5 + 0.5 * sdf_fbm(x, 4), 0.0, 1.0);
     }
-    return SdfMaterial(mix(base_color, color_2, t), metallic, roughness, specular, reflectivity,
-                       transmission, ior, emission * emission_strength);
+    return sdf_material(mix(base_color, color_2, t), metallic, roughness, specular, reflectivity,
+                        transmission, ior, emission * emission_strength);
 }""",
 )
 def op_material(
