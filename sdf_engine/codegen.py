@@ -35,6 +35,11 @@ INHERITED_SURFACE = ("static", -1, "q")
 # why 4096: 64 KiB of vec4s, the uniform block size llvmpipe and desktop GPUs give; a larger
 # block is read from the data texture instead (SDF_PARAMS_IN_DATA), so no tree fails to link
 MAX_UNIFORM_SLOTS = 4096
+# The block every device takes: OpenGL 4.3 and Vulkan guarantee 16 KiB (MAX_UNIFORM_BLOCK_SIZE,
+# maxUniformBufferRange). A device known to take more says so (gpu_runtime.device_limits), and
+# the caller passes its slots to generate() and pack_motion(): on llvmpipe, a block of 1,184
+# slots read from the texture instead of a 64 KiB block drew 4x slower (2.7 s -> 10.9 s).
+PORTABLE_UNIFORM_SLOTS = 1024
 DATA_WIDTH = 1 << 10  # texels per row of the data texture (glsl/prelude.glsl, SDF_DATA_SHIFT)
 MAX_DATA_ROWS = 16384  # texture rows every OpenGL 4.3 driver here takes (16 M vec4s)
 MAX_NESTING = 24  # nested box tests in one function: deeper, a subtree is evaluated plainly
@@ -48,7 +53,7 @@ class Program:
     functions: str  # the op library functions this tree uses, each once, in a stable order
     scene: str  # the groups' functions, sdf_map and sdf_surface
     n_slots: int  # vec4 slots in the parameter block
-    # The block exceeds MAX_UNIFORM_SLOTS: the program reads it from the data texture.
+    # The block exceeds the uniform block's slots: the program reads it from the data texture.
     params_in_data: bool = False
     motion: bool = False  # motion blur: values mixed between two blocks (shader.assemble)
 
@@ -111,9 +116,9 @@ def _cycles_uncollected():
             gc.enable()
 
 
-def _pack_params(root: ir.Node, ctx: FrameContext, closing=None):
+def _pack_params(root: ir.Node, ctx: FrameContext, closing=None, uniform_slots: int = 0):
     """pack_params; with `closing` (the tree and its context at the shutter's close) the pair
-    of pack_motion."""
+    of pack_motion, whose blocks go to the texture beyond `uniform_slots`."""
     flat, plan = prepared(root)
     frame_free = _PACKED.get(flat) if closing is None else None
     if frame_free is not None:
@@ -121,7 +126,8 @@ def _pack_params(root: ir.Node, ctx: FrameContext, closing=None):
     size = block_size(root)
     # where the data rows start: after the block, or with motion blur of a block read from the
     # texture after both blocks (the close's is read SDF_BLOCK_ROWS rows after the open's)
-    start = 2 * size if closing is not None and size > MAX_UNIFORM_SLOTS else size
+    in_data = size > min(uniform_slots, MAX_UNIFORM_SLOTS)
+    start = 2 * size if closing is not None and in_data else size
     opened = _At.of(root, ctx, start)
     times = [opened]
     if closing is not None:  # (its ops' data rows are the open's: a mesh's grid holds still)
@@ -157,15 +163,19 @@ class MotionError(ValueError):
 
 
 def pack_motion(
-    opened: ir.Node, ctx_open: FrameContext, closed: ir.Node, ctx_close: FrameContext
+    opened: ir.Node,
+    ctx_open: FrameContext,
+    closed: ir.Node,
+    ctx_close: FrameContext,
+    uniform_slots: int = PORTABLE_UNIFORM_SLOTS,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Motion blur's packing of one topology at the shutter's open and close: (all of
     pack_params at the open, the block at the close); where the blocks are read from the
-    texture (MAX_UNIFORM_SLOTS), the open's texture holds the close's block right after its
-    own. A sample mixes the two blocks at its time (glsl/prelude.glsl, SDF_P), so the
-    bounding boxes hold both times (no box clips a moving body), and so do the groups'
-    headers, grids and instance balls: each group is built over its instances' boxes at both
-    times, and its instance values are written twice where they move, the close's a
+    texture (beyond `uniform_slots`, as in generate()), the open's texture holds the close's
+    block right after its own. A sample mixes the two blocks at its time (glsl/prelude.glsl,
+    SDF_P), so the bounding boxes hold both times (no box clips a moving body), and so do the
+    groups' headers, grids and instance balls: each group is built over its instances' boxes
+    at both times, and its instance values are written twice where they move, the close's a
     header-given number of rows after the open's (SDF_DM mixes them as SDF_P does). Raises
     MotionError where the topology or the instances' number differ (no blur then: the caller
     says so). The values mix linearly: a body that turns within the shutter reads a mix of
@@ -174,7 +184,7 @@ def pack_motion(
     if ir.topology_key(opened) != ir.topology_key(closed):
         raise MotionError("its nodes or menus differ")
     with _cycles_uncollected():
-        return _pack_params(opened, ctx_open, (closed, ctx_close))
+        return _pack_params(opened, ctx_open, (closed, ctx_close), uniform_slots)
 
 
 def _boxes_of_both(root: ir.Node, opened: np.ndarray, closed: np.ndarray) -> None:
@@ -1012,6 +1022,7 @@ def generate(
     path_tracing: bool = False,
     motion: bool = False,
     coverage: bool = False,
+    uniform_slots: int = PORTABLE_UNIFORM_SLOTS,
 ) -> Program:
     """`constants`: op slots to write as literals (constant_slots()); None reads every value
     from the parameter block, so that a value edit needs no compile (the viewport). `probe`:
@@ -1022,7 +1033,9 @@ def generate(
     one 0.3 s slower on llvmpipe (measured: a sphere's first draw 0.23 -> 0.53 s). `motion`:
     motion blur, which reads every value mixed between two blocks at the sample's time.
     `coverage`: coverage tracing of camera rays (Direct; glsl/main.glsl, sdf_coverage), a
-    program of its own since it inlines the field once more."""
+    program of its own since it inlines the field once more. `uniform_slots`: the most the
+    device's uniform block holds (at most MAX_UNIFORM_SLOTS); a larger block is read from the
+    data texture."""
     flat, plan = prepared(root)
     used: dict[str, Op] = {}
     for n in [*ir.walk(flat), *(g.template for g in plan.groups)]:
@@ -1068,5 +1081,5 @@ def generate(
     if constants:
         folded = b"".join(np.int32(i).tobytes() + v.tobytes() for i, v in sorted(constants.items()))
         key += "-" + hashlib.sha1(folded).hexdigest()[:12]
-    in_data = n_block > MAX_UNIFORM_SLOTS
+    in_data = n_block > min(uniform_slots, MAX_UNIFORM_SLOTS)
     return Program(key, functions, scene, n_block, in_data, motion)

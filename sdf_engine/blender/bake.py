@@ -83,7 +83,8 @@ class Setup:
 
     def sampler(self) -> gpu_runtime.PointSampler:
         """Inside a GPU context: the probe program of the tree, compiled (cached) and bound."""
-        program = codegen.generate(self.root, None, probe=True)
+        slots = gpu_runtime.device_limits().uniform_slots
+        program = codegen.generate(self.root, None, probe=True, uniform_slots=slots)
         compiled = SHADERS.get(program)
         return gpu_runtime.PointSampler(
             compiled, self.frame, codegen.pack_params(self.root, self.ctx)

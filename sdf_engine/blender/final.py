@@ -124,6 +124,7 @@ class FinalRender:
             path_tracing=settings.integrator == 'PATH',
             motion=motion is not None,
             coverage=settings.coverage_traced,
+            uniform_slots=gpu_runtime.device_limits().uniform_slots,
         )
         self.engine.update_stats("", "Compiling shader")
         try:
@@ -160,7 +161,8 @@ class FinalRender:
         try:
             if ir.topology_key(opened) != key:  # (the program is the frame's)
                 raise codegen.MotionError("its nodes or menus differ")
-            p_open, p_close = codegen.pack_motion(opened, ctx_open, closed, ctx_close)
+            slots = gpu_runtime.device_limits().uniform_slots
+            p_open, p_close = codegen.pack_motion(opened, ctx_open, closed, ctx_close, slots)
         except codegen.MotionError as error:
             self.engine.report(
                 {'WARNING'},

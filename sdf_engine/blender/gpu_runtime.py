@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .. import adaptive, shader
+from .. import adaptive, codegen, shader
 from ..codegen import Program, data_texture
 from ..frame import Frame, draws, pack
 
@@ -41,21 +41,47 @@ class DeviceLimits:
     """What one draw of the tracer may bind on this process's GPU."""
 
     color_targets: int  # colour attachments at once (RGBA32F each)
+    uniform_slots: int = codegen.PORTABLE_UNIFORM_SLOTS  # vec4s a uniform block holds
 
 
 _LIMITS: list[DeviceLimits] = []  # the process's, once known: the backend does not change
 
 
 def device_limits() -> DeviceLimits:
-    """From the backend, since Blender reports no attachment limits: OpenGL 4.3 guarantees 8
-    draw buffers; Vulkan guarantees 4 colour attachments, and Metal on Apple GPUs blends at
-    most 512 bits a pixel, 4 RGBA32F targets (shader.PAGE_SIZE). Inside a GPU context."""
+    """From the backend, since Blender reports neither limit: OpenGL 4.3 guarantees 8 draw
+    buffers and says how large a uniform block may be (_gl_uniform_block_bytes); Vulkan
+    guarantees 4 colour attachments and 16 KiB blocks, and Metal on Apple GPUs blends at most
+    512 bits a pixel, 4 RGBA32F targets (shader.PAGE_SIZE). Inside a GPU context."""
     import gpu
 
     if not _LIMITS:
-        opengl = gpu.platform.backend_type_get() == 'OPENGL'
-        _LIMITS.append(DeviceLimits(color_targets=8 if opengl else shader.PAGE_SIZE))
+        if gpu.platform.backend_type_get() == 'OPENGL':
+            slots = _gl_uniform_block_bytes() // 16
+            limits = DeviceLimits(8, max(slots, codegen.PORTABLE_UNIFORM_SLOTS))
+        else:
+            limits = DeviceLimits(shader.PAGE_SIZE)
+        _LIMITS.append(limits)
     return _LIMITS[0]
+
+
+def _gl_uniform_block_bytes() -> int:
+    """GL_MAX_UNIFORM_BLOCK_SIZE of the current OpenGL context (65536 on llvmpipe and desktop
+    GPUs), asked through the system's OpenGL library (glGetIntegerv is in every one's ABI);
+    0 where none answers."""
+    import ctypes
+    import sys
+
+    names = ("opengl32",) if sys.platform.startswith("win") else ("libOpenGL.so.0", "libGL.so.1")
+    for name in names:
+        try:
+            library = ctypes.WinDLL(name) if name == "opengl32" else ctypes.CDLL(name)
+        except (OSError, AttributeError):
+            continue
+        value = ctypes.c_int(0)
+        library.glGetIntegerv(0x8A30, ctypes.byref(value))  # GL_MAX_UNIFORM_BLOCK_SIZE
+        if value.value > 0:
+            return value.value
+    return 0
 
 
 class CompiledShader:
@@ -89,6 +115,7 @@ class CompiledShader:
         self.n_param_slots = src.n_param_slots
         self.params_in_data = program.params_in_data  # (the block is read from the texture)
         self.paged = paged
+        self.source = src  # (what was compiled: tools/shader_check.py checks it)
 
 
 def _software() -> bool:

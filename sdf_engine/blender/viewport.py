@@ -486,6 +486,7 @@ class ViewportSession:
                     data.root,
                     path_tracing=s.integrator == 'PATH',
                     coverage=s.coverage_traced,
+                    uniform_slots=gpu_runtime.device_limits().uniform_slots,
                 )
             )
         except gpu_runtime.ShaderError as error:

@@ -57,3 +57,41 @@ def test_every_pass_on_a_four_target_device_equals_one_draw_to_the_bit(
     for name in whole:
         assert np.array_equal(paged[name], whole[name]), name
     assert whole["Emission"].max() > 0.5 and whole["Combined"][..., 3].max() == 1.0
+
+
+def _limits_on(backend, monkeypatch):
+    """device_limits() as a device of `backend` would find them (asked in a GPU context)."""
+    import gpu
+    from support import run_in_gpu_context
+
+    monkeypatch.setattr(gpu_runtime, "_LIMITS", [])
+    if backend is not None:
+        monkeypatch.setattr(gpu.platform, "backend_type_get", lambda: backend)
+    return run_in_gpu_context([gpu_runtime.device_limits])[0]
+
+
+def test_opengl_asks_the_driver_how_large_a_uniform_block_may_be(monkeypatch):
+    limits = _limits_on(None, monkeypatch)
+    assert limits.color_targets == 8
+    assert limits.uniform_slots == 65536 // 16  # llvmpipe's GL_MAX_UNIFORM_BLOCK_SIZE
+
+
+@pytest.mark.parametrize("backend", ['VULKAN', 'METAL'])
+def test_vulkan_and_metal_keep_to_the_portable_limits(backend, monkeypatch):
+    limits = _limits_on(backend, monkeypatch)
+    assert limits.color_targets == shader.PAGE_SIZE
+    assert limits.uniform_slots * 16 == 16384  # the 16 KiB Vulkan and OpenGL 4.3 guarantee
+
+
+def test_a_block_beyond_the_devices_uniform_limit_is_read_from_the_data_texture():
+    from spheretracer.sdf_engine import codegen
+
+    bodies = [node("transform", node("sphere"), location=(i, 0, 0)) for i in range(12)]
+    root = bodies[0]
+    for i, body in enumerate(bodies[1:]):  # distinct topologies: inlined, each its own slots
+        root = node("union", root, node("round", body) if i % 2 else body)
+    size = codegen.block_size(root)
+    assert not codegen.generate(root, uniform_slots=size).params_in_data
+    assert codegen.generate(root, uniform_slots=size - 1).params_in_data
+    portable = codegen.generate(root).params_in_data  # (16 KiB unless told)
+    assert portable == (size > codegen.PORTABLE_UNIFORM_SLOTS)
