@@ -552,7 +552,7 @@ class ViewportSession:
         params = codegen.pack_params(data.root, frame_context(cam, film, settings))
         slots = self.shown.compiled.n_param_slots
         # why: a tree that reads no frame context packs the very same (read-only) array every
-        # frame (codegen._PACKED); 100,000 instances are 24 MB to upload
+        # frame (codegen.packing._PACKED); 100,000 instances are 24 MB to upload
         kept = self._uploaded
         if kept is None or kept[0] is not params or kept[1] != slots or params.flags.writeable:
             if self._same_data(kept, params, slots):

@@ -188,7 +188,7 @@ def test_packing_by_value_equals_packing_afresh():
     # edited node's): a repack after an edit must be what a fresh process packs
     before = codegen.pack_params(_street(0.05))
     edited = codegen.pack_params(_street(0.08))
-    codegen._ROWS_BY_VALUE.clear()
+    codegen.packing._ROWS_BY_VALUE.clear()
     bounds._BY_VALUE.clear()
     fresh = codegen.pack_params(_street(0.08))
     assert not np.array_equal(before, edited)
@@ -196,11 +196,11 @@ def test_packing_by_value_equals_packing_afresh():
 
 
 def test_the_caches_by_value_stay_bounded(monkeypatch):
-    monkeypatch.setattr(codegen, "MAX_ROWS_BY_VALUE", 8)
+    monkeypatch.setattr(codegen.packing, "MAX_ROWS_BY_VALUE", 8)
     monkeypatch.setattr(bounds, "MAX_BY_VALUE", 8)
     for k in range(5):  # a slider drag: new values at every step
         codegen.pack_params(_street(0.05 + 0.01 * k))
-    assert len(codegen._ROWS_BY_VALUE) <= 8 and len(bounds._BY_VALUE) <= 8
+    assert len(codegen.packing._ROWS_BY_VALUE) <= 8 and len(bounds._BY_VALUE) <= 8
 
 
 def test_only_plain_values_key_the_caches():

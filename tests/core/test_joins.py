@@ -327,7 +327,7 @@ def test_motion_blur_packs_a_group_once_for_both_times():
 
 
 def test_motion_blur_of_a_block_in_the_data_texture_puts_both_blocks_first(monkeypatch):
-    monkeypatch.setattr(codegen, "MAX_UNIFORM_SLOTS", 4)
+    monkeypatch.setattr(codegen.layout, "MAX_UNIFORM_SLOTS", 4)
     lifted = lambda z, x: node("transform", _row_of_bodies(x), location=(0.0, 0.0, z))  # noqa: E731
     opened, closed = lifted(-0.5, -1.0), lifted(0.5, 1.0)  # (the block moves, and the group)
     ctx = codegen.FrameContext()

@@ -79,7 +79,7 @@ def test_folded_constants_and_a_block_in_the_data_texture_pass(frames, monkeypat
     assert constants
     folded = codegen.generate(root, constants)
     _assert_passes(frames, shader.assemble(folded, local_params=True))
-    monkeypatch.setattr(codegen, "MAX_UNIFORM_SLOTS", 4)
+    monkeypatch.setattr(codegen.layout, "MAX_UNIFORM_SLOTS", 4)
     in_data = codegen.generate(root, motion=True)
     assert in_data.params_in_data
     _assert_passes(frames, shader.assemble(in_data, local_params=True))

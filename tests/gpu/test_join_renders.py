@@ -197,7 +197,7 @@ def test_a_block_read_from_the_data_texture_renders_the_same(tmp_path, monkeypat
     root = node("smooth_union", *bodies(2, seed=4), k=0.3)
     root = node("union", node("difference", node("box"), node("torus")), root)
     in_block = _render(root, tmp_path, "block")
-    monkeypatch.setattr(codegen, "MAX_UNIFORM_SLOTS", 4)
+    monkeypatch.setattr(codegen.layout, "MAX_UNIFORM_SLOTS", 4)
     assert codegen.generate(root).params_in_data
     in_data = _render(root, tmp_path, "data")
     _assert_same_picture(in_block, in_data, "join_block_vs_data")

@@ -276,7 +276,7 @@ def test_motion_blur_of_a_block_read_from_the_data_texture(tmp_path, monkeypatch
     then holds both times' blocks (it held the bodies still before, with a warning)."""
     from spheretracer.sdf_engine import codegen
 
-    monkeypatch.setattr(codegen, "MAX_UNIFORM_SLOTS", 4)
+    monkeypatch.setattr(codegen.layout, "MAX_UNIFORM_SLOTS", 4)
     _assert_smeared_over_its_travel(_moving_scene("object"), tmp_path)
 
 

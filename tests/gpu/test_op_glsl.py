@@ -86,7 +86,7 @@ def _ring(count: int, radius: float, z: float, shape, colour=None):
 @pytest.mark.parametrize("join_mode", [0, 1], ids=["union", "smooth"])
 def test_many_materials_blended_match_numpy(join_mode, fold, tmp_path):
     # The material pass sums its Materials by weight, read from the block by one call in a
-    # loop (or folded, one call of literals each: codegen._Emitter.materialize): nested
+    # loop (or folded, one call of literals each: codegen.emitter._Emitter.materialize): nested
     # blends of three Materials and a body with none
     # (the default takes the rest), patterns that differ, a Join whose group's instances have
     # their own Materials or inherit the Join's, and a repetition of two blended Materials.
