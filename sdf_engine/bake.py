@@ -10,7 +10,7 @@ the faces' centres, so the mesh wears the render's colours and IndexMA.
 
 The sampler is any function from points to Samples: the GPU probe program in Blender
 (blender/gpu_runtime.PointSampler, the same code that renders), numpy_sampler for tests.
-Pure numpy + openvdb (bundled with Blender's Python; `openvdb_module()`)."""
+Pure numpy + openvdb (bundled with Blender's Python; `vdb.openvdb_module()`)."""
 
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ import numpy as np
 
 from . import bounds, evaluate, ir
 from .registry import FrameContext
+from .vdb import BakeError, openvdb_module
 
 LEAF = 8  # voxels along a block's side: one OpenVDB leaf node
 BAND = 3.0  # the level set's half width in voxels (OpenVDB's LEVEL_SET_HALF_WIDTH)
@@ -32,10 +33,6 @@ TOP_CELLS = 16  # the coarsest level has about this many blocks along the longes
 # projection's and the Blender mesh's (bench/bake.py: peak RSS less Blender's own, per triangle)
 BYTES_PER_TRIANGLE = 190
 ESTIMATE_RESOLUTION = 48  # voxels along the longest side of the estimating pass (a mesh)
-
-
-class BakeError(ValueError):
-    """The bake cannot run: a message for the operator's report."""
 
 
 @dataclass(frozen=True)
@@ -76,23 +73,6 @@ def numpy_sampler(root: ir.Node, ctx: FrameContext | None = None) -> Sampler:
         return Samples(d.astype(np.float32), ids, color, gradient)
 
     return sample
-
-
-def openvdb_module():
-    """OpenVDB's Python module: `openvdb` in Blender 4.4 and later (after bpy exposes its
-    bundled modules), `pyopenvdb` before. -> the module, or a BakeError saying what is missing."""
-    try:
-        import bpy
-
-        bpy.utils.expose_bundled_modules()  # why: pip bpy 4.5/5.0 keep openvdb off sys.path
-    except (ImportError, AttributeError):
-        pass
-    for name in ("openvdb", "pyopenvdb"):
-        try:
-            return __import__(name)
-        except ImportError:
-            continue
-    raise BakeError("this Blender has no OpenVDB Python module (openvdb or pyopenvdb)")
 
 
 @dataclass(frozen=True)

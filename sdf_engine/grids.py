@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .vdb import openvdb_module
+
 HEAD_ROWS = 2  # (origin xyz, voxel), (nx, ny, nz, band); then the values, four a row
 BAND_VOXELS = 3.0
 MAX_VOXELS = 1 << 25  # 32 M values: 8 M rows of the data texture, half of what it holds
@@ -128,8 +130,6 @@ def is_closed(triangles: np.ndarray) -> bool:
 def from_triangles(vertices: np.ndarray, triangles: np.ndarray, resolution: int) -> Grid:
     """The grid of a triangle mesh, `resolution` voxels along its longest side, by OpenVDB
     (createLevelSetFromPolygons). Raises ValueError for what cannot make a grid."""
-    from .bake import openvdb_module
-
     vertices = np.asarray(vertices, dtype=np.float32).reshape(-1, 3)
     triangles = np.asarray(triangles, dtype=np.uint32).reshape(-1, 3)
     if len(triangles) == 0:
