@@ -8,8 +8,8 @@ import numpy as np
 
 from ..sdf_engine import ir, trampoline
 from ..sdf_engine.registry import COLOR, GRID, IDENTITY, MATRIX, POINTS
+from .ids import TREE_IDNAME
 from .nodes import SDFNodeOutput, node_idname
-from .tree import TREE_IDNAME
 from .version_update import DATA_VERSION
 
 COLUMN, ROW = 260.0, 220.0

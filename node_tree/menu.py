@@ -4,8 +4,8 @@ registry, plus Group (a group node per existing tree) and Output."""
 import bpy
 
 from ..sdf_engine import registry
+from .ids import TREE_IDNAME
 from .nodes import SDFNodeGroup, SDFNodeOutput, node_idname
-from .tree import TREE_IDNAME
 
 CATEGORY_ORDER = (
     "Primitives",

@@ -20,7 +20,7 @@ from ..sdf_engine.registry import (
     Kind,
 )
 from . import sockets
-from .tree import TREE_IDNAME
+from .ids import TREE_IDNAME
 
 # Error text per (tree name, node name), shown on the node; runtime only, never saved, and
 # written from the render thread without touching ID data (which only the main thread may edit).

@@ -21,8 +21,8 @@ from ..sdf_engine.registry import (
     Kind,
     SceneContext,
 )
+from .ids import TREE_IDNAME
 from .nodes import BOUNDS, ERRORS, SDFNodeGroup, SDFNodeOutput
-from .tree import TREE_IDNAME
 
 SHAPE = "SDFSocketShape"
 GROUP_INPUT, GROUP_OUTPUT = "NodeGroupInput", "NodeGroupOutput"

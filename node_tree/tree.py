@@ -2,7 +2,8 @@
 
 import bpy
 
-TREE_IDNAME = "SDFNodeTree"
+from .ids import TREE_IDNAME
+from .nodes import sync_groups_using
 
 
 class SDFNodeTree(bpy.types.NodeTree):
@@ -20,8 +21,6 @@ class SDFNodeTree(bpy.types.NodeTree):
     )
 
     def update(self):
-        from .nodes import sync_groups_using
-
         sync_groups_using(self)
 
 

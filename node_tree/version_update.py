@@ -8,7 +8,7 @@ from bpy.app.handlers import persistent
 from ..sdf_engine import registry
 from ..sdf_engine.registry import MATRIX, Kind
 from . import sockets
-from .tree import TREE_IDNAME
+from .ids import TREE_IDNAME
 
 DATA_VERSION = 2
 

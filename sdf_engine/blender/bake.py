@@ -24,8 +24,8 @@ from ..frame import Frame, frame_context
 from ..registry import FrameContext
 from . import extract, gpu_runtime
 from .final import SHADERS  # (one cache a process: a bake's program is kept like a render's)
+from .ids import ENGINE_ID
 from .properties import BakeProps, settings_of
-from .render_engine import ENGINE_ID
 
 _JOBS: list = []  # the job the scratch scene's render runs (run_on_gpu)
 

@@ -6,7 +6,7 @@ import bpy
 
 from ...node_tree.build import build_tree
 from .. import demo
-from .render_engine import ENGINE_ID
+from .ids import ENGINE_ID
 
 
 def setup_demo_scene(scene) -> None:

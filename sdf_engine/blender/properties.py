@@ -2,7 +2,7 @@
 
 import bpy
 
-from ...node_tree.tree import TREE_IDNAME
+from ...node_tree.ids import TREE_IDNAME
 from .. import ir
 from ..frame import Settings
 

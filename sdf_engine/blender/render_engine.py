@@ -6,7 +6,7 @@ import traceback
 
 import bpy
 
-ENGINE_ID = "SPHERETRACER"
+from .ids import ENGINE_ID
 
 
 class SDFRenderEngine(bpy.types.RenderEngine):

@@ -3,11 +3,11 @@ Management, lights, camera, world) opened to this engine the way Cycles does it.
 
 import bpy
 
-from ...node_tree.tree import TREE_IDNAME
+from ...node_tree.ids import TREE_IDNAME
 from ...node_tree.version_update import DATA_VERSION
 from .extract import world_output_source
+from .ids import ENGINE_ID
 from .passes import PASSES, owner_and_name
-from .render_engine import ENGINE_ID
 
 
 class SDFPanel:
