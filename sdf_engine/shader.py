@@ -47,11 +47,14 @@ SAMPLERS = ((0, "sdf_mask"),      # the adaptive pass's (adaptive.py)
             (2, "sdf_points"))    # the probe's points (probe.glsl, bake.py)
 # fmt: on
 
-# What Blender's own prelude defines on OpenGL and Vulkan for the Metal rules our stages follow
-# (glsl/prelude.glsl): empty stubs. Compilers outside Blender (the standalone runner) need them.
+# Blender's METAL_CONSTRUCTOR_n macros (glsl/prelude.glsl's Metal rules): its prelude defines
+# _1 to _4 on every backend (empty stubs on OpenGL and Vulkan; 5.0 adds _5 to _7, which we
+# leave unused for 4.5); compilers outside Blender (the standalone runner) know none of them.
 STUBS = "".join(
-    f"#define METAL_CONSTRUCTOR_{n}(name{''.join(f', t{i}, m{i}' for i in range(1, n + 1))})\n"
-    for n in range(1, 8)
+    f"#ifndef METAL_CONSTRUCTOR_{n}\n#define METAL_CONSTRUCTOR_{n}(name"
+    + "".join(f", t{i}, m{i}" for i in range(1, n + 1))
+    + ")\n#endif\n"
+    for n in range(1, 5)
 )
 
 
@@ -122,5 +125,7 @@ def assemble_scene(
     defines += "#define SDF_PARAMS_IN_DATA\n" if params_in_data else ""
     defines += "#define SDF_MOTION\n" if motion else ""
     defines += "#define SDF_OUTPUT_PAGES\n" if paged else ""
-    parts = [defines + _stage("prelude"), _stage("noise"), scene] + [_stage(s) for s in STAGES]
+    parts = [defines + STUBS + _stage("prelude"), _stage("noise"), scene] + [
+        _stage(s) for s in STAGES
+    ]
     return ShaderSource(typedefs, "\n".join(parts), VERTEX, slots, paged)

@@ -23,7 +23,6 @@ def fragment_source(src: shader.ShaderSource) -> str:
     )
     return (
         "#version 330\n"
-        + shader.STUBS
         + src.typedefs
         + "layout(std140) uniform SdfFrameBlock { SdfFrame F; };\n"
         + "layout(std140) uniform SdfParamsBlock { SdfParams P; };\n"

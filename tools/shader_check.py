@@ -196,18 +196,37 @@ def compile_problems(program: str, backend: str) -> list[str]:
 
 
 # ---------------------------------------------------------------- Blender's Metal rules
+# Blender's Metal backend pastes the whole program into a C++ class (mtl_shader_generator.mm):
+# each rule below is what that makes of GLSL that OpenGL and Vulkan accept. Sources: Blender's
+# gpu_shader_compat_glsl.glsl / gpu_shader_compat_msl.msl, glsl_preprocess.hh, and the pip
+# bpy 4.5 and 5.0 preludes (read for this check).
 
-# C++ and Metal words that GLSL lets a name be: inside Blender's MSL class they do not compile
-# (and `static inline constant device thread` are even defined away on OpenGL by its prelude).
+# C++ and Metal words GLSL lets a program use: inside the class they do not compile (and
+# `static inline constant device thread threadgroup` are defined away by 5.0's prelude on
+# every backend, `half short uchar ...` by both preludes).
 METAL_RESERVED = frozenset(
-    """half thread threadgroup device constant kernel vertex fragment sampler using namespace
-    template class new delete this public private protected virtual friend operator typename
-    auto register static inline char short long signed unsigned explicit mutable goto catch try
+    """half thread threadgroup device constant kernel vertex fragment using namespace template
+    class new delete this public private protected virtual friend operator typename auto
+    register static inline char short long signed unsigned explicit mutable goto catch try
     throw nullptr and or not xor bitand bitor compl and_eq or_eq xor_eq not_eq alignas alignof
-    decltype constexpr static_assert typeid bool2 bool3 bool4 float2 float3 float4 int2 int3
-    int4 uint2 uint3 uint4 float2x2 float3x3 float4x4 select""".split()
+    decltype constexpr static_assert typeid size_t uchar ushort bool32_t int32_t uint32_t bool2
+    bool3 bool4 float2 float3 float4 int2 int3 int4 uint2 uint3 uint4 float2x2 float3x3
+    float4x4""".split()
 )
+# Names Metal's prelude uses in its own expansions (textureLod's `level`, `bias`; `st` for
+# `.xy` in older ones) or as functions: a variable or function of ours so named breaks them.
+METAL_SHADOWED = frozenset(
+    """texture sampler array vec access level bias gradient2d saturate select fmin fmax rsqrt
+    powr median3 st""".split()
+)
+# The most members METAL_CONSTRUCTOR_n takes in every Blender we support (4.5 has _1 to _4)
+METAL_CONSTRUCTOR_MAX = 4
+# Types a uniform block's struct may hold: 16 bytes each, laid out alike by std140 and Metal
+# (bool is 1 byte in MSL, a vec3 followed by a scalar and float[N] arrays differ)
+BLOCK_TYPES = frozenset("vec4 ivec4 uvec4 mat4".split())
 _IDENTIFIER = re.compile(r"\b[A-Za-z_]\w*\b")
+_SWIZZLE = re.compile(r"\.([xyzw]{1,4}|[rgba]{1,4})$")
+_DECLARED = r"\b\w+\s+(\w+)\s*\[[^\]]*\]\s*[;=,)]"  # arrays: type name[n] followed by ; = , )
 
 
 def _members(body: str) -> list[tuple[str, str]]:
@@ -223,16 +242,19 @@ def _members(body: str) -> list[tuple[str, str]]:
     return found
 
 
-def _without(code: str, matches) -> str:
-    """`code` with the spans of `matches` blanked out."""
+def _without(code: str, matches, fill: str = " ") -> str:
+    """`code` with the spans of `matches` blanked out (`fill`: what each span keeps at its
+    ends, such as the braces of a body)."""
     for match in matches:
-        code = code[: match.start()] + " " * (match.end() - match.start()) + code[match.end() :]
+        span = match.end() - match.start()
+        blank = fill[0] + " " * (span - 2) + fill[-1] if len(fill) == 2 else " " * span
+        code = code[: match.start()] + blank + code[match.end() :]
     return code
 
 
 def _function_bodies(code: str) -> list[re.Match]:
     """The top-level `{ ... }` blocks that follow a `)`: function bodies, as matches."""
-    bodies, depth, start = [], 0, 0
+    bodies, depth, start = [], 0, -1
     for match in re.finditer(r"[{}]", code):
         if match[0] == "{":
             if depth == 0 and code[: match.start()].rstrip().endswith(")"):
@@ -240,75 +262,208 @@ def _function_bodies(code: str) -> list[re.Match]:
             depth += 1
         else:
             depth -= 1
-            if depth == 0 and start >= 0 and code[start] == "{":
+            if depth == 0 and start >= 0:
                 bodies.append(re.compile(r".*", re.S).match(code, start, match.end()))
                 start = -1
     return bodies
 
 
-def metal_problems(typedefs: str, fragment: str) -> list[str]:
-    """Where a program breaks the rules that Blender's Metal backend adds to GLSL, each with
-    the line to fix. The rules (glsl/prelude.glsl): a struct built by a constructor call
-    declares METAL_CONSTRUCTOR_n with all its members in order (n <= 7); no array constructor;
-    no whole-array assignment; no name that is a C++ or Metal word."""
-    code = strip_comments(typedefs + "\n" + fragment)
-    lines = code.split("\n")
-    problems = []
+def _arguments(code: str, open_paren: int) -> list[str]:
+    """The comma-separated arguments of the call whose `(` is at `open_paren`."""
+    depth, parts, current = 0, [], []
+    for char in code[open_paren + 1 :]:
+        if char in "([":
+            depth += 1
+        elif char in ")]":
+            if depth == 0:
+                break
+            depth -= 1
+        if char == "," and depth == 0:
+            parts.append("".join(current).strip())
+            current = []
+        else:
+            current.append(char)
+    return parts + ["".join(current).strip()]
 
-    def where(offset: int) -> str:
-        number = code.count("\n", 0, offset)
-        return f"line {number + 1}: {lines[number].strip()}"
 
-    structs = {m[1]: m for m in re.finditer(r"\bstruct\s+(\w+)\s*\{(.*?)\};", code, flags=re.S)}
-    for name, match in structs.items():
-        outside = _without(code, [match])
-        built = re.search(rf"(?<![\w.])\b{name}\s*\(", outside)
+class _Source:
+    """A program's comment-free text with what the rules ask of it: its structs, function
+    bodies and the rest (global scope), and a way to name the line of an offset."""
+
+    def __init__(self, typedefs: str, fragment: str):
+        self.code = strip_comments(typedefs + "\n" + fragment)
+        self.typedefs = strip_comments(typedefs)
+        self.lines = self.code.split("\n")
+        self.structs = {
+            m[1]: m for m in re.finditer(r"\bstruct\s+(\w+)\s*\{(.*?)\};", self.code, re.S)
+        }
+        self.bodies = _function_bodies(self.code)
+        self.global_scope = _without(
+            _without(self.code, self.structs.values()), self.bodies, fill="{}"
+        )
+
+    def where(self, offset: int) -> str:
+        number = self.code.count("\n", 0, offset)
+        return f"line {number + 1}: {self.lines[number].strip()}"
+
+
+def _constructors(src: _Source) -> list[str]:
+    """A struct built by a constructor call declares METAL_CONSTRUCTOR_n with all its members
+    in order (MSL is C++14: no parenthesised aggregate initialisation)."""
+    found = []
+    for name, match in src.structs.items():
+        built = re.search(rf"(?<![\w.])\b{name}\s*\(", _without(src.code, [match]))
         if built is None:
             continue
         members = _members(match[2])
         declared = re.search(r"METAL_CONSTRUCTOR_(\d+)\s*\(([^)]*)\)", match[2])
         expected = [name] + [part for member in members for part in member]
-        if len(members) > 7:
-            problems.append(
+        if len(members) > METAL_CONSTRUCTOR_MAX:
+            found.append(
                 f"metal: struct {name} has {len(members)} members, more than "
-                f"METAL_CONSTRUCTOR_7 takes: build it member by member ({where(built.start())})"
+                f"METAL_CONSTRUCTOR_{METAL_CONSTRUCTOR_MAX} takes (Blender 4.5): build it "
+                f"member by member ({src.where(built.start())})"
             )
         elif declared is None:
-            problems.append(
+            found.append(
                 f"metal: struct {name} is built by a constructor call but declares no "
-                f"METAL_CONSTRUCTOR_{len(members)} ({where(built.start())})"
+                f"METAL_CONSTRUCTOR_{len(members)} ({src.where(built.start())})"
             )
-        elif (
-            int(declared[1]) != len(members)
-            or [a.strip() for a in declared[2].split(",")] != expected
+        elif [a.strip() for a in declared[2].split(",")] != expected or int(declared[1]) != len(
+            members
         ):
-            problems.append(
+            found.append(
                 f"metal: struct {name}'s METAL_CONSTRUCTOR_{declared[1]} does not list its "
                 f"{len(members)} members in order: expected ({', '.join(expected)})"
             )
-    for match in re.finditer(r"\b\w+\s*\[\s*\w*\s*\]\s*\(", code):
-        problems.append(
-            f"metal: array constructor, set the elements instead ({where(match.start())})"
-        )
-    # arrays by where they live: struct members (reached as a.b), globals, each function's own
-    declared = r"\b\w+\s+(\w+)\s*\[[^\]]*\]\s*[;=,)]"
-    members = {name for m in structs.values() for name in re.findall(declared, m[2])}
-    functions = _function_bodies(code)
-    globals_ = set(re.findall(declared, _without(code, [*structs.values(), *functions])))
+    return found
+
+
+def _arrays(src: _Source) -> list[str]:
+    """No array constructor (C++ has none; Blender rewrites only `= T[n](` into a braced
+    list, not a return or an argument), and no array assigned whole."""
+    found = [
+        f"metal: array constructor, set the elements instead ({src.where(m.start())})"
+        for m in re.finditer(r"\b\w+\s*\[\s*\w*\s*\]\s*\(", src.code)
+    ]
+    members = {n for m in src.structs.values() for n in re.findall(_DECLARED, m[2])}
+    global_arrays = set(re.findall(_DECLARED, src.global_scope))
     assignment = r"(?<![\w.\]])([A-Za-z_][\w.]*)\s*=(?!=)\s*([A-Za-z_][\w.]*)\s*;"
-    for body in functions:
-        arrays = globals_ | set(re.findall(declared, body[0]))
+    for body in src.bodies:  # (arrays by where they live: members, globals, the function's own)
+        arrays = global_arrays | set(re.findall(_DECLARED, body[0]))
         for match in re.finditer(assignment, body[0]):
             names = (match[1], match[2])
             if any(n.split(".")[-1] in (members if "." in n else arrays) for n in names):
-                problems.append(
+                found.append(
                     "metal: an array is assigned whole, copy its elements "
-                    f"({where(body.start() + match.start())})"
+                    f"({src.where(body.start() + match.start())})"
                 )
-    for match in _IDENTIFIER.finditer(code):
-        if match[0] in METAL_RESERVED and not code[: match.start()].rstrip().endswith("#define"):
-            problems.append(f"metal: '{match[0]}' is a C++/Metal word ({where(match.start())})")
-    return problems
+    return found
+
+
+def _names(src: _Source) -> list[str]:
+    """No C++/Metal word anywhere, and none of the prelude's own names declared."""
+    found = []
+    for match in _IDENTIFIER.finditer(src.code):
+        before = src.code[: match.start()].rstrip()
+        if match[0] in METAL_RESERVED and not before.endswith("#define"):
+            found.append(f"metal: '{match[0]}' is a C++/Metal word ({src.where(match.start())})")
+    for match in re.finditer(r"\b(?:\w+)\s+(\w+)\s*[=;,)(\[]", src.code):
+        if match[1] in METAL_SHADOWED:
+            found.append(
+                f"metal: '{match[1]}' is a name Metal's prelude uses ({src.where(match.start())})"
+            )
+    return found
+
+
+def _global_scope(src: _Source) -> list[str]:
+    """What a class member cannot be: a function prototype (a member declared twice), a
+    global initialised from a resource (the members are set after construction), a global
+    `const` as an array size (not a constant expression in a class)."""
+    found = []
+    scope = src.global_scope
+    for match in re.finditer(r"^[ \t]*\w+\s+\w+\s*\([^;{}]*\)\s*;", scope, flags=re.M):
+        found.append(f"metal: a function prototype, remove it ({src.where(match.start())})")
+    initialised = r"^\s*(?:const\s+)?\w+\s+\w+(?:\[[^\]]*\])?\s*=([^;]*);"
+    resources = r"\b(?:F|P|Q|tile_offset|sdf_output_page|texelFetch|texture|gl_\w+)\b"
+    for match in re.finditer(initialised, scope, flags=re.M):
+        if re.search(resources, match[1]):
+            found.append(
+                f"metal: a global initialised from a resource ({src.where(match.start())})"
+            )
+    constants = set(re.findall(r"^\s*const\s+int\s+(\w+)\s*=", scope, flags=re.M))
+    for match in re.finditer(r"\[\s*(\w+)\s*\]", src.code):
+        if match[1] in constants:
+            found.append(
+                f"metal: a global const as an array size, #define it ({src.where(match.start())})"
+            )
+    return found
+
+
+def _out_arguments(src: _Source) -> list[str]:
+    """No swizzle (v.x, c.rgb) as an out or inout argument: a C++ reference cannot bind to
+    one of Metal's vector components."""
+    signatures = {}
+    for match in re.finditer(r"\b\w+\s+(\w+)\s*\(([^()]*)\)\s*\{", src.code):
+        signatures[match[1]] = [bool(re.match(r"\s*(out|inout)\b", p)) for p in match[2].split(",")]
+    found = []
+    for match in re.finditer(r"(?<![\w.])(\w+)\s*\(", src.code):
+        outs = signatures.get(match[1])
+        if not outs or not any(outs) or re.search(r"\w\s+$", src.code[: match.start()]):
+            continue  # (not a call of one of ours with out parameters, or its definition)
+        for is_out, argument in zip(outs, _arguments(src.code, match.end() - 1), strict=False):
+            if is_out and _SWIZZLE.search(argument):
+                found.append(
+                    f"metal: '{argument}' passed as an out argument of {match[1]}: use a "
+                    f"variable and copy it ({src.where(match.start())})"
+                )
+    return found
+
+
+def _blocks(src: _Source) -> list[str]:
+    """Uniform blocks' structs (the typedefs) hold only 16-byte types (BLOCK_TYPES)."""
+    found = []
+    for match in re.finditer(r"\bstruct\s+(\w+)\s*\{(.*?)\};", src.typedefs, re.S):
+        for kind, name in _members(match[2]):
+            if kind not in BLOCK_TYPES:
+                found.append(
+                    f"metal: {match[1]}.{name} is a {kind}, which std140 and Metal lay out "
+                    f"differently: use {' or '.join(sorted(BLOCK_TYPES))}"
+                )
+    return found
+
+
+def _push_constants(src: _Source) -> list[str]:
+    """Push constants are macros on Metal (`#define name global_uniforms->name`): their names
+    must not be a member's, nor declared again."""
+    names = "|".join(name for _, name in shader_interface().PUSH_CONSTANTS)
+    names += "|" + "|".join(name for _, name in shader_interface().PAGED_PUSH_CONSTANTS)
+    found = []
+    for match in re.finditer(rf"(\.\s*|\b\w+\s+)\b({names})\b", src.code):
+        found.append(
+            f"metal: push constant {match[2]} is a macro there, so no member or variable "
+            f"may share its name ({src.where(match.start())})"
+        )
+    return found
+
+
+def shader_interface():
+    """The tracer's resource tables (sdf_engine/shader.py), imported on first use."""
+    from spheretracer.sdf_engine import shader
+
+    return shader
+
+
+RULES = (_constructors, _arrays, _names, _global_scope, _out_arguments, _blocks, _push_constants)
+
+
+def metal_problems(typedefs: str, fragment: str) -> list[str]:
+    """Where a program breaks the rules that Blender's Metal backend adds to GLSL (RULES,
+    each a function whose docstring is its rule), each with the line to fix. What the
+    preprocessor or a strict front end already catches is left to them: implicit
+    conversions (the ES check), recursion (every front end)."""
+    src = _Source(typedefs, fragment)
+    return [problem for rule in RULES for problem in rule(src)]
 
 
 def problems(frames: dict[bool, Frame], src) -> list[str]:

@@ -77,11 +77,11 @@ def _group_functions(
     // grid; all instances for plain tracing (joins.level_of)
     int levels = int(h0.y);
     float need = (sdf_slack + h3.y) / max(h3.z, 1e-30) / h0.z;
-    int level = levels - 1;
+    int grid = levels - 1;  // (not `level`: a name Metal's texture functions use)
     if (sdf_slack < {joins.EVERYTHING:g}) {{
-        level = min(max(int(ceil(log2(max(need, 1.0)))), 0), max(levels - 2, 0));
+        grid = min(max(int(ceil(log2(max(need, 1.0)))), 0), max(levels - 2, 0));
     }}
-    int at = {header + joins.HEAD_SLOTS} + {joins.LEVEL_ROWS} * level;
+    int at = {header + joins.HEAD_SLOTS} + {joins.LEVEL_ROWS} * grid;
     vec4 l0 = SDF_P(at), l1 = SDF_P(at + 1), l2 = SDF_P(at + 2), l3 = SDF_P(at + 3);
     vec3 q = max(h1.xyz - p, p - h2.xyz);
     vec2 m = vec2(h1.w * max(length(max(q, 0.0)), l0.w));

@@ -11,9 +11,19 @@ struct SdfPath {
     float ao;
     float shadow;
     vec3 emission;
-    METAL_CONSTRUCTOR_5(SdfPath, vec3, radiance, float, alpha, float, ao, float, shadow,
-                        vec3, emission)
 };
+
+// The constructors of SdfPath and SdfFirstHit: Blender 4.5 has METAL_CONSTRUCTOR_1 to 4 only
+// (glsl/prelude.glsl), so a larger struct is built member by member.
+SdfPath sdf_path(vec3 radiance, float alpha, float ao, float shadow, vec3 emission) {
+    SdfPath path;
+    path.radiance = radiance;
+    path.alpha = alpha;
+    path.ao = ao;
+    path.shadow = shadow;
+    path.emission = emission;
+    return path;
+}
 
 struct SdfFirstHit {
     bool hit;
@@ -23,9 +33,20 @@ struct SdfFirstHit {
     vec3 normal;
     vec3 position;
     vec3 albedo;  // the Denoising Albedo pass: the surface's colour, or the world's on a miss
-    METAL_CONSTRUCTOR_7(SdfFirstHit, bool, hit, float, depth, int, steps, int, id, vec3, normal,
-                        vec3, position, vec3, albedo)
 };
+
+SdfFirstHit sdf_first_hit(bool hit, float depth, int steps, int id, vec3 normal, vec3 position,
+                          vec3 albedo) {
+    SdfFirstHit first;
+    first.hit = hit;
+    first.depth = depth;
+    first.steps = steps;
+    first.id = id;
+    first.normal = normal;
+    first.position = position;
+    first.albedo = albedo;
+    return first;
+}
 
 
 // A path tracer's sample value, clamped as Cycles' Clamp Direct / Indirect do (0: off).
@@ -119,8 +140,8 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
     vec3 ro, rd;
     float t_start, t_end, depth_per_t;
     bool seeing = sdf_camera_ray(pixel, ro, rd, t_start, t_end, depth_per_t);
-    SdfPath path = SdfPath(vec3(0.0), 1.0, 1.0, 1.0, vec3(0.0));
-    first = SdfFirstHit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0), vec3(0.0));
+    SdfPath path = sdf_path(vec3(0.0), 1.0, 1.0, 1.0, vec3(0.0));
+    first = sdf_first_hit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0), vec3(0.0));
     if (!seeing) {  // outside a panorama's image: black, and empty on a transparent film
         path.alpha = F.shading.z > 0.5 ? 0.0 : 1.0;
         return path;
@@ -217,7 +238,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         vec3 n = sdf_normal(p, eps);
         SdfSurface surface = sdf_surface_within(p, 2.0 * sdf_hit_epsilon() * (h.t + travelled) + 4.0 * eps);
         if (!shade && cover >= 0.5) {
-            first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p,
+            first = sdf_first_hit(true, h.t * depth_per_t, h.steps, surface.id, n, p,
                                 surface.material.base_color);
             break;
         }
@@ -261,7 +282,7 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
             direct = sdf_shade(at, facing, -rd, m, lobes, tracing, eps, shadow, ao);
         }
         if (primary && cover >= 0.5) {  // the passes: the first surface covering half the pixel
-            first = SdfFirstHit(true, h.t * depth_per_t, h.steps, surface.id, n, p, m.base_color);
+            first = sdf_first_hit(true, h.t * depth_per_t, h.steps, surface.id, n, p, m.base_color);
             path.ao = tracing ? 1.0 : ao;
             path.shadow = shadow;
             path.emission = m.emission;
@@ -402,11 +423,11 @@ void sdf_pixel(out vec4 out_color, out vec4 out_normal, out vec4 out_aux, out ve
     return;
 #endif
     int samples = max(int(F.sampling.x), 1);
-    SdfFirstHit first = SdfFirstHit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0), vec3(0.0));
+    SdfFirstHit first = sdf_first_hit(false, SDF_MISS_DEPTH, 0, 0, vec3(0.0), vec3(0.0), vec3(0.0));
     // why one call site of sdf_trace_path, the centre ray's too (s = -1, not shaded): the
     // compiler inlines each call, so two would double the code it optimises (the compile time
     // of a topology edit).
-    SdfPath sum = SdfPath(vec3(0.0), 0.0, 0.0, 0.0, vec3(0.0));
+    SdfPath sum = sdf_path(vec3(0.0), 0.0, 0.0, 0.0, vec3(0.0));
     // (the adaptive pass keeps the first pass's centre ray; its samples give the averages:
     // colour, AO, shadow, emission). A frame of many samples is drawn a range of them at a
     // time (frame.draws): the first range traces the centre ray, the later ones only add.
@@ -441,7 +462,7 @@ void sdf_pixel(out vec4 out_color, out vec4 out_normal, out vec4 out_aux, out ve
         sum.emission += path.emission;
     }
     float k = 1.0 / float(samples);
-    sum = SdfPath(sum.radiance * k, sum.alpha * k, sum.ao * k, sum.shadow * k, sum.emission * k);
+    sum = sdf_path(sum.radiance * k, sum.alpha * k, sum.ao * k, sum.shadow * k, sum.emission * k);
     out_color = vec4(sum.radiance, sum.alpha);  // premultiplied alpha, as Blender expects
     out_normal = vec4(first.normal, sum.ao);
     out_aux = vec4(first.depth, float(first.steps), float(first.id), first.hit ? 1.0 : 0.0);

@@ -3,8 +3,9 @@
 // Every stage follows Blender's cross-backend rules, since its Metal backend compiles this
 // GLSL as C++ (Metal Shading Language) inside a class (tools/shader_check.py enforces them):
 // - a struct built by a constructor call `T(a, b)` declares METAL_CONSTRUCTOR_n(T, type, member,
-//   ...) for all n of its members (n <= 7; Blender stubs the macro out on OpenGL and Vulkan);
-//   a larger struct is built member by member by a function (sdf_material below);
+//   ...) for all n of its members, last in the struct and without a semicolon (n <= 4: Blender
+//   4.5 defines no more; stubs on OpenGL and Vulkan); a larger struct is built member by member
+//   by a function (sdf_material below);
 // - no array constructors `T[n](...)` and no whole-array assignment: elements one by one;
 // - no implicit int/float conversions (C++ and GLSL ES resolve overloads differently).
 #define SDF_PI 3.14159265358979
@@ -21,7 +22,7 @@ struct SdfMaterial {
     vec3 emission;  // radiance, W/(sr m^2)
 };
 
-// SdfMaterial's constructor: eight members are one more than METAL_CONSTRUCTOR_7 takes.
+// SdfMaterial's constructor: eight members are more than METAL_CONSTRUCTOR_4 takes.
 SdfMaterial sdf_material(vec3 base_color, float metallic, float roughness, float specular,
                          float reflectivity, float transmission, float ior, vec3 emission) {
     SdfMaterial m;

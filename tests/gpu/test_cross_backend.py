@@ -131,12 +131,39 @@ def test_a_whole_array_assignment_fails(frames):
     assert found and all("assigned whole" in f for f in found)
 
 
-def test_an_array_constructor_and_a_cpp_word_fail(frames):
+PLANTS = {  # a break of each Metal rule, appended to a sphere's program -> what the check says
+    "array constructor": ("float sdf_x() { float a[2] = float[2](1.0, 2.0); return a[0]; }",),
+    "C++/Metal word": ("float sdf_x() { float half = 1.0; return half; }",),
+    "name Metal's prelude uses": ("float sdf_x(float level) { return level; }",),
+    "function prototype": ("float sdf_x(vec3 p);",),
+    "initialised from a resource": ("float sdf_x = F.film.z;",),
+    "as an array size": ("const int SDF_X = 2;", "float sdf_x() { float a[SDF_X]; return 0.0; }"),
+    "out argument": (
+        "void sdf_x(out float y) { y = 1.0; }",
+        "float sdf_y() { vec3 v; sdf_x(v.x); return v.x; }",
+    ),
+    "push constant": ("float sdf_x() { vec2 tile_offset = vec2(0.0); return tile_offset.x; }",),
+    "more than METAL_CONSTRUCTOR_4": (
+        "struct SdfX { float a; float b; float c; float d; float e; };",
+        "float sdf_x() { return SdfX(1.0, 2.0, 3.0, 4.0, 5.0).a; }",
+    ),
+}
+
+
+@pytest.mark.parametrize("said", list(PLANTS))
+def test_each_metal_rule_broken_fails(frames, said):
     src = _sphere()
-    planted = src.fragment + "\nfloat sdf_planted() { float half = 1.0; return half; }\n"
-    planted += "float sdf_planted2() { float a[2] = float[2](1.0, 2.0); return a[0]; }\n"
+    assert shader_check.metal_problems(src.typedefs, src.fragment) == []
+    planted = src.fragment + "\n" + "\n".join(PLANTS[said]) + "\n"
     found = shader_check.metal_problems(src.typedefs, planted)
-    assert any("'half'" in f for f in found) and any("array constructor" in f for f in found)
+    assert found and all(said in f for f in found), found
+
+
+def test_a_uniform_block_member_metal_lays_out_otherwise_fails(frames):
+    src = _sphere()
+    planted = src.typedefs.replace("    vec4 march;", "    vec3 march;\n    bool flag;")
+    found = shader_check.metal_problems(planted, src.fragment)
+    assert len(found) == 2 and all("std140 and Metal" in f for f in found), found
 
 
 def test_an_implicit_int_to_float_conversion_in_an_op_fails(frames):
