@@ -21,8 +21,7 @@ from addon_loader import load_addon  # noqa: E402
 
 # SPHERETRACER_GPU_BACKEND=vulkan (make test-vulkan): the session's GPU on Vulkan, chosen
 # before anything creates a GPU context (the pip module has no switch: tools/gpu_backend.py;
-# tests/gpu/test_vulkan.py checks that renders ran on it); and on either backend the add-on's
-# cached shaders freed before bpy's exit handler (freed after it, they crash the process)
+# tests/gpu/test_vulkan.py checks that renders ran on it)
 gpu_backend.prepare_session()
 
 load_addon()

@@ -17,10 +17,8 @@ creates a GPU context (a render). Linux (ELF) only: that is where CI runs it."""
 
 from __future__ import annotations
 
-import atexit
 import ctypes
 import ctypes.util
-import gc
 import glob
 import mmap
 import os
@@ -38,18 +36,6 @@ DETECT = b"_Z33GPU_backend_type_selection_detectv"
 SELECTION_GET = b"_Z30GPU_backend_type_selection_getv"
 ACTIVE_GET = b"_Z20GPU_backend_get_typev"  # the backend in use; NONE before the first context
 ANCHOR = b"PyInit_bpy"  # exported: its address less its symbol value is the load address
-
-# The add-on's process-wide GPU objects (module, attribute: something with .clear()). Why they
-# are released at exit: the pip module tears its GPU backend down in its own exit handler, and
-# Python frees what is left only afterwards; a shader freed then crashes the process after
-# every test passed (SIGSEGV in the viewport's display shaders' destructor: on Vulkan in
-# VKShader::~VKShader -> VKPipelinePool::discard, on OpenGL in GLShader::~GLProgram ->
-# GLSharedOrphanLists::append; seen with `pytest tests/gpu/test_viewport.py` on both).
-GPU_CACHES = (
-    ("spheretracer.sdf_engine.blender.viewport", "_DISPLAY_SHADERS"),
-    ("spheretracer.sdf_engine.blender.final", "SHADERS"),
-    ("spheretracer.sdf_engine.blender.gpu_runtime", "_MASK_RESOURCES"),
-)
 
 ICD_FOLDERS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
 
@@ -170,7 +156,6 @@ def select_backend(name: str) -> str:
             f"asked Blender for the {backend} backend, it chose {names.get(chosen, chosen)} "
             "(it falls back where the driver does not work: see its log above)"
         )
-    release_at_exit()
     # Code that reads Blender's command line for the backend (as Blender's own `--gpu-backend`
     # would appear in sys.argv) sees the one chosen here
     if "--gpu-backend" not in sys.argv:
@@ -178,40 +163,11 @@ def select_backend(name: str) -> str:
     return backend
 
 
-_RELEASE: list[bool] = []
-
-
-def release_at_exit() -> None:
-    """Runs release_gpu_caches at exit, before bpy's own exit handler: registered after
-    `import bpy` (which registers that one), and atexit calls the last registered first."""
-    import bpy  # noqa: F401
-
-    if not _RELEASE:
-        _RELEASE.append(True)
-        atexit.register(release_gpu_caches)
-
-
 def prepare_session() -> None:
     """For a test session (tests/conftest.py), before anything renders: the backend
-    SPHERETRACER_GPU_BACKEND asks for, and (wherever bpy is installed, on either backend) the
-    add-on's GPU caches released before bpy's exit."""
+    SPHERETRACER_GPU_BACKEND asks for, if any."""
     if requested():
         select_backend(requested())
-        return
-    try:
-        release_at_exit()
-    except ImportError:
-        pass  # no bpy: the tests that need it skip
-
-
-def release_gpu_caches() -> None:
-    """Drops the add-on's cached shaders and textures (GPU_CACHES) while the GPU backend still
-    exists; a later render compiles anew."""
-    for module, name in GPU_CACHES:
-        cache = getattr(sys.modules.get(module), name, None)
-        if cache is not None:
-            cache.clear()
-    gc.collect()
 
 
 def requested() -> str | None:

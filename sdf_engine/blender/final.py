@@ -17,7 +17,8 @@ from .passes import list_passes
 from .properties import settings_of
 
 DENOISE_GUIDES = ("color", "normal", "albedo")  # the tracer outputs the denoiser reads
-SHADERS = gpu_runtime.ShaderCache()  # why: one per process; compiled shaders outlive a render
+# why one per process: compiled shaders outlive a render
+SHADERS = gpu_runtime.process_cache(gpu_runtime.ShaderCache())
 
 
 class FinalRender:

@@ -21,6 +21,29 @@ class ShaderError(Exception):
     pass
 
 
+_PROCESS_CACHES: list = []  # every cache of GPU objects kept for the process (process_cache)
+
+
+def process_cache(cache):
+    """`cache` (a dict, a ShaderCache: anything with clear()), registered to be emptied by
+    release_gpu_objects. -> `cache`."""
+    _PROCESS_CACHES.append(cache)
+    return cache
+
+
+def release_gpu_objects() -> None:
+    """Frees the GPU objects the process keeps (compiled shaders, the mask program, fixed
+    textures) while Blender's GPU backend still exists: at unregister and at exit, before
+    bpy's own exit handler tears the backend down. Freed after it, a shader crashed the
+    process (GLShader's and VKShader's destructors on a destroyed backend: SIGSEGV after a
+    test file had passed), and Blender reported the rest as not freed memory blocks."""
+    import gc
+
+    for cache in _PROCESS_CACHES:
+        cache.clear()
+    gc.collect()  # (the objects that held them: viewport sessions, compiled shaders)
+
+
 @dataclass(frozen=True)
 class Tile:
     x: int
@@ -247,7 +270,8 @@ class Targets:
         return _read(self.textures[name], self.width, self.height)
 
 
-_MASK_RESOURCES: dict[str, object] = {}  # the mask program and a 1x1 "no mask", per process
+# the mask program and a 1x1 "no mask", per process
+_MASK_RESOURCES: dict[str, object] = process_cache({})
 
 
 def _no_mask():

@@ -2,6 +2,8 @@
 viewport session (like Cycles' CyclesRender); heavy modules are imported when a render or a
 viewport starts, not at register time."""
 
+import atexit
+import sys
 import traceback
 
 import bpy
@@ -111,9 +113,14 @@ def _without_gpu(problem: str) -> type:
 _REGISTERED: list[type] = []
 
 
-def register() -> None:
-    import sys
+def _release_gpu_objects() -> None:
+    """gpu_runtime.release_gpu_objects, where a render or the viewport loaded it."""
+    runtime = sys.modules.get(f"{__package__}.gpu_runtime")
+    if runtime is not None:
+        runtime.release_gpu_objects()
 
+
+def register() -> None:
     from .gpu_check import headless_problem, selected_backend
 
     # Only headless sessions create their context through EGL; a UI session has its window's.
@@ -121,7 +128,12 @@ def register() -> None:
     problem = headless_problem(sys.platform, backend) if bpy.app.background else None
     _REGISTERED[:] = [_without_gpu(problem) if problem else SDFRenderEngine]
     bpy.utils.register_class(_REGISTERED[0])
+    # why here: registered after `import bpy`, so it runs before bpy's own exit handler
+    # (atexit calls the last registered first), while the GPU backend still exists
+    atexit.register(_release_gpu_objects)
 
 
 def unregister() -> None:
+    atexit.unregister(_release_gpu_objects)
+    _release_gpu_objects()
     bpy.utils.unregister_class(_REGISTERED.pop())

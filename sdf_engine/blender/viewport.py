@@ -292,7 +292,8 @@ void main() {
 }
 """
 
-_DISPLAY_SHADERS: dict[str, object] = {}  # why: fixed shaders, compiled once per process
+# why: fixed shaders, compiled once per process
+_DISPLAY_SHADERS: dict[str, object] = gpu_runtime.process_cache({})
 
 
 def _display_shader(name: str):
