@@ -57,3 +57,18 @@ def test_the_viewport_tests_alone_exit_with_status_zero(tmp_path):
     )
     assert done.returncode == 0, (done.returncode, done.stdout[-2000:], done.stderr[-2000:])
     assert " passed" in done.stdout
+
+
+def test_every_process_cache_of_gpu_objects_is_released(tmp_path):
+    from spheretracer.sdf_engine.blender import final, gpu_runtime, viewport
+    from spheretracer.sdf_engine.ir import node
+    from support import new_scene, render_passes
+
+    caches = [final.SHADERS, viewport._DISPLAY_SHADERS, gpu_runtime._MASK_RESOURCES]
+    assert all(any(c is kept for kept in gpu_runtime._PROCESS_CACHES) for c in caches)
+    scene = new_scene(node("sphere"), size=(8, 8))
+    scene.sdf.samples = 4  # (the adaptive pass: its mask program is kept too)
+    render_passes(scene, tmp_path / "cached.exr")
+    assert final.SHADERS.cached(next(iter(final.SHADERS._shaders))) is not None
+    gpu_runtime.release_gpu_objects()
+    assert not final.SHADERS._shaders and not gpu_runtime._MASK_RESOURCES

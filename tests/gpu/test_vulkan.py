@@ -66,15 +66,6 @@ def test_choosing_another_backend_once_the_gpu_runs_is_refused():
         gpu_backend.select_backend(other)
 
 
-def test_the_caches_released_at_exit_are_where_gpu_backend_looks():
-    """gpu_backend.release_gpu_caches frees them by name: a renamed one would crash the exit
-    again, after every test passed."""
-    import importlib
-
-    for module, name in gpu_backend.GPU_CACHES:
-        assert callable(getattr(importlib.import_module(module), name).clear), (module, name)
-
-
 def _render(backend: str, out) -> subprocess.Popen:
     env = dict(os.environ)
     env.pop("SPHERETRACER_GPU_BACKEND", None)  # the child chooses its own
