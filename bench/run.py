@@ -39,11 +39,12 @@ def simulate(engine, size: tuple[int, int], frames: int) -> dict:
     from mathutils import Euler, Matrix
     from spheretracer.node_tree.nodes import node_idname
     from spheretracer.sdf_engine import demo
-    from spheretracer.sdf_engine.blender import final, viewport
+    from spheretracer.sdf_engine.blender import display, final, viewport
+    from spheretracer.sdf_engine.blender.view import View, _rows
 
     scene = bpy.context.scene
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    projection = viewport._rows(
+    projection = _rows(
         scene.camera.evaluated_get(depsgraph).calc_matrix_camera(depsgraph, x=size[0], y=size[1])
     )
     start = (
@@ -51,15 +52,15 @@ def simulate(engine, size: tuple[int, int], frames: int) -> dict:
         @ Euler(demo.CAMERA["rotation"]).to_matrix().to_4x4()
     )
 
-    def orbit(angle: float) -> viewport.View:
+    def orbit(angle: float) -> View:
         """The demo camera turned about the world Z axis by `angle`."""
         world = Matrix.Rotation(angle, 4, 'Z') @ start
-        return viewport.View(viewport._rows(world.inverted()), projection, *size)
+        return View(_rows(world.inverted()), projection, *size)
 
     load_before = os.getloadavg()[0]  # other work on the machine slows llvmpipe
     session = viewport.ViewportSession(engine)
     cache = final.SHADERS
-    target = viewport.Offscreen(*size)
+    target = display.Offscreen(*size)
 
     def draw(view) -> tuple[bool, float]:
         started = time.perf_counter()

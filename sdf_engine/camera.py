@@ -224,7 +224,7 @@ def crop_plane(
 
 def window_depth(depth: np.ndarray, projection_matrix) -> np.ndarray:
     """Depth-buffer values (0 at the near plane, 1 at the far one) of planar view depths: what
-    the viewport writes for overlays. Mirrors the depth pass in blender/viewport.py."""
+    the viewport writes for overlays. Mirrors the depth pass in blender/display.py."""
     p = np.asarray(projection_matrix, dtype=np.float64)
     z = -np.asarray(depth, dtype=np.float64)
     ndc = (p[2, 2] * z + p[2, 3]) / (p[3, 2] * z + p[3, 3])

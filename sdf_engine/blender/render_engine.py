@@ -64,7 +64,8 @@ class SDFRenderEngine(bpy.types.RenderEngine):
             self.update_stats("", f"Spheretracer: internal error: {error}")
 
     def view_draw(self, context, depsgraph):
-        from .viewport import redraw_node_editors, view_from_context
+        from .view import view_from_context
+        from .viewport import redraw_node_editors
 
         try:
             session = self._viewport()

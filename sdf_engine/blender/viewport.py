@@ -8,7 +8,9 @@ refines within the same time budget: full resolution strip by strip, then one an
 sample per pass, summed in a float target; after the first, a pass traces only the pixels that
 sample 0's mask marks (adaptive.py). Values only repack the parameter block; a new
 topology compiles once (through the shader cache final renders share), while the last good
-shader keeps drawing, and errors become viewport text instead of a blank view."""
+shader keeps drawing, and errors become viewport text instead of a blank view.
+
+What the view looks at is view.py's (View); drawing the image into it, display.py's."""
 
 from __future__ import annotations
 
@@ -20,11 +22,13 @@ import numpy as np
 
 from ...node_tree.nodes import ERRORS, SDFNodeOutput
 from ...node_tree.to_ir import TreeError, convert
-from .. import codegen, ir, shader
+from .. import codegen, ir
 from ..camera import Film, camera_from_matrices, crop_plane, view_plane
 from ..frame import Frame, Settings, frame_context, pack
 from . import extract, final, gpu_runtime
+from .display import Offscreen, _display_key, _display_shader, _finish, _Managed
 from .properties import settings_of
+from .view import View, panorama_region_plane
 
 PREVIEW_STEP_FRACTION = 1.0 / 8.0  # previews march an eighth of the steps (shadow rays too) ...
 PREVIEW_MIN_STEPS = 32  # ... but never fewer than this
@@ -33,130 +37,6 @@ MAX_PREVIEW_SCALE = 64.0  # coarsest preview: 1/64 of the resolution on each axi
 # frame's fixed cost (resolve, display) then weighs less; the latency stays near 0.1 s at 30 fps.
 REFINE_BUDGETS = 3.0
 MIN_STRIP_ROWS = 8  # a full-resolution strip has at least this many rows (but the last)
-
-
-@dataclass(frozen=True)
-class View:
-    """What to draw: matrices as nested tuples (rows), the framebuffer size, and the part of it
-    to trace (a render border) at 1/pixel_size of its resolution."""
-
-    view_matrix: tuple  # 4x4, world -> camera
-    projection: tuple  # 4x4 OpenGL projection (RegionView3D.window_matrix)
-    width: int
-    height: int
-    border: tuple[int, int, int, int] | None = None  # (x, y, w, h) in framebuffer pixels
-    pixel_size: int = 1
-    # Looking through a panoramic camera: that camera, and its frame (x0, y0, x1, y1) in
-    # framebuffer pixels, which its image fills as a final render's; the pixels around the
-    # frame continue its mapping (as Cycles draws them). The matrices then only place overlays.
-    panorama: tuple | None = None
-    # Looking through a camera with Depth of Field (depth_of_field()): its lens, as Cycles'
-    # viewport blurs it; the progressive samples converge the blur.
-    lens: tuple | None = None
-
-    @property
-    def rect(self) -> tuple[int, int, int, int]:
-        return self.border or (0, 0, self.width, self.height)
-
-    def target_size(self, scale: float = 1.0) -> tuple[int, int]:
-        _, _, w, h = self.rect
-        f = self.pixel_size * scale
-        return max(1, math.ceil(w / f)), max(1, math.ceil(h / f))
-
-
-def _rows(matrix) -> tuple:
-    return tuple(tuple(float(v) for v in row) for row in matrix)
-
-
-def border_rect(frame, border, size) -> tuple[int, int, int, int] | None:
-    """Region pixels (x, y, w, h) of `border` = (min x, min y, max x, max y), fractions of the
-    pixel rectangle `frame` = (x0, y0, x1, y1), clipped to a region of `size`; None if empty."""
-    x0, y0, x1, y1 = frame
-    lo_x = max(0, round(x0 + border[0] * (x1 - x0)))
-    lo_y = max(0, round(y0 + border[1] * (y1 - y0)))
-    hi_x = min(size[0], round(x0 + border[2] * (x1 - x0)))
-    hi_y = min(size[1], round(y0 + border[3] * (y1 - y0)))
-    if hi_x <= lo_x or hi_y <= lo_y:
-        return None
-    return (lo_x, lo_y, hi_x - lo_x, hi_y - lo_y)
-
-
-def _camera_frame(scene, rv3d, size) -> tuple[float, float, float, float]:
-    """The scene camera's frame in region pixels, as camera view draws it."""
-    cam = scene.camera
-    corners = [cam.matrix_world @ v for v in cam.data.view_frame(scene=scene)]
-    xs, ys = [], []
-    for corner in corners:
-        clip = rv3d.perspective_matrix @ corner.to_4d()
-        xs.append((clip.x / clip.w * 0.5 + 0.5) * size[0])
-        ys.append((clip.y / clip.w * 0.5 + 0.5) * size[1])
-    return min(xs), min(ys), max(xs), max(ys)
-
-
-def panorama_region_plane(camera, frame, size) -> tuple[float, float, float, float]:
-    """The view plane over a region of `size` pixels of a panoramic camera whose image fills
-    the region's rectangle `frame` = (x0, y0, x1, y1): the image's plane, extended linearly."""
-    x0, y0, x1, y1 = frame
-    film = Film(max(1, round(x1 - x0)), max(1, round(y1 - y0)))
-    xmin, xmax, ymin, ymax = view_plane(camera, film)
-    sx, sy = (xmax - xmin) / max(x1 - x0, 1e-9), (ymax - ymin) / max(y1 - y0, 1e-9)
-    return (xmin - x0 * sx, xmin + (size[0] - x0) * sx, ymin - y0 * sy, ymin + (size[1] - y0) * sy)
-
-
-def depth_of_field(camera) -> tuple | None:
-    """A camera's thin lens (aperture radius, focus distance, blades, rotation, ratio), or None
-    without Depth of Field."""
-    if camera.aperture_radius <= 0.0:
-        return None
-    return (
-        camera.aperture_radius,
-        camera.focus_distance,
-        camera.aperture_blades,
-        camera.aperture_rotation,
-        camera.aperture_ratio,
-    )
-
-
-def view_from_context(context, scene, pixel_size: int = 1) -> View:
-    """The View of a 3D viewport region: its matrices; a render border in camera view (the
-    scene's Render Region) or in other views (the viewport's own); a panoramic camera looked
-    through."""
-    region, rv3d, space = context.region, context.region_data, context.space_data
-    size = (region.width, region.height)
-    border = panorama = lens = None
-    if rv3d.view_perspective == 'CAMERA' and scene.camera is not None:
-        r = scene.render
-        is_camera = scene.camera.type == 'CAMERA'
-        pano = is_camera and scene.camera.data.type == 'PANO'
-        frame = _camera_frame(scene, rv3d, size) if r.use_border or pano else None
-        if r.use_border:
-            border = border_rect(
-                frame, (r.border_min_x, r.border_min_y, r.border_max_x, r.border_max_y), size
-            )
-        if pano:
-            panorama = (extract.camera_of(context.evaluated_depsgraph_get()), frame)
-        elif is_camera and scene.camera.data.dof.use_dof:
-            lens = depth_of_field(extract.camera_of(context.evaluated_depsgraph_get()))
-    elif rv3d.view_perspective != 'CAMERA' and space.use_render_border:
-        border = border_rect(
-            (0, 0, *size),
-            (
-                space.render_border_min_x,
-                space.render_border_min_y,
-                space.render_border_max_x,
-                space.render_border_max_y,
-            ),
-            size,
-        )
-    return View(
-        _rows(rv3d.view_matrix),
-        _rows(rv3d.window_matrix),
-        *size,
-        border,
-        max(1, pixel_size),
-        panorama,
-        lens,
-    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -253,135 +133,6 @@ class _Accumulation:
     @property
     def started_display(self) -> bool:
         return self.samples > 0 or self.rows > 0
-
-
-_RESOLVE = """
-void main() {
-    ivec2 p = ivec2(gl_FragCoord.xy);
-    int n = int(state.x) + (p.y < int(state.y) ? 1 : 0);
-    if (state.z > 0.5 && texelFetch(mask, p, 0).x < 0.5) {
-        n = min(n, 1);  // adaptive: a pixel the mask leaves out keeps sample 0 alone
-    }
-    if (n == 0) {  // not traced at full resolution yet: the preview, scaled up (as blocks)
-        vec2 uv = gl_FragCoord.xy / vec2(textureSize(accum, 0));
-        ivec2 size = textureSize(preview_aux, 0);
-        ivec2 texel = min(ivec2(uv * vec2(size)), size - 1);
-        out_color = texelFetch(preview, texel, 0);
-        out_depth = vec4(texelFetch(preview_aux, texel, 0).x);
-    } else {
-        out_color = texelFetch(accum, p, 0) / float(n);
-        out_depth = vec4(texelFetch(full_aux, p, 0).x);
-    }
-}
-"""
-
-# The display colour (already colour-managed, scaled up from a preview) and the depth in one
-# pass: on llvmpipe each full-viewport pass costs about 6 ms at 1280x720, whatever its shader.
-# Both from the same texel (a preview shows its pixels as blocks): overlays then sort against
-# what is shown, and bilinear filtering of the colour cost 7 ms a frame (measured).
-# Planar view depth -> depth buffer through the projection's z and w rows (camera.window_depth).
-_PRESENT = """
-void main() {
-    vec2 uv = (gl_FragCoord.xy - rect.xy) / rect.zw;
-    ivec2 size = textureSize(depth_tex, 0);
-    ivec2 texel = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
-    float z = -texelFetch(depth_tex, texel, 0).x;
-    float ndc = (projection_z.x * z + projection_z.y) / (projection_z.z * z + projection_z.w);
-    gl_FragDepth = clamp(ndc * 0.5 + 0.5, 0.0, 1.0);
-    out_color = texelFetch(color_tex, texel, 0);
-}
-"""
-
-# why: fixed shaders, compiled once per process
-_DISPLAY_SHADERS: dict[str, object] = gpu_runtime.process_cache({})
-
-
-def _display_shader(name: str):
-    import gpu
-
-    if name not in _DISPLAY_SHADERS:
-        info = gpu.types.GPUShaderCreateInfo()
-        info.vertex_in(0, 'VEC2', "pos")
-        if name == "resolve":
-            info.push_constant('VEC4', "state")  # full passes done, rows of the next one, masked
-            samplers = ("accum", "full_aux", "preview", "preview_aux", "mask")
-            for slot, sampler in enumerate(samplers):
-                info.sampler(slot, 'FLOAT_2D', sampler)
-            info.fragment_out(0, 'VEC4', "out_color")
-            info.fragment_out(1, 'VEC4', "out_depth")
-        else:
-            info.push_constant('VEC4', "rect")  # the traced rectangle, framebuffer pixels
-            info.push_constant('VEC4', "projection_z")  # p22, p23, p32, p33
-            info.sampler(0, 'FLOAT_2D', "depth_tex")
-            info.sampler(1, 'FLOAT_2D', "color_tex")
-            info.depth_write('ANY')
-            info.fragment_out(0, 'VEC4', "out_color")
-        info.vertex_source(shader.VERTEX)
-        info.fragment_source(_RESOLVE if name == "resolve" else _PRESENT)
-        _DISPLAY_SHADERS[name] = gpu.shader.create_from_info(info)
-    return _DISPLAY_SHADERS[name]
-
-
-def _display_key(scene) -> tuple | None:
-    """What Blender's display space shader reads of the scene (curve mapping: only whether)."""
-    if scene is None:
-        return None
-    view, display = scene.view_settings, scene.display_settings
-    return (
-        display.display_device,
-        view.view_transform,
-        view.look,
-        view.exposure,
-        view.gamma,
-        view.use_curve_mapping,
-    )
-
-
-class _Managed:
-    """Display-referred colour at one size: Blender's display space shader (its view transform
-    and look) applied to the rows that changed, so a frame transforms only those; `key` is the
-    colour management it was made with."""
-
-    def __init__(self, size: tuple[int, int]):
-        import gpu
-
-        self.key = None
-        self.size = size
-        self.texture = gpu.types.GPUTexture(size, format='RGBA16F')
-        self.framebuffer = gpu.types.GPUFrameBuffer(color_slots=(self.texture,))
-
-    def update(self, session: ViewportSession, color, rows: tuple[int, int] | None = None):
-        import gpu
-        from mathutils import Matrix
-
-        width, height = self.size
-        lo, hi = rows or (0, height)
-        image = gpu.shader.from_builtin('IMAGE')
-        full = ((-1, -1), (1, -1), (-1, 1), (1, 1))
-        uv = ((0, 0), (1, 0), (0, 1), (1, 1))
-        batch = session._batch(image, "managed", {"pos": full, "texCoord": uv})
-        with self.framebuffer.bind(), gpu.matrix.push_pop(), gpu.matrix.push_pop_projection():
-            gpu.matrix.load_identity()
-            gpu.matrix.load_projection_matrix(Matrix.Identity(4))
-            gpu.state.blend_set('NONE')
-            gpu.state.scissor_test_set(True)
-            gpu.state.scissor_set(0, lo, width, hi - lo)
-            managed = session.engine is not None and session._bpy_scene is not None
-            if managed:  # binds Blender's image shader for scene-linear colour
-                session.engine.bind_display_space_shader(session._bpy_scene)
-            else:
-                image.bind()
-            image.uniform_sampler("image", color)
-            batch.draw(image)
-            if managed:
-                session.engine.unbind_display_space_shader()
-            gpu.state.scissor_set(0, 0, width, height)
-            gpu.state.scissor_test_set(False)
-
-
-def _finish(framebuffer) -> None:
-    """Waits for the GPU: reading a pixel back ends the queued draws, so times are real."""
-    framebuffer.read_color(0, 0, 1, 1, 4, 0, 'FLOAT')
 
 
 class ViewportSession:
@@ -811,28 +562,6 @@ class ViewportSession:
         self.status = text
         if self.engine is not None:
             self.engine.update_stats("", text)
-
-
-class Offscreen:
-    """A stand-in for the viewport's framebuffer, as Blender's: RGBA16F colour and a depth
-    buffer. For tests and the benchmark, which have no window."""
-
-    def __init__(self, width: int, height: int):
-        import gpu
-
-        self.size = (width, height)
-        self.color = gpu.types.GPUTexture((width, height), format='RGBA16F')
-        self.depth = gpu.types.GPUTexture((width, height), format='DEPTH_COMPONENT32F')
-        self.framebuffer = gpu.types.GPUFrameBuffer(depth_slot=self.depth, color_slots=self.color)
-
-    def read(self) -> dict[str, np.ndarray]:
-        w, h = self.size
-        depth = self.depth.read()
-        depth.dimensions = w * h
-        return {
-            "color": gpu_runtime._read(self.color, w, h),
-            "depth": np.array(depth, dtype=np.float32).reshape(h, w),
-        }
 
 
 def draw_offscreen(session: ViewportSession, view: View, target: Offscreen, scene=None) -> bool:

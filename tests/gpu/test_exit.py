@@ -60,11 +60,11 @@ def test_the_viewport_tests_alone_exit_with_status_zero(tmp_path):
 
 
 def test_every_process_cache_of_gpu_objects_is_released(tmp_path):
-    from spheretracer.sdf_engine.blender import final, gpu_runtime, viewport
+    from spheretracer.sdf_engine.blender import display, final, gpu_runtime
     from spheretracer.sdf_engine.ir import node
     from support import new_scene, render_passes
 
-    caches = [final.SHADERS, viewport._DISPLAY_SHADERS, gpu_runtime._MASK_RESOURCES]
+    caches = [final.SHADERS, display._DISPLAY_SHADERS, gpu_runtime._MASK_RESOURCES]
     assert all(any(c is kept for kept in gpu_runtime._PROCESS_CACHES) for c in caches)
     scene = new_scene(node("sphere"), size=(8, 8))
     scene.sdf.samples = 4  # (the adaptive pass: its mask program is kept too)

@@ -12,7 +12,14 @@ from mathutils import Matrix
 from spheretracer.node_tree.nodes import ERRORS, node_idname
 from spheretracer.sdf_engine import camera as core_camera
 from spheretracer.sdf_engine import ir
-from spheretracer.sdf_engine.blender import extract, final, gpu_runtime, viewport
+from spheretracer.sdf_engine.blender import display, extract, final, gpu_runtime, viewport
+from spheretracer.sdf_engine.blender.view import (
+    View,
+    _rows,
+    border_rect,
+    depth_of_field,
+    view_from_context,
+)
 from spheretracer.sdf_engine.ir import node
 from support import new_scene, render_passes, save_failure
 
@@ -71,14 +78,12 @@ def in_gpu_context(job):
     return value
 
 
-def camera_view(scene, size=SIZE, border=None) -> viewport.View:
+def camera_view(scene, size=SIZE, border=None) -> View:
     """The scene camera's view, as the viewport has it when looking through the camera."""
     depsgraph = bpy.context.evaluated_depsgraph_get()
     cam = scene.camera.evaluated_get(depsgraph)
     projection = cam.calc_matrix_camera(depsgraph, x=size[0], y=size[1])
-    return viewport.View(
-        viewport._rows(cam.matrix_world.inverted()), viewport._rows(projection), *size, border
-    )
+    return View(_rows(cam.matrix_world.inverted()), _rows(projection), *size, border)
 
 
 def converge(session, view, target, scene, limit=500):
@@ -119,13 +124,13 @@ def test_a_camera_from_blenders_matrices_has_the_cameras_view_plane_and_clip_ran
 
 
 def test_border_rects_of_the_camera_frame_and_of_the_viewport():
-    assert viewport.border_rect((10, 20, 110, 70), (0.5, 0.0, 1.0, 0.5), (200, 100)) == (
+    assert border_rect((10, 20, 110, 70), (0.5, 0.0, 1.0, 0.5), (200, 100)) == (
         60,
         20,
         50,
         25,
     )
-    assert viewport.border_rect((0, 0, 100, 100), (0.2, 0.2, 0.2, 0.9), (100, 100)) is None
+    assert border_rect((0, 0, 100, 100), (0.2, 0.2, 0.2, 0.9), (100, 100)) is None
     scene = new_scene(SIMPLE, **VIEW)
     base = camera_view(scene)
     space = SimpleNamespace(
@@ -143,7 +148,7 @@ def test_border_rects_of_the_camera_frame_and_of_the_viewport():
     context = SimpleNamespace(
         region=SimpleNamespace(width=SIZE[0], height=SIZE[1]), region_data=rv3d, space_data=space
     )
-    assert viewport.view_from_context(context, scene).border == (16, 0, 32, 18)
+    assert view_from_context(context, scene).border == (16, 0, 32, 18)
     # Camera view with the scene's render region: fractions of the camera frame, which here
     # fills the region (the projection is the camera's own).
     rv3d.view_perspective = 'CAMERA'
@@ -151,7 +156,7 @@ def test_border_rects_of_the_camera_frame_and_of_the_viewport():
     scene.render.use_border = True
     scene.render.border_min_x, scene.render.border_max_x = 0.5, 1.0
     scene.render.border_min_y, scene.render.border_max_y = 0.0, 1.0
-    assert viewport.view_from_context(context, scene).border == (32, 0, 32, 36)
+    assert view_from_context(context, scene).border == (32, 0, 32, 36)
 
 
 def test_the_rate_control_settles_where_the_trace_fits_the_budget():
@@ -185,7 +190,7 @@ def test_the_converged_viewport_matches_a_final_render_of_the_same_camera(tmp_pa
     def job(engine):
         session = viewport.ViewportSession(engine)  # shares final.SHADERS
         sync(session)
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         frames = converge(session, view, target, scene)
         return frames, session, target.read()
 
@@ -218,12 +223,12 @@ def test_looking_through_a_camera_with_depth_of_field_blurs_as_its_final_render(
     dof.use_dof, dof.aperture_fstop, dof.focus_distance = True, 0.2, 1.5  # all behind focus
     scene.sdf.samples, scene.sdf.adaptive_threshold, scene.sdf.viewport_samples = 64, 0.0, 64
     final_image = render_passes(scene, tmp_path / "final.exr")["Combined"]
-    lens = viewport.depth_of_field(extract.camera_of(bpy.context.evaluated_depsgraph_get()))
+    lens = depth_of_field(extract.camera_of(bpy.context.evaluated_depsgraph_get()))
     assert lens is not None and lens[1] == pytest.approx(1.5)
 
     def job(engine):
         session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         sync(session)
         images = []
         for view_lens in (None, lens):
@@ -263,14 +268,14 @@ def test_looking_through_a_panoramic_camera_draws_its_final_render(tmp_path, kin
         space_data=SimpleNamespace(use_render_border=False),
         evaluated_depsgraph_get=bpy.context.evaluated_depsgraph_get,
     )
-    view = viewport.view_from_context(context, scene)
+    view = view_from_context(context, scene)
     assert view.panorama is not None
     assert np.allclose(view.panorama[1], (0, 0, *SIZE), atol=1e-3)
 
     def job(engine):
         session = viewport.ViewportSession(engine)
         sync(session)
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         converge(session, view, target, scene)
         return target.read()
 
@@ -295,7 +300,7 @@ def test_the_viewport_accumulates_path_traced_samples_as_the_final_render_does(t
     def job(engine):
         session = viewport.ViewportSession(engine)
         sync(session)
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         converge(session, view, target, scene)
         return session, target.read()
 
@@ -316,7 +321,7 @@ def test_progressive_samples_anti_alias_edges_and_are_counted():
 
     def job(engine):
         session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         images = []
         for samples, threshold in ((1, 0.02), (8, 0.02), (8, 0.0)):
             scene.sdf.viewport_samples = samples
@@ -356,7 +361,7 @@ def test_a_new_exposure_recolours_a_converged_view():
 
     def job(engine):
         session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         sync(session)
         converge(session, view, target, scene)
         managed, updated = session.acc.managed, []
@@ -386,7 +391,7 @@ def test_a_render_border_traces_only_its_rectangle():
         sync(session)
         images = []
         for rect in (None, border):
-            target = viewport.Offscreen(*SIZE)
+            target = display.Offscreen(*SIZE)
             converge(session, camera_view(scene, border=rect), target, scene)
             images.append(target.read())
         return images
@@ -439,7 +444,7 @@ def test_value_edits_only_update_the_parameter_block():
     def job(engine):
         cache = gpu_runtime.ShaderCache()
         session = viewport.ViewportSession(engine, cache)
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         scene.frame_set(1)
         sync(session)
         converge(session, view, target, scene)
@@ -472,7 +477,7 @@ def test_a_moving_view_of_a_lod_tree_uploads_its_values_but_keeps_its_data(monke
 
     def job(engine):
         session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         sync(session)
         images = []
         for x in (0.6, 0.9):  # the camera moves: LOD's origin with it
@@ -494,7 +499,7 @@ def test_a_topology_edit_compiles_once_while_the_last_shader_draws():
     def job(engine):
         cache = gpu_runtime.ShaderCache()
         session = viewport.ViewportSession(engine, cache)
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         sync(session)
         viewport.draw_offscreen(session, view, target, scene)
         old_key, compiles = session.drawn_key, cache.compiles
@@ -528,7 +533,7 @@ def test_an_invalid_edit_keeps_the_last_good_shader_and_names_the_node():
 
     def job(engine):
         session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         sync(session)
         converge(session, view, target, scene)
         good = (session.drawn_key, target.read()["color"])
@@ -565,7 +570,7 @@ def test_a_shader_that_fails_to_compile_is_an_error_text_not_a_crash(monkeypatch
 
     def job(engine):
         session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         sync(session)
         viewport.draw_offscreen(session, view, target, scene)
         good = session.drawn_key
@@ -597,7 +602,7 @@ def test_a_scene_without_a_tree_says_so():
 
     def job(engine):
         session = viewport.ViewportSession(engine, gpu_runtime.ShaderCache())
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         sync(session)
         return viewport.draw_offscreen(session, view, target, scene), session.status
 
@@ -622,7 +627,10 @@ def test_the_engine_forwards_view_update_and_view_draw(monkeypatch):
     monkeypatch.setattr(
         viewport.ViewportSession, "draw", lambda self, view, scene=None: calls.append(view) or 1
     )
-    monkeypatch.setattr(viewport, "view_from_context", lambda context, scene, pixel_size: "view")
+    monkeypatch.setattr(
+        "spheretracer.sdf_engine.blender.view.view_from_context",
+        lambda context, scene, pixel_size: "view",
+    )
     engine = SimpleNamespace(session=None, tag_redraw=lambda: calls.append("redraw"))
     context = SimpleNamespace()  # no window manager: no node editors to redraw
     engine.get_preview_pixel_size = lambda scene: 1
@@ -665,7 +673,7 @@ def test_one_more_body_of_a_group_compiles_nothing():
     def job(engine):
         cache = gpu_runtime.ShaderCache()
         session = viewport.ViewportSession(engine, cache)
-        target = viewport.Offscreen(*SIZE)
+        target = display.Offscreen(*SIZE)
         sync(session)
         converge(session, view, target, scene)
         before = (cache.compiles, target.read()["color"])
