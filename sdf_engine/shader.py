@@ -84,6 +84,17 @@ def is_software(renderer: str) -> bool:
     return any(name in renderer.lower() for name in ("llvmpipe", "softpipe", "swrast"))
 
 
+def _copy_params(slots: int) -> str:
+    """sdf_copy_params(): the block into its private copy (SDF_LOCAL_PARAMS), an element a
+    statement. why: Metal assigns no array whole, and a loop's variable index made llvmpipe
+    keep the whole copy in memory instead of registers (S1 and S2 drew 1.5x slower)."""
+    copies = "".join(f"    sdf_p[{i}] = P.v[{i}];\n" for i in range(slots))
+    return (
+        "#if defined(SDF_LOCAL_PARAMS) && !defined(SDF_PARAMS_IN_DATA)\n"
+        f"void sdf_copy_params() {{\n{copies}}}\n#endif\n"
+    )
+
+
 def assemble(
     program: Program, count_evals: bool = False, local_params: bool = False, paged: bool = False
 ) -> ShaderSource:
@@ -125,7 +136,7 @@ def assemble_scene(
     defines += "#define SDF_PARAMS_IN_DATA\n" if params_in_data else ""
     defines += "#define SDF_MOTION\n" if motion else ""
     defines += "#define SDF_OUTPUT_PAGES\n" if paged else ""
-    parts = [defines + STUBS + _stage("prelude"), _stage("noise"), scene] + [
+    parts = [defines + STUBS + _stage("prelude"), _copy_params(slots), _stage("noise"), scene] + [
         _stage(s) for s in STAGES
     ]
     return ShaderSource(typedefs, "\n".join(parts), VERTEX, slots, paged)

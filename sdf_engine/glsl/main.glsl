@@ -410,9 +410,7 @@ void sdf_pixel(out vec4 out_color, out vec4 out_normal, out vec4 out_aux, out ve
         discard;
     }
 #if defined(SDF_LOCAL_PARAMS) && !defined(SDF_PARAMS_IN_DATA)
-    for (int i = 0; i < SDF_N_SLOTS; i++) {  // (element by element: Metal assigns no arrays)
-        sdf_p[i] = P.v[i];
-    }
+    sdf_copy_params();
 #endif
     vec2 pixel = gl_FragCoord.xy + tile_offset;
 #ifdef SDF_PROBE

@@ -123,10 +123,10 @@ def test_a_constructor_call_without_its_metal_declaration_fails(frames):
 
 
 def test_a_whole_array_assignment_fails(frames):
-    src = _sphere()
-    copy = "        sdf_p[i] = P.v[i];\n"
+    src = shader.assemble(codegen.generate(node("sphere")), local_params=True)
+    copy = "    sdf_p[0] = P.v[0];\n"  # (shader._copy_params)
     assert copy in src.fragment
-    planted = src.fragment.replace(copy, "        sdf_p = P.v;\n")
+    planted = src.fragment.replace(copy, "    sdf_p = P.v;\n")
     found = shader_check.metal_problems(src.typedefs, planted)
     assert found and all("assigned whole" in f for f in found)
 
