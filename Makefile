@@ -66,9 +66,10 @@ $(BENCH_STAMP): requirements-bench.txt $(STAMP)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-bench.txt
 	rm -f $(VENV)/.bench-* && touch $@
 
-bench: $(STAMP) $(BENCH_STAMP)  ## speed, scale, bake, light transport, cameras, image quality, viewport: bench/results.json
+bench: $(STAMP) $(BENCH_STAMP)  ## speed, scale, conversion, bake, light transport, cameras, image quality, viewport: bench/results.json
 	$(PY) bench/speed.py
 	$(PY) bench/scale.py
+	$(PY) bench/convert.py
 	$(PY) bench/bake.py
 	$(PY) bench/light_transport.py
 	$(PY) bench/cameras.py

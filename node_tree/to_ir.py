@@ -123,18 +123,48 @@ class _Frame:
         return tuple(path)
 
 
-def _linked_from(socket):
+class _Links:
+    """The links into each input socket, read once per tree and conversion. Why not
+    `socket.links`: bpy's property scans all of the tree's links at every call, which made
+    converting 1,024 bodies (4,098 nodes) take 16 to 22 s, 98% of a final render's CPU work."""
+
+    def __init__(self):
+        self._by_tree: dict[int, dict[int, tuple]] = {}
+
+    def into(self, socket) -> tuple:
+        """What `socket.links` gives for an input socket: its links, the highest
+        multi_input_sort_id first."""
+        tree = socket.id_data
+        found = self._by_tree.get(tree.as_pointer())
+        if found is None:
+            found = self._by_tree[tree.as_pointer()] = _links_by_socket(tree)
+        return found.get(socket.as_pointer(), ())
+
+
+def _links_by_socket(tree) -> dict[int, tuple]:
+    into: dict[int, list] = {}
+    for link in tree.links:  # (an input socket is never a link's from_socket)
+        into.setdefault(link.to_socket.as_pointer(), []).append(link)
+    return {
+        socket: tuple(sorted(found, key=lambda link: link.multi_input_sort_id, reverse=True))
+        if len(found) > 1
+        else tuple(found)
+        for socket, found in into.items()
+    }
+
+
+def _linked_from(links: _Links, socket):
     """The node and socket feeding a socket, skipping reroutes; (None, None) if unlinked."""
-    return _followed(socket.links[0]) if socket.is_linked else (None, None)
+    return _followed(links, links.into(socket)[0]) if socket.is_linked else (None, None)
 
 
-def _all_linked_from(socket) -> list:
+def _all_linked_from(links: _Links, socket) -> list:
     """(node, socket) per link into a multi-input socket, in the order the editor shows."""
-    links = sorted(socket.links, key=lambda link: getattr(link, "multi_input_sort_id", 0))
-    return [found for found in map(_followed, links) if found[0] is not None]
+    into = sorted(links.into(socket), key=lambda link: getattr(link, "multi_input_sort_id", 0))
+    return [found for found in (_followed(links, link) for link in into) if found[0] is not None]
 
 
-def _followed(link):
+def _followed(links: _Links, link):
     """The node and socket a link comes from, skipping reroutes; (None, None) if muted."""
     seen = set()
     while True:
@@ -148,7 +178,7 @@ def _followed(link):
         seen.add(node.name)
         if not node.inputs[0].is_linked:
             return None, None
-        link = node.inputs[0].links[0]
+        link = links.into(node.inputs[0])[0]
 
 
 def _value_type(socket) -> registry.ParamType:
@@ -178,6 +208,7 @@ class _Converter:
         self.done: dict[tuple, ir.Node] = {}  # (frame, node name) -> IR: shared stays shared
         self.visiting: set[tuple] = set()
         self.input_values: dict[tuple, dict] = {}
+        self.links = _Links()
 
     # Shapes ----------------------------------------------------------------------------------
     def shape_at(self, frame: _Frame, node, identifier: str | None) -> ir.Node:
@@ -196,7 +227,8 @@ class _Converter:
         socket = node.inputs.get(identifier)
         if socket is None:
             raise TreeError(f"has no \"{identifier}\" input (a file from another version?)", node)
-        sources = _all_linked_from(socket) if many else [_linked_from(socket)]
+        links = self.links
+        sources = _all_linked_from(links, socket) if many else [_linked_from(links, socket)]
         if not sources or sources[0][0] is None:
             raise TreeError(
                 "has nothing linked into it"
@@ -329,7 +361,7 @@ class _Converter:
 
     def socket_value(self, frame: _Frame, node, socket, wanted: registry.ParamType):
         """-> (value, its type) of an input socket: its own value, or what is linked into it."""
-        source, from_socket = _linked_from(socket)
+        source, from_socket = _linked_from(self.links, socket)
         if source is None:
             if wanted is MATRIX or not hasattr(socket, "default_value"):
                 return registry.IDENTITY, MATRIX
@@ -382,6 +414,14 @@ def _was_clamped(param: registry.Param, raw, value) -> bool:
     """Whether coercion moved the value into range (an iteration count over its safety cap, a
     negative size), as opposed to a plain float32/int conversion."""
     if param.type not in (FLOAT, INT, VEC3, COLOR):
+        return False
+    # why a plain-number path first: numpy on one value cost 30 us a socket, half of converting
+    # 256 bodies (128 -> 70 ms); a value in range was never clamped (numpy agrees: the bounds
+    # are floats, so rounding to float64 keeps an in-range value in range)
+    values = raw if isinstance(raw, tuple) else (raw,)
+    if all(isinstance(v, int | float) for v in values) and not any(
+        v < param.min or v > param.max for v in values[: param.type.width]
+    ):
         return False
     given = np.atleast_1d(np.asarray(raw, dtype=np.float64))[: param.type.width]
     kept = np.atleast_1d(np.asarray(value, dtype=np.float64))

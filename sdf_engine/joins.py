@@ -160,14 +160,15 @@ class Plan:
     inside: frozenset[int]
 
 
-_PLANS: weakref.WeakKeyDictionary[ir.Node, Plan] = weakref.WeakKeyDictionary()
-
-
 def plan(root: ir.Node) -> Plan:
-    """For a flattened root (flatten()). Cached per root."""
-    found = _PLANS.get(root)
+    """For a flattened root (flatten()). Cached on the root: why not by root in a weak-keyed
+    cache: a group holds its Join, often the root itself, and a value that holds its key keeps
+    it (every frame's tree stayed alive with its packed block). A root and its plan are a
+    cycle the collector frees."""
+    found = root.__dict__.get("_plan")
     if found is None:
-        found = _PLANS[root] = _plan(root)
+        found = _plan(root)
+        object.__setattr__(root, "_plan", found)  # (as ir.Node keeps its _definition)
     return found
 
 

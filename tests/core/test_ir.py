@@ -66,3 +66,26 @@ def test_packing_keeps_no_tree_alive():
     del tree
     gc.collect()
     assert gone() is None
+
+
+def test_a_frame_keeps_no_tree_alive_whose_root_is_a_grouped_join():
+    # a Join's group holds its Join, here the (flattened) root: a cache by root that kept the
+    # plan kept every frame's tree, and its packed block, alive
+    import gc
+    import weakref
+
+    from spheretracer.sdf_engine import codegen, joins
+
+    spheres = [node("transform", node("sphere"), location=(i, 0, 0)) for i in range(20)]
+    tree = node("union", node("union", *spheres[:2]), node("join", *spheres[2:]))
+    flat, plan = codegen.prepared(tree)
+    assert plan.groups[0].join is flat is joins.flatten(tree)
+    ctx = codegen.FrameContext()
+    ir.lipschitz(tree)
+    ir.topology_key(tree)
+    codegen.generate(tree, codegen.constant_slots(tree, ctx))
+    codegen.pack_params(tree, ctx)
+    gone = [weakref.ref(n) for n in (tree, flat, spheres[0])]
+    del tree, flat, plan, spheres
+    gc.collect()
+    assert [n() for n in gone] == [None, None, None]
