@@ -20,6 +20,18 @@ def test_a_missing_egl_library_is_named_in_one_line():
     assert "libEGL-does-not-exist.so.1" in message and "\n" not in message
 
 
+def _run_without_egl(code: str, tmp_path) -> subprocess.CompletedProcess:
+    """Runs `code` in a fresh Python whose EGL library is missing, with its own user folder."""
+    env = dict(
+        os.environ,
+        SPHERETRACER_EGL="libEGL-does-not-exist.so.1",
+        BLENDER_USER_RESOURCES=str(tmp_path),
+    )
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=180
+    )
+
+
 def test_without_egl_a_render_fails_with_that_line_instead_of_aborting(tmp_path):
     code = textwrap.dedent(f"""
         import os, sys
@@ -39,14 +51,7 @@ def test_without_egl_a_render_fails_with_that_line_instead_of_aborting(tmp_path)
         sys.stdout.flush()
         os._exit(0)
     """)
-    env = dict(
-        os.environ,
-        SPHERETRACER_EGL="libEGL-does-not-exist.so.1",
-        BLENDER_USER_RESOURCES=str(tmp_path),
-    )
-    done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
-    )
+    done = _run_without_egl(code, tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "RAISED" in done.stdout and "libEGL-does-not-exist.so.1" in done.stdout
 
@@ -96,14 +101,7 @@ def _render_as(platform: str, argv_extra: list[str], tmp_path) -> subprocess.Com
         sys.stdout.flush()
         os._exit(0)
     """)
-    env = dict(
-        os.environ,
-        SPHERETRACER_EGL="libEGL-does-not-exist.so.1",
-        BLENDER_USER_RESOURCES=str(tmp_path),
-    )
-    return subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=180
-    )
+    return _run_without_egl(code, tmp_path)
 
 
 @pytest.mark.parametrize(
