@@ -25,10 +25,10 @@ Surface = dict  # field name -> (N,) or (N, 3) array, plus "id" -> (N,) int
 
 
 def _args(n: ir.Node, ctx: FrameContext | None) -> list:
-    packed = n.definition.packed(n.params, ctx)
+    packed = n.packed(ctx)
     if n.definition.data is not None:  # the numpy twin reads the rows the GPU reads
         packed["data"] = codegen.op_data(n)
-    return [packed[a.name] for a in n.definition.arguments()]
+    return [packed[a.name] for a in n.arguments()]
 
 
 def _default_surface(count: int) -> Surface:
@@ -121,7 +121,8 @@ def _evaluate(
         elif op.kind is Kind.MATERIAL:
             own = None
             if with_material:
-                own = {k: np.asarray(v, dtype=np.float64) for k, v in op.fn(p0, p, *args).items()}
+                fn = op.fn if n.surface is None else n.surface.evaluate
+                own = {k: np.asarray(v, dtype=np.float64) for k, v in fn(p0, p, *args).items()}
                 own["id"] = np.full(count, material_index[id(n)], dtype=np.int64)
                 alive.append(own)  # type: ignore[arg-type]
             out = yield (n.inputs[0], p, own)

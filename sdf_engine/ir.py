@@ -59,6 +59,30 @@ class Node:
     def definition(self) -> registry.Op:
         return self._definition
 
+    # A Material with a Blender material calls that material's compiled graph with the graph's
+    # values instead of its op's function with its own values; codegen, packing and the numpy
+    # evaluator ask the node, not the op.
+    @property
+    def surface(self) -> Any:
+        """The shader graph (shading.Graph) of a Material node's Blender material, or None."""
+        name = self._definition.surface_param
+        return self.params[name] if name is not None else None
+
+    def arguments(self) -> tuple[registry.GpuArg, ...]:
+        graph = self.surface
+        if graph is None:
+            return self._definition.arguments()
+        return tuple(registry.GpuArg(name, glsl) for name, glsl in graph.arguments())
+
+    def packed(self, ctx: registry.FrameContext | None = None) -> dict[str, Any]:
+        graph = self.surface
+        return graph.values() if graph is not None else self._definition.packed(self.params, ctx)
+
+    @property
+    def glsl_name(self) -> str:
+        graph = self.surface
+        return graph.glsl_name if graph is not None else self._definition.glsl_name
+
 
 def value_key(n: Node) -> tuple | None:
     """The node's op and values, so that packing computes a value once for the many nodes
@@ -71,6 +95,8 @@ def value_key(n: Node) -> tuple | None:
 
 
 def _is_plain(v: Any) -> bool:
+    if v is None:  # (a Material without a Blender material)
+        return True
     if isinstance(v, tuple):
         return all(isinstance(x, int | float) for x in v)
     return isinstance(v, int | float | str)
@@ -118,7 +144,18 @@ def topology(root: Node) -> list[tuple]:
     type is: Blender's own shader editors recompile when one changes, and the program then
     keeps only the chosen branch (codegen.menu_constants)."""
     index = {id(n): i for i, n in enumerate(walk(root))}
-    return [(n.op, tuple(index[id(c)] for c in n.inputs), menus(n)) for n in walk(root)]
+    return [
+        (n.op, tuple(index[id(c)] for c in n.inputs), menus(n), *_surface_key(n))
+        for n in walk(root)
+    ]
+
+
+def _surface_key(n: Node) -> tuple[str, ...]:
+    """A Blender material's graph is structure too (its nodes, menus and links: relinking in
+    the Shader Editor compiles, a value edit does not). Nothing for every other node, so their
+    keys stay as they were."""
+    graph = n.surface
+    return () if graph is None else (graph.key,)
 
 
 def menus(n: Node) -> tuple[int, ...]:
@@ -185,6 +222,8 @@ def _plain(n: Node) -> dict[str, Any]:
             from .grids import to_dict
 
             out[p.name] = to_dict(out[p.name])
+        elif p.type is registry.SURFACE and out[p.name] is not None:
+            out[p.name] = out[p.name].to_dict()
     return out
 
 

@@ -283,7 +283,7 @@ def template_layout(group: Group) -> tuple[list[tuple[ir.Node, list[tuple]]], in
     nodes = [group.template] if group.points is not None else list(ir.walk(group.template))
     for n in nodes:
         args = []
-        for arg in n.definition.arguments():
+        for arg in n.arguments():
             args.append((arg, offset))
             offset += 1
         layout.append((n, args))

@@ -7,6 +7,7 @@ from these definitions, so adding an op means adding one file under `ops/`. Pure
 from __future__ import annotations
 
 import enum
+import functools
 import importlib
 import math
 import pkgutil
@@ -40,13 +41,16 @@ class ParamType(enum.Enum):
     # points.Points read from a Blender object (Instance on Points): data rows, never slots
     POINTS = ("points", "", 0)
     GRID = ("grid", "", 0)  # a mesh object's distance grid (grids.Placed): data rows
+    # A Blender material's node tree (shading.Graph): its own function and values replace the
+    # op's (ir.Node.arguments); on the node, a Blender material to choose
+    SURFACE = ("surface", "", 0)
 
     def __init__(self, _name: str, glsl: str, width: int):
         self.glsl = glsl
         self.width = width
 
 
-FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT, BLEND_MATERIAL, POINTS, GRID = (
+FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT, BLEND_MATERIAL, POINTS, GRID, SURFACE = (
     ParamType.FLOAT,
     ParamType.INT,
     ParamType.BOOL,
@@ -57,6 +61,7 @@ FLOAT, INT, BOOL, VEC3, COLOR, MATRIX, OBJECT, BLEND_MATERIAL, POINTS, GRID = (
     ParamType.BLEND_MATERIAL,
     ParamType.POINTS,
     ParamType.GRID,
+    ParamType.SURFACE,
 )
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
@@ -103,6 +108,16 @@ class Param:
             if value is not None and not isinstance(value, Placed):
                 raise ValueError(f"{self.ui_label} needs a mesh grid, got {type(value).__name__}")
             return value or DEFAULT
+        if self.type is SURFACE:
+            from .shading import Graph
+
+            if isinstance(value, Mapping):  # ir.to_dict's form
+                value = Graph.from_dict(value)
+            if value is not None and not isinstance(value, Graph):
+                raise ValueError(
+                    f"{self.ui_label} needs a shader graph, got {type(value).__name__}"
+                )
+            return value
         if self.type.width > 1:
             values = tuple(np.asarray(value, dtype=np.float64).ravel())
             if len(values) < self.type.width:
@@ -247,7 +262,12 @@ class Op:
     def arguments(self) -> tuple[GpuArg, ...]:
         if self.gpu_args is not None:
             return self.gpu_args
-        return tuple(GpuArg(p.name, p.type.glsl) for p in self.params)
+        return tuple(GpuArg(p.name, p.type.glsl) for p in self.params if p.type.glsl)
+
+    @functools.cached_property
+    def surface_param(self) -> str | None:
+        """The param that may hold a shader graph (the Material's Blender material), if any."""
+        return next((p.name for p in self.params if p.type is SURFACE), None)
 
     def param(self, name: str) -> Param:
         for p in self.params:

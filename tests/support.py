@@ -352,3 +352,46 @@ def blur_radius_px(image) -> float:
     cx, cy = (energy * x).sum() / total, (energy * y).sum() / total
     second = (energy * ((x - cx) ** 2 + (y - cy) ** 2)).sum() / total
     return math.sqrt(2.0 * second)  # a disc of radius R: <r^2> = R^2 / 2
+
+
+def every_shader_node():
+    """A Blender material's graph (sdf_engine/shading) in which every shader node type takes
+    part, each fed by the others: the programs' check of them all at once."""
+    from spheretracer.sdf_engine.shading import GNode, Graph, Link, all_types
+    from spheretracer.sdf_engine.shading.nodes.math import OP
+
+    def k(node, output=0):
+        return Link(node, output)
+
+    nodes = (
+        GNode("texture_coordinate", (0,)),  # 0
+        GNode("geometry"),  # 1
+        GNode("value", (), (0.4,)),  # 2
+        GNode("rgb", (), ((0.2, 0.5, 0.7),)),  # 3
+        GNode("separate_xyz", (), (), (k(0, 3),)),  # 4
+        GNode("math", (OP["MULTIPLY_ADD"], 0), (0, 0, 0.1), (k(4), k(2))),  # 5
+        GNode("combine_xyz", (), (), (k(4, 1), k(5), k(2))),  # 6
+        GNode("mix_float", (1,), (), (k(2), k(4, 2), k(5))),  # 7
+        GNode("mix_vector", (1, 1), (), (None, k(0), k(6), k(1))),  # 8
+        GNode("mix_color", (8, 1, 0), (), (k(7), k(3), k(8))),  # 9 (Overlay)
+        GNode("checker_texture", (), (None, None, (0.9, 0.1, 0.3), 3.0), (None, k(9))),  # 10
+        GNode("gradient_texture", (6,), (), (k(0, 3),)),  # 11 (Radial)
+        GNode("invert", (), (), (k(11, 1), k(10))),  # 12
+        GNode("rgb_to_bw", (), (), (k(12),)),  # 13
+        GNode("gamma", (), (None, 2.2), (k(12),)),  # 14
+        GNode("bright_contrast", (), (None, 0.1, 0.2), (k(14),)),  # 15
+        GNode("clamp", (1,), (None, 0.8, 0.1), (k(13),)),  # 16
+        GNode("map_range", (2, 1), (None, 0.0, 0.9, 0.2, 0.7, 4.0), (k(16),)),  # 17
+        GNode("separate_color", (0,), (), (k(15),)),  # 18
+        GNode("combine_color", (0,), (), (k(18, 2), k(18), k(17))),  # 19
+        GNode("principled_bsdf", (), (None, 0.3, 0.4, 1.45, 0.5, 0.0, (1, 0.5, 0), 0.2), (k(19),)),
+        GNode("diffuse_bsdf", (), (), (k(15),)),  # 21
+        GNode("glossy_bsdf", (), (), (k(10), k(13))),  # 22
+        GNode("emission", (), (None, 0.5), (k(3),)),  # 23
+        GNode("mix_shader", (), (), (k(13), k(20), k(21))),  # 24
+        GNode("mix_shader", (), (0.3,), (None, k(24), k(22))),  # 25
+        GNode("mix_shader", (), (0.1,), (None, k(25), k(23))),  # 26
+    )
+    graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
+    assert {n.type for n in graph.nodes} == {t.id for t in all_types()}
+    return graph

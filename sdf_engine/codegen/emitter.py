@@ -245,7 +245,7 @@ class _Emitter:
 
     def _material_call(self, k: int, q: str) -> str:
         node = self.material_nodes[k]
-        return self._call(node.definition.glsl_name, "p", q, node=node)
+        return self._call(node.glsl_name, "p", q, node=node)
 
     def materialize(self, surface: tuple, inherited: str | None = None) -> str:
         """An SdfSurface expression for the surface (its lines emitted first): the leaves'
@@ -276,11 +276,15 @@ class _Emitter:
         # which the compiler folds (measured: S2's frame 5% slower through the loop); those
         # that read their values share one call in a loop.
         reads = {k: self._reads_values(k) for (_, k, _), _ in statics}
-        read = [x for x in statics if reads[x[0][1]]]
+        # (a Blender material's graph is a function of its own: it joins no loop)
+        read = [
+            x for x in statics if reads[x[0][1]] and self.material_nodes[x[0][1]].surface is None
+        ]
         direct = statics if len(read) <= 1 else [x for x in statics if x not in read]
         for (_, k, q), w in direct:
             add = f"{m} = sdf_add_material({m}, {self._material_call(k, q)}, {w});"
-            plain = not reads[k] and self.material_nodes[k].params.get("pattern") == 0
+            node = self.material_nodes[k]
+            plain = not reads[k] and node.surface is None and node.params.get("pattern") == 0
             # (a plain folded Material is constants: adding it costs less than a branch)
             self.lines.append(add if plain else f"if ({w} > 0.0) {{ {add} }}")
         if len(read) > 1:

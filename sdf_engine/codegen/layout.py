@@ -41,7 +41,7 @@ def slot_layout(root: ir.Node) -> Iterator[tuple[ir.Node, list[tuple[GpuArg, int
         if id(n) in plan.inside:
             continue
         args = []
-        for arg in n.definition.arguments():
+        for arg in n.arguments():
             args.append((arg, slot))
             slot += 1
         yield n, args

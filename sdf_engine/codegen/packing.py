@@ -223,13 +223,13 @@ def _rows(n: ir.Node, ctx: FrameContext) -> np.ndarray:
     """A node's packed argument rows, cached where they read no frame context: by node, and by
     value (many nodes of one tree share their values: a street's windows)."""
     if n.definition.reads_frame:
-        return _node_rows(n, n.definition.arguments(), ctx)
+        return _node_rows(n, n.arguments(), ctx)
     own = _ROWS.get(n)
     if own is None:
         key = ir.value_key(n)
         own = _ROWS_BY_VALUE.get(key) if key is not None else None
         if own is None:
-            own = _node_rows(n, n.definition.arguments(), ctx)
+            own = _node_rows(n, n.arguments(), ctx)
             own.setflags(write=False)  # why: shared by every node of these values
             if key is not None:
                 _ROWS_BY_VALUE[key] = own
@@ -248,7 +248,7 @@ MAX_ROWS_BY_VALUE = 1 << 16
 
 
 def _node_rows(n: ir.Node, args: list[GpuArg], ctx: FrameContext) -> np.ndarray:
-    packed = n.definition.packed(n.params, ctx)
+    packed = n.packed(ctx)
     rows = np.zeros((len(args), 4), dtype=np.float64)
     for i, arg in enumerate(args):
         value = packed[arg.name]

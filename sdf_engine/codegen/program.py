@@ -43,6 +43,22 @@ def _scene_args(root: ir.Node, literal: dict[int, np.ndarray]) -> dict[int, list
     }
 
 
+def _surface_functions(nodes) -> str:
+    """The Blender materials' graphs (shading.graph): the shader node functions they use, once
+    each, then one function a graph structure (graphs of one structure share it)."""
+    graphs = {}
+    for n in nodes:
+        graph = n.surface
+        if graph is not None:
+            graphs.setdefault(graph.glsl_name, graph)
+    if not graphs:
+        return ""
+    node_types = {t.id: t for g in graphs.values() for t in g.node_types()}
+    parts = [node_types[k].glsl.strip() for k in sorted(node_types)]
+    parts += [graphs[k].glsl() for k in sorted(graphs)]
+    return "\n".join(p + "\n" for p in parts)
+
+
 def generate(
     root: ir.Node,
     constants: dict[int, np.ndarray] | None = None,
@@ -69,6 +85,7 @@ def generate(
     for n in [*ir.walk(flat), *(g.template for g in plan.groups)]:
         used.setdefault(n.op, n.definition)
     functions = "\n".join(used[k].glsl.strip() + "\n" for k in sorted(used))
+    functions += _surface_functions([*ir.walk(flat), *(g.template for g in plan.groups)])
     # The boxes follow the ops' slots and the groups' headers, in bounds.tested() order, the
     # root's last (bounds.pack). The material pass tests them too: at a surface point the
     # other bodies are far.

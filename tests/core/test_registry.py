@@ -49,7 +49,8 @@ def test_op_ids_and_param_names_are_stable_identifiers(op):
     assert IDENT.match(op.id)
     for param in op.params:
         assert IDENT.match(param.name)
-        assert param.coerce(param.default) is not None
+        # (a Material's Blender material: none is a value)
+        assert param.coerce(param.default) is not None or param.type is registry.SURFACE
 
 
 @pytest.mark.parametrize("op", OPS, ids=lambda o: o.id)

@@ -186,3 +186,15 @@ def test_a_program_that_does_not_compile_fails_on_opengl_and_vulkan(frames):
     for backend in ("opengl", "vulkan"):
         found = shader_check.compile_problems(program, backend)
         assert any("radius2" in f for f in found), (backend, found)
+
+
+@pytest.mark.parametrize("variant", ["direct", "folded", "path tracing"])
+def test_a_blender_material_of_every_shader_node_passes(frames, variant):
+    from support import every_shader_node
+
+    root = node("material", node("sphere", radius=0.6), blender_material=every_shader_node())
+    camera, film = Camera(tuple(tuple(r) for r in np.eye(4))), Film(64, 36)
+    ctx = frame.frame_context(camera, film, frame.Settings())
+    constants = codegen.constant_slots(root, ctx) if variant == "folded" else None
+    program = codegen.generate(root, constants, path_tracing=variant == "path tracing")
+    _assert_passes(frames, shader.assemble(program))

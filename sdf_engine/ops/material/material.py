@@ -1,12 +1,14 @@
-"""Material: gives its subtree a surface. Inner materials win over outer ones, so a Material
-node over a group colours only the bodies that have none yet. The distance passes through.
+"""Material: gives its subtree a surface: its own values, or a Blender material's node tree
+(Blender Material; shading/ compiles it, and the values here are then not used). Inner
+materials win over outer ones, so a Material node over a group colours only the bodies that
+have none yet. The distance passes through.
 The colour can vary over space (checker, gradient along Z, noise), measured in world space or
 in the space of the material node's point (put the node under a Transform: object space)."""
 
 import numpy as np
 
 from ...noise import fbm
-from ...registry import BOOL, COLOR, FLOAT, INT, Kind, Param, op
+from ...registry import BOOL, COLOR, FLOAT, INT, SURFACE, Kind, Param, op
 from .._np import vec
 
 PATTERNS = (
@@ -26,6 +28,13 @@ PATTERNS = (
     icon='MATERIAL',
     inputs=("shape",),
     params=[
+        Param(
+            "blender_material",
+            SURFACE,
+            None,
+            description="A material of Blender's Shader Editor: its nodes shade the bodies "
+            "(the values below are then not used)",
+        ),
         Param("base_color", COLOR, (0.8, 0.8, 0.8), min=0.0, subtype='COLOR'),
         Param("pattern", INT, 0, min=0, max=len(PATTERNS) - 1, items=PATTERNS),
         Param("color_2", COLOR, (0.2, 0.2, 0.2), min=0.0, subtype='COLOR', label="Color 2"),

@@ -1,0 +1,1 @@
+"""One module a Blender shader node; each registers itself with types.shader_node."""

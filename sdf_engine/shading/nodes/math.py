@@ -1,0 +1,205 @@
+"""Math: every operation of Blender's Math node, with its guards (a division by zero is 0, the
+square root of a negative number 0, ...), and Clamp to [0, 1]."""
+
+import numpy as np
+
+from ..types import FLOAT, In, Menu, Out, shader_node
+
+OPERATIONS = (
+    "ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "POWER", "LOGARITHM", "SQRT",
+    "INVERSE_SQRT", "ABSOLUTE", "EXPONENT", "MINIMUM", "MAXIMUM", "LESS_THAN", "GREATER_THAN",
+    "SIGN", "COMPARE", "SMOOTH_MIN", "SMOOTH_MAX", "ROUND", "FLOOR", "CEIL", "TRUNC", "FRACT",
+    "MODULO", "FLOORED_MODULO", "WRAP", "SNAP", "PINGPONG", "SINE", "COSINE", "TANGENT",
+    "ARCSINE", "ARCCOSINE", "ARCTANGENT", "ARCTAN2", "SINH", "COSH", "TANH", "RADIANS",
+    "DEGREES",
+)  # fmt: skip
+OP = {name: i for i, name in enumerate(OPERATIONS)}
+
+
+@shader_node(
+    id="math",
+    blender="ShaderNodeMath",
+    label="Math",
+    inputs=[In("Value", FLOAT, 0.5), In("Value_001", FLOAT, 0.5), In("Value_002", FLOAT, 0.5)],
+    outputs=[Out("Value", FLOAT)],
+    menus=[Menu("operation", OPERATIONS), Menu("use_clamp")],
+    glsl="""
+float sn_divided(float a, float b) {
+    return b != 0.0 ? a / b : 0.0;
+}
+
+float sn_smooth_min(float a, float b, float c) {
+    if (c == 0.0) {
+        return min(a, b);
+    }
+    float h = max(c - abs(a - b), 0.0) / c;
+    return min(a, b) - h * h * h * c / 6.0;
+}
+
+// a^b where it is real: a negative base takes whole exponents only
+float sn_power(float a, float b) {
+    if (b == 0.0) {
+        return 1.0;
+    }
+    if (a < 0.0) {
+        if (b != floor(b)) {
+            return 0.0;
+        }
+        float r = pow(-a, b);
+        return mod(b, 2.0) == 0.0 ? r : -r;
+    }
+    return a == 0.0 ? 0.0 : pow(a, b);
+}
+
+float sn_math_of(int op, float a, float b, float c) {
+    if (op == 0) return a + b;
+    if (op == 1) return a - b;
+    if (op == 2) return a * b;
+    if (op == 3) return sn_divided(a, b);
+    if (op == 4) return a * b + c;
+    if (op == 5) return sn_power(a, b);
+    if (op == 6) return (a > 0.0 && b > 0.0) ? sn_divided(log(a), log(b)) : 0.0;
+    if (op == 7) return a > 0.0 ? sqrt(a) : 0.0;
+    if (op == 8) return a > 0.0 ? 1.0 / sqrt(a) : 0.0;
+    if (op == 9) return abs(a);
+    if (op == 10) return exp(a);
+    if (op == 11) return min(a, b);
+    if (op == 12) return max(a, b);
+    if (op == 13) return a < b ? 1.0 : 0.0;
+    if (op == 14) return a > b ? 1.0 : 0.0;
+    if (op == 15) return sign(a);
+    if (op == 16) return abs(a - b) <= max(c, 1e-5) ? 1.0 : 0.0;
+    if (op == 17) return sn_smooth_min(a, b, c);
+    if (op == 18) return -sn_smooth_min(-a, -b, c);
+    if (op == 19) return floor(a + 0.5);
+    if (op == 20) return floor(a);
+    if (op == 21) return ceil(a);
+    if (op == 22) return a >= 0.0 ? floor(a) : ceil(a);
+    if (op == 23) return a - floor(a);
+    if (op == 24) {  // C's fmod: the sign of a
+        if (b == 0.0) return 0.0;
+        float t = a / b;
+        return a - b * (t >= 0.0 ? floor(t) : ceil(t));
+    }
+    if (op == 25) return b != 0.0 ? a - floor(a / b) * b : 0.0;
+    if (op == 26) {  // wrap a into [c, b)
+        float range = b - c;
+        return range != 0.0 ? a - range * floor((a - c) / range) : c;
+    }
+    if (op == 27) return floor(sn_divided(a, b)) * b;
+    if (op == 28) {
+        if (b == 0.0) return 0.0;
+        float t = (a - b) / (b * 2.0);
+        return abs((t - floor(t)) * b * 2.0 - b);
+    }
+    if (op == 29) return sin(a);
+    if (op == 30) return cos(a);
+    if (op == 31) return tan(a);
+    if (op == 32) return asin(clamp(a, -1.0, 1.0));
+    if (op == 33) return acos(clamp(a, -1.0, 1.0));
+    if (op == 34) return atan(a);
+    if (op == 35) return atan(a, b);
+    if (op == 36) return sinh(a);
+    if (op == 37) return cosh(a);
+    if (op == 38) return tanh(a);
+    if (op == 39) return a * (SDF_PI / 180.0);
+    return a * (180.0 / SDF_PI);
+}
+
+void sn_math(int op, int use_clamp, float a, float b, float c, out float value) {
+    value = sn_math_of(op, a, b, c);
+    if (use_clamp != 0) {
+        value = clamp(value, 0.0, 1.0);
+    }
+}""",
+)
+def math_node(op, use_clamp, a, b, c):
+    with np.errstate(all="ignore"):
+        value = _of(op, a, b, c)
+    value = np.asarray(value, dtype=np.float64) + np.zeros_like(a)
+    return np.clip(value, 0.0, 1.0) if use_clamp else value
+
+
+def divided(a, b):
+    return np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
+
+
+def smooth_min(a, b, c):
+    h = np.maximum(c - np.abs(a - b), 0.0) / np.where(c != 0.0, c, 1.0)
+    return np.where(c != 0.0, np.minimum(a, b) - h**3 * c / 6.0, np.minimum(a, b))
+
+
+def power(a, b):
+    whole = b == np.floor(b)
+    negative = np.where(np.mod(b, 2.0) == 0.0, 1.0, -1.0) * np.abs(a) ** b
+    out = np.where(a < 0.0, np.where(whole, negative, 0.0), np.where(a == 0.0, 0.0, np.abs(a) ** b))
+    return np.where(b == 0.0, 1.0, out)
+
+
+def _of(op, a, b, c):
+    """The operation's value, each guarded as the GLSL above (lazily: only the chosen one)."""
+
+    def logarithm():
+        ok = (a > 0.0) & (b > 0.0)
+        return np.where(
+            ok, divided(np.log(np.where(ok, a, 1.0)), np.log(np.where(ok, b, 2.0))), 0.0
+        )
+
+    def modulo():
+        return np.where(b != 0.0, np.fmod(a, np.where(b != 0.0, b, 1.0)), 0.0)
+
+    def floored_modulo():
+        return np.where(b != 0.0, a - np.floor(a / np.where(b != 0.0, b, 1.0)) * b, 0.0)
+
+    def wrap():
+        r = b - c
+        return np.where(r != 0.0, a - r * np.floor((a - c) / np.where(r != 0.0, r, 1.0)), c)
+
+    def pingpong():
+        t = (a - b) / np.where(b != 0.0, b * 2.0, 1.0)
+        return np.where(b != 0.0, np.abs((t - np.floor(t)) * b * 2.0 - b), 0.0)
+
+    table = {
+        "ADD": lambda: a + b,
+        "SUBTRACT": lambda: a - b,
+        "MULTIPLY": lambda: a * b,
+        "DIVIDE": lambda: divided(a, b),
+        "MULTIPLY_ADD": lambda: a * b + c,
+        "POWER": lambda: power(a, b),
+        "LOGARITHM": logarithm,
+        "SQRT": lambda: np.where(a > 0.0, np.sqrt(np.maximum(a, 0.0)), 0.0),
+        "INVERSE_SQRT": lambda: np.where(a > 0.0, 1.0 / np.sqrt(np.where(a > 0.0, a, 1.0)), 0.0),
+        "ABSOLUTE": lambda: np.abs(a),
+        "EXPONENT": lambda: np.exp(a),
+        "MINIMUM": lambda: np.minimum(a, b),
+        "MAXIMUM": lambda: np.maximum(a, b),
+        "LESS_THAN": lambda: (a < b).astype(np.float64),
+        "GREATER_THAN": lambda: (a > b).astype(np.float64),
+        "SIGN": lambda: np.sign(a),
+        "COMPARE": lambda: (np.abs(a - b) <= np.maximum(c, 1e-5)).astype(np.float64),
+        "SMOOTH_MIN": lambda: smooth_min(a, b, c),
+        "SMOOTH_MAX": lambda: -smooth_min(-a, -b, c),
+        "ROUND": lambda: np.floor(a + 0.5),
+        "FLOOR": lambda: np.floor(a),
+        "CEIL": lambda: np.ceil(a),
+        "TRUNC": lambda: np.where(a >= 0.0, np.floor(a), np.ceil(a)),
+        "FRACT": lambda: a - np.floor(a),
+        "MODULO": modulo,
+        "FLOORED_MODULO": floored_modulo,
+        "WRAP": wrap,
+        "SNAP": lambda: np.floor(divided(a, b)) * b,
+        "PINGPONG": pingpong,
+        "SINE": lambda: np.sin(a),
+        "COSINE": lambda: np.cos(a),
+        "TANGENT": lambda: np.tan(a),
+        "ARCSINE": lambda: np.arcsin(np.clip(a, -1.0, 1.0)),
+        "ARCCOSINE": lambda: np.arccos(np.clip(a, -1.0, 1.0)),
+        "ARCTANGENT": lambda: np.arctan(a),
+        "ARCTAN2": lambda: np.arctan2(a, b),
+        "SINH": lambda: np.sinh(a),
+        "COSH": lambda: np.cosh(a),
+        "TANH": lambda: np.tanh(a),
+        "RADIANS": lambda: a * (np.pi / 180.0),
+        "DEGREES": lambda: a * (180.0 / np.pi),
+    }
+    return table[OPERATIONS[op]]()

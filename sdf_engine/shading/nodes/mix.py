@@ -1,0 +1,171 @@
+"""Mix: numbers, vectors (by one factor or one per axis) and colours by each of the blend
+modes but the HSV ones (Hue, Saturation, Color, Value: named in a warning, Mix used)."""
+
+import numpy as np
+
+from ..types import COLOR, FLOAT, VECTOR, In, Menu, Out, shader_node
+from ._np import saturate
+
+BLENDS = (
+    "MIX", "DARKEN", "MULTIPLY", "BURN", "LIGHTEN", "SCREEN", "DODGE", "ADD", "OVERLAY",
+    "SOFT_LIGHT", "LINEAR_LIGHT", "DIFFERENCE", "EXCLUSION", "SUBTRACT", "DIVIDE", "HUE",
+    "SATURATION", "COLOR", "VALUE",
+)  # fmt: skip
+SUPPORTED = BLENDS[:15]
+
+
+@shader_node(
+    id="mix_float",
+    blender="ShaderNodeMix",
+    variant=("data_type", "FLOAT"),
+    label="Mix (Float)",
+    inputs=[In("Factor_Float", FLOAT, 0.5), In("A_Float", FLOAT, 0.0), In("B_Float", FLOAT, 0.0)],
+    outputs=[Out("Result_Float", FLOAT)],
+    menus=[Menu("clamp_factor")],
+    glsl="""
+void sn_mix_float(int clamp_factor, float t, float a, float b, out float result) {
+    result = mix(a, b, clamp_factor != 0 ? clamp(t, 0.0, 1.0) : t);
+}""",
+)
+def mix_float(clamp_factor, t, a, b):
+    t = saturate(t) if clamp_factor else t
+    return a * (1.0 - t) + b * t
+
+
+@shader_node(
+    id="mix_vector",
+    blender="ShaderNodeMix",
+    variant=("data_type", "VECTOR"),
+    label="Mix (Vector)",
+    inputs=[
+        In("Factor_Float", FLOAT, 0.5),
+        In("Factor_Vector", VECTOR, (0.5, 0.5, 0.5)),
+        In("A_Vector", VECTOR, (0.0, 0.0, 0.0)),
+        In("B_Vector", VECTOR, (0.0, 0.0, 0.0)),
+    ],
+    outputs=[Out("Result_Vector", VECTOR)],
+    menus=[Menu("factor_mode", ("UNIFORM", "NON_UNIFORM")), Menu("clamp_factor")],
+    glsl="""
+void sn_mix_vector(int mode, int clamp_factor, float t, vec3 t3, vec3 a, vec3 b,
+                   out vec3 result) {
+    vec3 f = mode == 1 ? t3 : vec3(t);
+    result = mix(a, b, clamp_factor != 0 ? clamp(f, 0.0, 1.0) : f);
+}""",
+)
+def mix_vector(mode, clamp_factor, t, t3, a, b):
+    f = t3 if mode == 1 else t[:, None]
+    f = saturate(f) if clamp_factor else f
+    return a * (1.0 - f) + b * f
+
+
+@shader_node(
+    id="mix_color",
+    blender="ShaderNodeMix",
+    variant=("data_type", "RGBA"),
+    label="Mix (Color)",
+    inputs=[
+        In("Factor_Float", FLOAT, 0.5),
+        In("A_Color", COLOR, (0.5, 0.5, 0.5)),
+        In("B_Color", COLOR, (0.5, 0.5, 0.5)),
+    ],
+    outputs=[Out("Result_Color", COLOR)],
+    menus=[Menu("blend_type", BLENDS, SUPPORTED), Menu("clamp_factor"), Menu("clamp_result")],
+    glsl="""
+float sn_dodge(float a, float b, float t) {
+    if (a == 0.0) return 0.0;
+    float d = 1.0 - t * b;
+    return d <= 0.0 ? 1.0 : min(a / d, 1.0);
+}
+
+float sn_burn(float a, float b, float t) {
+    float d = 1.0 - t + t * b;
+    return d <= 0.0 ? 0.0 : clamp(1.0 - (1.0 - a) / d, 0.0, 1.0);
+}
+
+float sn_overlay(float a, float b, float t) {
+    float u = 1.0 - t;
+    return a < 0.5 ? a * (u + 2.0 * t * b) : 1.0 - (u + 2.0 * t * (1.0 - b)) * (1.0 - a);
+}
+
+float sn_divide(float a, float b, float t) {
+    return b != 0.0 ? (1.0 - t) * a + t * a / b : a;
+}
+
+vec3 sn_blend(int mode, float t, vec3 a, vec3 b) {
+    float u = 1.0 - t;
+    if (mode == 1) return mix(a, min(a, b), t);
+    if (mode == 2) return a * (u + t * b);
+    if (mode == 3) return vec3(sn_burn(a.x, b.x, t), sn_burn(a.y, b.y, t), sn_burn(a.z, b.z, t));
+    if (mode == 4) return mix(a, max(a, b), t);
+    if (mode == 5) return vec3(1.0) - (vec3(u) + t * (vec3(1.0) - b)) * (vec3(1.0) - a);
+    if (mode == 6) return vec3(sn_dodge(a.x, b.x, t), sn_dodge(a.y, b.y, t), sn_dodge(a.z, b.z, t));
+    if (mode == 7) return a + t * b;
+    if (mode == 8) {
+        return vec3(sn_overlay(a.x, b.x, t), sn_overlay(a.y, b.y, t), sn_overlay(a.z, b.z, t));
+    }
+    if (mode == 9) {
+        vec3 screen = vec3(1.0) - (vec3(1.0) - b) * (vec3(1.0) - a);
+        return u * a + t * ((vec3(1.0) - a) * b * a + a * screen);
+    }
+    if (mode == 10) return a + t * (2.0 * b - vec3(1.0));
+    if (mode == 11) return mix(a, abs(a - b), t);
+    if (mode == 12) return max(mix(a, a + b - 2.0 * a * b, t), vec3(0.0));
+    if (mode == 13) return a - t * b;
+    if (mode == 14) {
+        return vec3(sn_divide(a.x, b.x, t), sn_divide(a.y, b.y, t), sn_divide(a.z, b.z, t));
+    }
+    return mix(a, b, t);
+}
+
+void sn_mix_color(int mode, int clamp_factor, int clamp_result, float t, vec3 a, vec3 b,
+                  out vec3 result) {
+    result = sn_blend(mode, clamp_factor != 0 ? clamp(t, 0.0, 1.0) : t, a, b);
+    if (clamp_result != 0) {
+        result = clamp(result, 0.0, 1.0);
+    }
+}""",
+)
+def mix_color(mode, clamp_factor, clamp_result, t, a, b):
+    t = (saturate(t) if clamp_factor else t)[:, None]
+    result = _blend(BLENDS[mode] if BLENDS[mode] in SUPPORTED else "MIX", t, a, b)
+    return saturate(result) if clamp_result else result
+
+
+def _blend(name, t, a, b):
+    u = 1.0 - t
+    with np.errstate(all="ignore"):
+        if name == "DARKEN":
+            return a * u + np.minimum(a, b) * t
+        if name == "MULTIPLY":
+            return a * (u + t * b)
+        if name == "BURN":
+            d = 1.0 - t + t * b
+            burnt = np.clip(1.0 - (1.0 - a) / np.where(d > 0.0, d, 1.0), 0.0, 1.0)
+            return np.where(d <= 0.0, 0.0, burnt)
+        if name == "LIGHTEN":
+            return a * u + np.maximum(a, b) * t
+        if name == "SCREEN":
+            return 1.0 - (u + t * (1.0 - b)) * (1.0 - a)
+        if name == "DODGE":
+            d = 1.0 - t * b
+            dodged = np.where(d <= 0.0, 1.0, np.minimum(a / np.where(d > 0.0, d, 1.0), 1.0))
+            return np.where(a == 0.0, 0.0, dodged)
+        if name == "ADD":
+            return a + t * b
+        if name == "OVERLAY":
+            low = a * (u + 2.0 * t * b)
+            return np.where(a < 0.5, low, 1.0 - (u + 2.0 * t * (1.0 - b)) * (1.0 - a))
+        if name == "SOFT_LIGHT":
+            screen = 1.0 - (1.0 - b) * (1.0 - a)
+            return u * a + t * ((1.0 - a) * b * a + a * screen)
+        if name == "LINEAR_LIGHT":
+            return a + t * (2.0 * b - 1.0)
+        if name == "DIFFERENCE":
+            return a * u + np.abs(a - b) * t
+        if name == "EXCLUSION":
+            return np.maximum(a * u + (a + b - 2.0 * a * b) * t, 0.0)
+        if name == "SUBTRACT":
+            return a - t * b
+        if name == "DIVIDE":
+            return np.where(b != 0.0, u * a + t * a / np.where(b != 0.0, b, 1.0), a)
+    return a * u + b * t

@@ -1,0 +1,129 @@
+"""The shader node types: one declarative `NodeType` per Blender shader node the engine
+compiles, each in a file of its own under nodes/ (its sockets, its menus, its GLSL function and
+the numpy twin of it), as the SDF ops are under ops/. Pure Python + numpy.
+
+Calling convention, GLSL and numpy alike: the menus first (ints, literals in the program: a
+menu is structure, as Blender's own shader editors recompile when one changes), then the inputs
+in socket order, then the outputs (GLSL `out` parameters; numpy returns them as a tuple). A node
+with `context` also takes the point first: `p` (world), `q` (the Material node's own space:
+Object coordinates) and `generated` (the body's box mapped to [0, 1]^3)."""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+FLOAT, VECTOR, COLOR, CLOSURE = "float", "vector", "color", "closure"
+GLSL_TYPE = {FLOAT: "float", VECTOR: "vec3", COLOR: "vec3", CLOSURE: "SdfMaterial"}
+# What an unlinked hidden Vector input of a texture reads in Cycles: Generated coordinates.
+GENERATED = "generated"
+
+
+@dataclass(frozen=True)
+class In:
+    identifier: str  # Blender's socket identifier (unique on the node, unlike its name)
+    type: str
+    default: Any = 0.0
+    implicit: str | None = None  # GENERATED: unlinked, the coordinate instead of a value
+
+
+@dataclass(frozen=True)
+class Out:
+    identifier: str
+    type: str
+    # Where the engine cannot give this output yet: what it gives instead (its value is
+    # zero), named in a warning when the output is linked.
+    note: str | None = None
+
+
+@dataclass(frozen=True)
+class Menu:
+    """An enum (or, without items, a boolean) property of the Blender node."""
+
+    name: str
+    items: tuple[str, ...] = ()  # Blender's identifiers; the value is the index
+    # The choices this file implements (default: all); another one is named in a warning and
+    # the first item is used.
+    supported: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
+class NodeType:
+    id: str  # stable: the type's part of a graph's key
+    blender: str  # the node's bl_idname
+    label: str
+    glsl: str
+    glsl_name: str
+    fn: Callable[..., Any]
+    inputs: tuple[In, ...] = ()
+    outputs: tuple[Out, ...] = ()
+    menus: tuple[Menu, ...] = ()
+    context: bool = False
+    # Inputs the integrators do not model, with the value that leaves each out of Blender's
+    # result (a Principled BSDF's Coat Weight of 0): another value, or a link, is named in a
+    # warning.
+    ignored: tuple[tuple[str, Any], ...] = ()
+    # The node's value is its output's own (Value, RGB): read into its one input.
+    output_value: bool = False
+    # The node's property and value that select this type among several of one bl_idname
+    # (the Mix node: data_type 'FLOAT', 'VECTOR' or 'RGBA').
+    variant: tuple[str, str] | None = None
+    aliases: tuple[str, ...] = ()  # older bl_idnames of the node (Glossy's before 4.0)
+
+    @property
+    def closure(self) -> bool:
+        return any(o.type == CLOSURE for o in self.outputs)
+
+
+_TYPES: dict[str, NodeType] = {}
+_DISCOVERED: list[bool] = []
+
+
+def shader_node(**kwargs: Any) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Decorator: registers the decorated numpy function as the twin of one node's GLSL."""
+
+    def wrap(fn: Callable[..., Any]) -> Callable[..., Any]:
+        for name in ("inputs", "outputs", "menus"):
+            kwargs[name] = tuple(kwargs.get(name, ()))
+        kwargs.setdefault("glsl_name", "sn_" + kwargs["id"])
+        defn = NodeType(fn=fn, **kwargs)
+        if defn.id in _TYPES:
+            raise ValueError(f"shader node type {defn.id!r} registered twice")
+        _TYPES[defn.id] = defn
+        return fn
+
+    return wrap
+
+
+def _discover() -> None:
+    if _DISCOVERED:
+        return
+    _DISCOVERED.append(True)
+    from . import nodes
+
+    for info in pkgutil.walk_packages(nodes.__path__, nodes.__name__ + "."):
+        importlib.import_module(info.name)
+
+
+def get(type_id: str) -> NodeType:
+    _discover()
+    return _TYPES[type_id]
+
+
+def all_types() -> list[NodeType]:
+    _discover()
+    return sorted(_TYPES.values(), key=lambda t: t.id)
+
+
+def for_blender(bl_idname: str, properties: Callable[[str], Any]) -> NodeType | None:
+    """The type that compiles a Blender node: by its bl_idname and, where several share it,
+    the property that tells them apart (read through `properties`)."""
+    _discover()
+    for t in _TYPES.values():
+        named = t.blender == bl_idname or bl_idname in t.aliases
+        if named and (t.variant is None or properties(t.variant[0]) == t.variant[1]):
+            return t
+    return None
