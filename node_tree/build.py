@@ -7,7 +7,8 @@ import bpy
 import numpy as np
 
 from ..sdf_engine import ir, trampoline
-from ..sdf_engine.registry import COLOR, GRID, IDENTITY, MATRIX, POINTS
+from ..sdf_engine.registry import COLOR, GRID, IDENTITY, MATRIX, POINTS, SURFACE
+from . import shader_tree
 from .ids import TREE_IDNAME
 from .nodes import SDFNodeOutput, node_idname
 from .version_update import DATA_VERSION
@@ -40,6 +41,10 @@ def build_tree(name: str, root: ir.Node):
                 continue
             if param.type is GRID:  # a mesh grid comes from a mesh object the caller sets
                 continue
+            if param.type is SURFACE:  # the graph's Blender material, or one made of it
+                if value is not None:
+                    setattr(node, param.name, _material_of(value))
+                continue
             if param.type is MATRIX:  # matrices come from Object Info nodes, not from sockets
                 if tuple(value) != IDENTITY:
                     raise ValueError(f"{op.label}: link an Object Info node to set a matrix")
@@ -57,6 +62,22 @@ def build_tree(name: str, root: ir.Node):
 
     tree.links.new(trampoline.run(make, root, 1).outputs["shape"], output.inputs["shape"])
     return tree
+
+
+def _material_of(graph):
+    """The Blender material the graph was read from, where it still reads so; else a new one
+    built of the graph."""
+    found = bpy.data.materials.get(graph.name) if graph.name else None
+    if found is not None:
+        again = shader_tree.read(found, lambda _: None, graph.generated)
+        if again.key == graph.key and _same_values(again.values(), graph.values()):
+            return found
+    return shader_tree.build(graph)
+
+
+def _same_values(a: dict, b: dict) -> bool:
+    """Within Blender's float32 storage."""
+    return a.keys() == b.keys() and all(np.allclose(a[k], b[k], rtol=1e-6, atol=1e-7) for k in a)
 
 
 def _points_object(name: str, points):

@@ -16,6 +16,7 @@ from ..sdf_engine.registry import (
     MATRIX,
     OBJECT,
     POINTS,
+    SURFACE,
     VEC3,
     Kind,
 )
@@ -25,6 +26,9 @@ from .ids import TREE_IDNAME
 # Error text per (tree name, node name), shown on the node; runtime only, never saved, and
 # written from the render thread without touching ID data (which only the main thread may edit).
 ERRORS: dict[tuple[str, str], str] = {}
+# Warnings per (tree name, node name) from the last conversion, shown on the node (what of a
+# Blender material is not compiled); runtime only, as ERRORS.
+NOTES: dict[tuple[str, str], list[str]] = {}
 # The whole field's Lipschitz bound per tree name, from its last conversion (same rules).
 BOUNDS: dict[str, float] = {}
 
@@ -37,13 +41,31 @@ class SDFNodeBase:
     def draw_buttons(self, context, layout):
         op = registry.get(self.sdf_op) if self.sdf_op else None
         for param in op.params if op is not None else ():
-            if _on_node(op, param):
+            if on_node(op, param):
                 layout.prop(self, param.name, text="" if param.items else param.ui_label)
         if op is not None and op.kind is not Kind.INPUT and (op.step_factor or op.lipschitz != 1.0):
             _draw_lipschitz(self, op, layout)
+        if op is not None and op.surface_param and getattr(self, op.surface_param) is not None:
+            _draw_surface(self, op, layout)
         message = ERRORS.get((self.id_data.name, self.name))
         if message:
             layout.label(text=message, icon='ERROR')
+
+
+def _draw_surface(node, op, layout):
+    """A Material node with a Blender material: where to edit it, that its own values are not
+    used, and what of the material is not compiled."""
+    material = getattr(node, op.surface_param)
+    edit = layout.operator(
+        "sdf.edit_blender_material", text="Edit in Shader Editor", icon='NODETREE'
+    )
+    edit.material = material.name
+    layout.label(text="Shaded by the material; values below unused", icon='INFO')
+    notes = NOTES.get((node.id_data.name, node.name), [])
+    for note in notes[:3]:
+        layout.label(text=note.split(": ", 1)[-1], icon='ERROR')
+    if len(notes) > 3:
+        layout.label(text=f"and {len(notes) - 3} more (render report)", icon='ERROR')
 
 
 def _draw_lipschitz(node, op, layout):
@@ -73,10 +95,10 @@ def node_idname(op_id: str) -> str:
     return f"SDFNode{_camel(op_id)}"
 
 
-def _on_node(op: registry.Op, param: registry.Param) -> bool:
+def on_node(op: registry.Op, param: registry.Param) -> bool:
     """Drawn on the node as a property (an Input node's values, menus, the object whose points
     a node uses) rather than as an input socket."""
-    return op.kind is Kind.INPUT or bool(param.items) or param.type in (POINTS, GRID)
+    return op.kind is Kind.INPUT or bool(param.items) or param.type in (POINTS, GRID, SURFACE)
 
 
 def _init_shape_node(self, context):
@@ -89,7 +111,7 @@ def _init_shape_node(self, context):
             use_multi_input=op.variadic,  # any number of links, as Join Geometry's
         )
     for param in op.params:
-        if _on_node(op, param):  # a menu or an object on the node (see _property)
+        if on_node(op, param):  # a menu or an object on the node (see _property)
             continue
         socket = self.inputs.new(
             sockets.value_socket_idname(param), param.ui_label, identifier=param.name
@@ -121,7 +143,7 @@ def _property(param: registry.Param):
         return bpy.props.PointerProperty(
             type=bpy.types.Object, poll=lambda _, obj: obj.type == 'MESH', **common
         )
-    if param.type is BLEND_MATERIAL:
+    if param.type in (BLEND_MATERIAL, SURFACE):  # SURFACE: read as a shader graph (to_ir)
         return bpy.props.PointerProperty(type=bpy.types.Material, **common)
     limits = {}
     if param.min > -1e30:
@@ -153,9 +175,9 @@ def _make_node_class(op: registry.Op) -> type:
         "sdf_op": op.id,
         "init": _init_input_node if is_input else _init_shape_node,
     }
-    on_node = [p for p in op.params if _on_node(op, p)]  # drawn on the node, not sockets
-    if on_node:
-        namespace["__annotations__"] = {p.name: _property(p) for p in on_node}
+    drawn = [p for p in op.params if on_node(op, p)]  # drawn on the node, not sockets
+    if drawn:
+        namespace["__annotations__"] = {p.name: _property(p) for p in drawn}
     return type(node_idname(op.id), (SDFNodeBase, bpy.types.Node), namespace)
 
 
@@ -244,4 +266,5 @@ def unregister() -> None:
         bpy.utils.unregister_class(cls)
     OP_NODE_CLASSES.clear()
     ERRORS.clear()
+    NOTES.clear()
     BOUNDS.clear()

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..sdf_engine import ir, registry, trampoline
+from ..sdf_engine import bounds, ir, registry, trampoline
 from ..sdf_engine.registry import (
     BOOL,
     COLOR,
@@ -17,12 +17,16 @@ from ..sdf_engine.registry import (
     INT,
     MATRIX,
     POINTS,
+    SURFACE,
     VEC3,
+    FrameContext,
     Kind,
     SceneContext,
 )
+from ..sdf_engine.shading.graph import DEFAULT_BOX
+from . import shader_tree
 from .ids import TREE_IDNAME
-from .nodes import BOUNDS, ERRORS, SDFNodeGroup, SDFNodeOutput
+from .nodes import BOUNDS, ERRORS, NOTES, SDFNodeGroup, SDFNodeOutput
 
 SHAPE = "SDFSocketShape"
 GROUP_INPUT, GROUP_OUTPUT = "NodeGroupInput", "NodeGroupOutput"
@@ -60,6 +64,8 @@ def convert(tree, scene: SceneContext | None = None) -> Conversion:
         raise TreeError(f"\"{tree.name}\" is not a Spheretracer node tree")
     for key in [k for k in ERRORS if k[0] == tree.name]:
         del ERRORS[key]
+    for key in [k for k in NOTES if k[0] == tree.name]:
+        del NOTES[key]
     outputs = [n for n in tree.nodes if n.bl_idname == SDFNodeOutput.bl_idname and not n.mute]
     if not outputs:
         raise TreeError(f"node tree \"{tree.name}\" has no Scene Output node")
@@ -286,6 +292,8 @@ class _Converter:
         for name in op.inputs:
             inputs += yield (frame, node, name, op.variadic)
         params = {p.name: self.param(frame, node, p) for p in op.params}
+        if op.surface_param is not None and params[op.surface_param] is not None:
+            params[op.surface_param] = self.surface(node, params[op.surface_param], inputs)
         self.visiting.discard(key)
         try:
             result = ir.Node(op.id, params, tuple(inputs))
@@ -302,6 +310,8 @@ class _Converter:
             return self.points(node, param)
         if param.type is GRID:
             return self.grid(frame, node, param)
+        if param.type is SURFACE:  # the Blender material, read once the inputs are (surface())
+            return getattr(node, param.name, None)
         socket = node.inputs.get(param.name)
         if socket is None:  # a node from a newer or damaged file: keep rendering with defaults
             self.warnings.append(
@@ -318,6 +328,29 @@ class _Converter:
             limits = f"{param.min:g} to {param.max:g}"
             self.warnings.append(f"node \"{node.name}\": {param.ui_label} was clamped to {limits}")
         return value
+
+    def surface(self, node, material, inputs: list[ir.Node]):
+        """A Blender material's graph, Generated coordinates over the body's box (the
+        Material node's subtree in its own space, as a mesh's are over its own box)."""
+        box = DEFAULT_BOX
+        if len(inputs) == 1:
+            b = bounds.all_bounds(inputs[0], FrameContext())[id(inputs[0])]
+            if b.finite:
+                box = (b.lo, b.hi)
+        notes: list[str] = []
+        try:
+            graph = shader_tree.read(material, notes.append, box)
+        except (TypeError, ValueError) as error:
+            raise TreeError(f"material \"{material.name}\": {error}", node) from None
+        if box is DEFAULT_BOX and graph.uses_generated:
+            notes.append(
+                f"material \"{material.name}\": the body has no finite bounding box, so its "
+                "Generated coordinates span -1 to 1"
+            )
+        self.warnings += [f"node \"{node.name}\": {note}" for note in notes]
+        if notes:
+            NOTES[(node.id_data.name, node.name)] = notes
+        return graph
 
     def points(self, node, param: registry.Param):
         """The points of the object chosen on the node, read from the evaluated scene."""

@@ -9,6 +9,7 @@ from ..sdf_engine import registry
 from ..sdf_engine.registry import MATRIX, Kind
 from . import sockets
 from .ids import TREE_IDNAME
+from .nodes import on_node
 
 DATA_VERSION = 2
 
@@ -27,7 +28,8 @@ def add_missing_sockets(node) -> bool:
         return False
     op = registry.get(op_id)
     wanted = [(name, sockets.SDFSocketShape.bl_idname, None) for name in op.inputs]
-    wanted += [(p.name, sockets.value_socket_idname(p), p) for p in op.params if not p.items]
+    # (menus, objects and a Blender material are node properties: a new one needs no socket)
+    wanted += [(p.name, sockets.value_socket_idname(p), p) for p in op.params if not on_node(op, p)]
     added = False
     for index, (identifier, idname, param) in enumerate(wanted):
         position = next((i for i, s in enumerate(node.inputs) if s.identifier == identifier), None)

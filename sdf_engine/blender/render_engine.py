@@ -16,6 +16,9 @@ class SDFRenderEngine(bpy.types.RenderEngine):
     bl_label = "Spheretracer"
     bl_use_gpu_context = True  # why: the gpu module works in background mode only inside this
     bl_use_preview = False
+    # why: the Shader Editor then shows Blender's own shader nodes for this engine, the
+    # materials a Material node's Blender Material compiles (node_tree/shader_tree.py)
+    bl_use_shading_nodes_custom = False
     bl_use_postprocess = True
     bl_use_spherical_stereo = True  # why: panoramic stereo eyes offset each ray (camera.glsl)
 

@@ -36,6 +36,55 @@ class SDF_OT_scene_tree_new(bpy.types.Operator):
         return {'FINISHED'}
 
 
+class SDF_OT_edit_blender_material(bpy.types.Operator):
+    """Show this material's nodes in a Shader Editor, pinned to it (the Shader Editor shows the
+    active object's material otherwise, and a body is no object)"""
+
+    bl_idname = "sdf.edit_blender_material"
+    bl_label = "Edit Blender Material"
+    bl_options = {'REGISTER'}
+
+    material: bpy.props.StringProperty(name="Material")
+
+    @classmethod
+    def poll(cls, context):
+        return context.screen is not None
+
+    def execute(self, context):
+        material = bpy.data.materials.get(self.material)
+        if material is None:
+            self.report({'ERROR'}, f"no material \"{self.material}\"")
+            return {'CANCELLED'}
+        if material.node_tree is None or (bpy.app.version < (5, 0) and not material.use_nodes):
+            material.use_nodes = True  # what the Shader Editor's Use Nodes button does
+        area = _shader_editor(context)
+        if area is None:
+            self.report({'ERROR'}, "open a Shader Editor (or any editor but this one) first")
+            return {'CANCELLED'}
+        area.type = 'NODE_EDITOR'
+        space = area.spaces.active
+        space.tree_type = 'ShaderNodeTree'
+        space.shader_type = 'OBJECT'
+        space.pin = True
+        space.node_tree = material.node_tree
+        return {'FINISHED'}
+
+
+def _shader_editor(context):
+    """A Shader Editor of this screen; else a node editor beside the one asking; else the
+    largest other editor but the 3D views (their Rendered shading is what the artist watches)."""
+    areas = [a for a in context.screen.areas if a != context.area]
+    for test in (
+        lambda a: a.type == 'NODE_EDITOR' and a.spaces.active.tree_type == 'ShaderNodeTree',
+        lambda a: a.type == 'NODE_EDITOR',
+        lambda a: a.type not in ('VIEW_3D', 'PROPERTIES', 'OUTLINER'),
+    ):
+        found = sorted((a for a in areas if test(a)), key=lambda a: -a.width * a.height)
+        if found:
+            return found[0]
+    return None
+
+
 class SDF_PT_render_scene(SDFPanel, bpy.types.Panel):
     bl_label = "Scene Tree"
 
@@ -264,6 +313,7 @@ class SDF_PT_camera_panorama(SDFPanel, bpy.types.Panel):
 
 CLASSES = (
     SDF_OT_scene_tree_new,
+    SDF_OT_edit_blender_material,
     SDF_PT_render_scene,
     SDF_PT_render_tracing,
     SDF_PT_render_sampling,

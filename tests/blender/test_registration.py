@@ -65,8 +65,10 @@ def test_the_node_editor_offers_the_tree_type_and_a_node_per_op():
             assert [s.identifier for s in node.outputs] == [name for name, _ in op.outputs]
             assert all(hasattr(node, p.name) for p in op.params)
             continue
-        # menus and the object whose points or mesh a node uses sit on the node
-        on_node = [p for p in op.params if p.items or p.type in (registry.POINTS, registry.GRID)]
+        # menus, the object whose points or mesh a node uses and a Blender material sit on
+        # the node
+        kept = (registry.POINTS, registry.GRID, registry.SURFACE)
+        on_node = [p for p in op.params if p.items or p.type in kept]
         assert all(hasattr(node, p.name) for p in on_node)
         sockets = [p.name for p in op.params if p not in on_node]
         assert [s.identifier for s in node.inputs] == list(op.inputs) + sockets

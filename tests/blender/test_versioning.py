@@ -3,6 +3,7 @@
 import shutil
 
 import bpy
+from spheretracer.node_tree.nodes import on_node
 from spheretracer.node_tree.to_ir import convert
 from spheretracer.node_tree.version_update import DATA_VERSION, stored_version
 from spheretracer.sdf_engine import registry
@@ -20,7 +21,7 @@ def test_a_v1_file_gets_the_sockets_its_nodes_gained_and_converts(tmp_path):
     assert stored_version(tree) == DATA_VERSION
     material = registry.get("material")
     for node in (n for n in tree.nodes if n.bl_idname == "SDFNodeMaterial"):
-        expected = ["shape"] + [p.name for p in material.params if not p.items]
+        expected = ["shape"] + [p.name for p in material.params if not on_node(material, p)]
         assert [s.identifier for s in node.inputs] == expected
         assert node.inputs["specular"].default_value == material.param("specular").default
     conversion = convert(tree)

@@ -685,3 +685,49 @@ def test_one_more_body_of_a_group_compiles_nothing():
     (compiles, image), (compiles_after, image_after) = in_gpu_context(job)
     assert compiles == 1 and compiles_after == 1, "the same program serves one body more"
     assert np.abs(image_after - image).max() > 0.05, "the new body is drawn"
+
+
+def test_a_value_edit_in_the_shader_editor_compiles_nothing_and_a_relink_compiles_once():
+    """A Blender material on the scene's body: its Principled colour, a Math node's value and a
+    Checker's scale are values; linking another output in the Shader Editor is structure."""
+    scene = new_scene(node("material", SIMPLE), size=SIZE, **VIEW)
+    material = bpy.data.materials.new("Look")
+    if bpy.app.version < (5, 0):
+        material.use_nodes = True
+    t = material.node_tree
+    bsdf = next(n for n in t.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled")
+    checker, rough = t.nodes.new("ShaderNodeTexChecker"), t.nodes.new("ShaderNodeMath")
+    t.links.new(checker.outputs["Color"], bsdf.inputs["Base Color"])
+    t.links.new(rough.outputs[0], bsdf.inputs["Roughness"])
+    _tree_node(scene.sdf.node_tree, "material").blender_material = material
+    scene.sdf.viewport_samples = 1
+    view = camera_view(scene)
+    values = [
+        lambda: setattr(checker.inputs["Color1"], "default_value", (0.1, 0.9, 0.2, 1.0)),
+        lambda: setattr(checker.inputs["Scale"], "default_value", 11.0),
+        lambda: setattr(rough.inputs[0], "default_value", 0.05),
+    ]
+
+    def job(engine):
+        cache = gpu_runtime.ShaderCache()
+        session = viewport.ViewportSession(engine, cache)
+        target = display.Offscreen(*SIZE)
+        sync(session)
+        converge(session, view, target, scene)
+        images = [target.read()["color"]]
+        for edit in values:
+            edit()
+            sync(session)
+            converge(session, view, target, scene)
+            images.append(target.read()["color"])
+        after_values = cache.compiles
+        t.links.new(checker.outputs["Fac"], bsdf.inputs["Metallic"])  # a relink
+        sync(session)
+        converge(session, view, target, scene)
+        return after_values, cache.compiles, images
+
+    after_values, after_relink, images = in_gpu_context(job)
+    assert after_values == 1, "value edits in the Shader Editor compile nothing"
+    assert after_relink == 2, "a relink compiles once"
+    for previous, current in zip(images, images[1:], strict=False):
+        assert np.abs(current - previous).max() > 0.05, "every edit reached the GPU"

@@ -1,0 +1,648 @@
+"""Blender materials on bodies, node by node against Blender itself.
+
+Each case is a small Shader Editor tree whose value feeds an Emission shader. Cycles bakes it
+(Bake type Emit) on a 2 x 2 plane, and a second bake gives the very points it shaded (their
+Position through an Emission): the engine's numpy twin evaluates the material there and must
+agree within 1e-3. The engine's GPU program then evaluates the same material (the field probe
+over the plane's pixel centres, the base colour of a Diffuse BSDF fed by the value) and must
+equal its numpy twin there. So the chain Blender = numpy = GPU holds for every node type."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from spheretracer.node_tree.build import build_tree
+from spheretracer.node_tree.to_ir import convert
+from spheretracer.sdf_engine import evaluate, ir
+from spheretracer.sdf_engine.blender.ids import ENGINE_ID
+from support import every_shader_node, new_scene, probe_field, render_passes, save_failure
+
+SIZE = 24  # pixels a side of the baked plane
+# A unit box's bounds: Generated coordinates over [-1, 1]^3, as Blender's for a 2 x 2 plane
+# (its flat Z maps to one half).
+BODY = ir.node("box", half_size=(1.0, 1.0, 1.0))
+
+
+# The cases: (name, build(tree) -> the output socket to check) --------------------------------
+def _in(node, identifier):
+    """A socket by identifier: the Mix node's sockets share their names across its types."""
+    return next(s for s in node.inputs if s.identifier == identifier)
+
+
+def _out(node, identifier):
+    return next(s for s in node.outputs if s.identifier == identifier)
+
+
+def _object_xy(t, sx=2.3, ox=0.17, sy=1.7, oy=-0.31):
+    """Two numbers varying over the plane, x across and y up, offset so that they are rarely
+    equal (where a discontinuous operation would then hang on the bake's rounding)."""
+    coords = t.nodes.new("ShaderNodeTexCoord")
+    split = t.nodes.new("ShaderNodeSeparateXYZ")
+    t.links.new(coords.outputs["Object"], split.inputs[0])
+    out = []
+    for axis, scale, offset in ((0, sx, ox), (1, sy, oy)):
+        m = t.nodes.new("ShaderNodeMath")
+        m.operation = 'MULTIPLY_ADD'
+        t.links.new(split.outputs[axis], m.inputs[0])
+        m.inputs[1].default_value, m.inputs[2].default_value = scale, offset
+        out.append(m.outputs[0])
+    return out
+
+
+def _biased(t, socket, bias=8.0):
+    """socket + bias: Emission bakes keep positive values only."""
+    m = t.nodes.new("ShaderNodeMath")
+    m.operation = 'ADD'
+    t.links.new(socket, m.inputs[0])
+    m.inputs[1].default_value = bias
+    return m.outputs[0]
+
+
+def _math(operation, use_clamp=False, ranges=None, bias=8.0):
+    """`ranges`: (scale x, offset x, scale y, offset y) of the two inputs where the default's
+    would blow up (a division by nearly zero), so that the comparison measures the operation
+    and not the float rounding of where Cycles shades."""
+
+    def build(t):
+        a, b = _object_xy(t, *(ranges or ()))
+        m = t.nodes.new("ShaderNodeMath")
+        m.operation, m.use_clamp = operation, use_clamp
+        t.links.new(a, m.inputs[0])
+        t.links.new(b, m.inputs[1])
+        m.inputs[2].default_value = 0.35
+        return _biased(t, m.outputs[0], bias)
+
+    return build
+
+
+# Inputs for the operations that blow up near some value: b away from 0 (a division), from 1
+# (a logarithm's base) and from the minimum (a wrap's range); a within (-pi/2, pi/2) (tangent).
+MATH_INPUTS = {
+    'DIVIDE': {"ranges": (2.3, 0.17, 0.8, 1.2)},
+    'LOGARITHM': {"ranges": (2.0, 2.1, 0.75, 2.25)},
+    'WRAP': {"ranges": (2.3, 0.17, 0.75, 2.25)},
+    'TANGENT': {"ranges": (1.3, 0.0, 1.7, -0.31)},
+    'DEGREES': {"bias": 150.0},
+}
+
+
+def _generated_colour(t):
+    coords = t.nodes.new("ShaderNodeTexCoord")
+    return coords.outputs["Generated"]
+
+
+def _mix_colour(blend, clamp_result=False):
+    def build(t):
+        mix = t.nodes.new("ShaderNodeMix")
+        mix.data_type, mix.blend_type, mix.clamp_result = 'RGBA', blend, clamp_result
+        t.links.new(_generated_colour(t), _in(mix, "A_Color"))
+        _in(mix, "B_Color").default_value = (0.3, 0.8, 0.55, 1.0)
+        _, y = _object_xy(t, sy=0.5, oy=0.5)
+        t.links.new(y, _in(mix, "Factor_Float"))
+        return _biased_colour(t, _out(mix, "Result_Color"))
+
+    return build
+
+
+def _biased_colour(t, socket):
+    mix = t.nodes.new("ShaderNodeMix")
+    mix.data_type, mix.blend_type = 'RGBA', 'ADD'
+    _in(mix, "Factor_Float").default_value = 1.0
+    t.links.new(socket, _in(mix, "A_Color"))
+    _in(mix, "B_Color").default_value = (2.0, 2.0, 2.0, 1.0)
+    return _out(mix, "Result_Color")
+
+
+def _gradient(kind):
+    def build(t):
+        g = t.nodes.new("ShaderNodeTexGradient")
+        g.gradient_type = kind
+        if kind in ('SPHERICAL', 'QUADRATIC_SPHERE', 'RADIAL', 'DIAGONAL'):  # about the centre
+            coords = t.nodes.new("ShaderNodeTexCoord")
+            t.links.new(coords.outputs["Object"], g.inputs["Vector"])
+        return g.outputs["Color"]
+
+    return build
+
+
+def _checker(t):
+    c = t.nodes.new("ShaderNodeTexChecker")
+    c.inputs["Scale"].default_value = 3.0
+    c.inputs["Color1"].default_value = (0.9, 0.4, 0.1, 1.0)
+    return c.outputs["Color"]
+
+
+def _checker_object(t):
+    c = t.nodes.new("ShaderNodeTexChecker")
+    coords = t.nodes.new("ShaderNodeTexCoord")
+    t.links.new(coords.outputs["Object"], c.inputs["Vector"])
+    c.inputs["Scale"].default_value = 2.5
+    return c.outputs["Fac"]
+
+
+def _map_range(interpolation, clamp=True):
+    def build(t):
+        a, _ = _object_xy(t)
+        m = t.nodes.new("ShaderNodeMapRange")
+        m.interpolation_type, m.clamp = interpolation, clamp
+        t.links.new(a, m.inputs["Value"])
+        for name, v in (("From Min", -1.0), ("From Max", 1.5), ("To Min", 0.2), ("To Max", 2.0)):
+            m.inputs[name].default_value = v
+        return _biased(t, m.outputs["Result"])
+
+    return build
+
+
+def _clamp(kind):
+    def build(t):
+        a, b = _object_xy(t)
+        c = t.nodes.new("ShaderNodeClamp")
+        c.clamp_type = kind
+        t.links.new(a, c.inputs["Value"])
+        t.links.new(b, c.inputs["Min"])
+        c.inputs["Max"].default_value = 0.4
+        return _biased(t, c.outputs["Result"])
+
+    return build
+
+
+def _colour_node(bl_idname, **inputs):
+    def build(t):
+        n = t.nodes.new(bl_idname)
+        t.links.new(_generated_colour(t), n.inputs["Color"])
+        for name, value in inputs.items():
+            if isinstance(value, str):  # a link from the varying number
+                a, _ = _object_xy(t, sx=0.6, ox=0.7)
+                t.links.new(a, n.inputs[name])
+            else:
+                n.inputs[name].default_value = value
+        return _biased_colour(t, n.outputs[0])
+
+    return build
+
+
+def _mix_float(t):
+    mix = t.nodes.new("ShaderNodeMix")
+    mix.data_type = 'FLOAT'
+    a, b = _object_xy(t)
+    t.links.new(a, _in(mix, "A_Float"))
+    t.links.new(b, _in(mix, "B_Float"))
+    _, y = _object_xy(t, sy=0.7, oy=0.3)
+    t.links.new(y, _in(mix, "Factor_Float"))
+    return _biased(t, _out(mix, "Result_Float"))
+
+
+def _mix_vector(t):
+    mix = t.nodes.new("ShaderNodeMix")
+    mix.data_type, mix.factor_mode = 'VECTOR', 'NON_UNIFORM'
+    t.links.new(_generated_colour(t), _in(mix, "A_Vector"))
+    _in(mix, "B_Vector").default_value = (0.9, -0.2, 0.4)
+    coords = t.nodes.new("ShaderNodeTexCoord")
+    t.links.new(coords.outputs["Object"], _in(mix, "Factor_Vector"))
+    return _biased_colour(t, _out(mix, "Result_Vector"))
+
+
+def _separate_combine(t):
+    split = t.nodes.new("ShaderNodeSeparateColor")
+    t.links.new(_generated_colour(t), split.inputs["Color"])
+    join = t.nodes.new("ShaderNodeCombineXYZ")
+    t.links.new(split.outputs["Blue"], join.inputs["X"])
+    t.links.new(split.outputs["Red"], join.inputs["Y"])
+    join.inputs["Z"].default_value = 0.25
+    again = t.nodes.new("ShaderNodeCombineColor")
+    xyz = t.nodes.new("ShaderNodeSeparateXYZ")
+    t.links.new(join.outputs[0], xyz.inputs[0])
+    t.links.new(xyz.outputs["Y"], again.inputs["Red"])
+    t.links.new(xyz.outputs["X"], again.inputs["Green"])
+    t.links.new(xyz.outputs["Z"], again.inputs["Blue"])
+    return again.outputs[0]
+
+
+def _values(t):
+    value, rgb = t.nodes.new("ShaderNodeValue"), t.nodes.new("ShaderNodeRGB")
+    value.outputs[0].default_value = 0.37
+    rgb.outputs[0].default_value = (0.1, 0.6, 0.9, 1.0)
+    mix = t.nodes.new("ShaderNodeMix")
+    mix.data_type = 'RGBA'
+    t.links.new(value.outputs[0], _in(mix, "Factor_Float"))
+    t.links.new(rgb.outputs[0], _in(mix, "A_Color"))
+    t.links.new(_generated_colour(t), _in(mix, "B_Color"))
+    return _out(mix, "Result_Color")
+
+
+def _position(t):
+    geometry = t.nodes.new("ShaderNodeNewGeometry")
+    return _biased_colour(t, geometry.outputs["Position"])
+
+
+def _colour_to_number(t):
+    """A colour into a number socket: Blender's luminance."""
+    m = t.nodes.new("ShaderNodeMath")
+    m.operation = 'MULTIPLY'
+    t.links.new(_generated_colour(t), m.inputs[0])
+    m.inputs[1].default_value = 2.0
+    return m.outputs[0]
+
+
+MATH = [
+    'ADD', 'SUBTRACT', 'MULTIPLY', 'DIVIDE', 'MULTIPLY_ADD', 'POWER', 'LOGARITHM', 'SQRT',
+    'INVERSE_SQRT', 'ABSOLUTE', 'EXPONENT', 'MINIMUM', 'MAXIMUM', 'LESS_THAN', 'GREATER_THAN',
+    'SIGN', 'COMPARE', 'SMOOTH_MIN', 'SMOOTH_MAX', 'ROUND', 'FLOOR', 'CEIL', 'TRUNC', 'FRACT',
+    'MODULO', 'FLOORED_MODULO', 'WRAP', 'SNAP', 'PINGPONG', 'SINE', 'COSINE', 'TANGENT',
+    'ARCSINE', 'ARCCOSINE', 'ARCTANGENT', 'ARCTAN2', 'SINH', 'COSH', 'TANH', 'RADIANS',
+    'DEGREES',
+]  # fmt: skip
+BLENDS = [
+    'MIX', 'DARKEN', 'MULTIPLY', 'BURN', 'LIGHTEN', 'SCREEN', 'DODGE', 'ADD', 'OVERLAY',
+    'SOFT_LIGHT', 'LINEAR_LIGHT', 'DIFFERENCE', 'EXCLUSION', 'SUBTRACT', 'DIVIDE',
+]  # fmt: skip
+CASES = {
+    **{f"math_{op.lower()}": _math(op, **MATH_INPUTS.get(op, {})) for op in MATH},
+    "math_clamped": _math('SUBTRACT', use_clamp=True),
+    **{f"mix_{b.lower()}": _mix_colour(b) for b in BLENDS},
+    "mix_clamped_result": _mix_colour('LINEAR_LIGHT', clamp_result=True),
+    "mix_float": _mix_float,
+    "mix_vector_per_axis": _mix_vector,
+    **{
+        f"gradient_{k.lower()}": _gradient(k)
+        for k in (
+            'LINEAR',
+            'QUADRATIC',
+            'EASING',
+            'DIAGONAL',
+            'SPHERICAL',
+            'QUADRATIC_SPHERE',
+            'RADIAL',
+        )
+    },  # fmt: skip
+    "checker_generated": _checker,
+    "checker_object": _checker_object,
+    **{
+        f"map_range_{k.lower()}": _map_range(k)
+        for k in ('LINEAR', 'STEPPED', 'SMOOTHSTEP', 'SMOOTHERSTEP')
+    },  # fmt: skip
+    "map_range_unclamped": _map_range('LINEAR', clamp=False),
+    "clamp_minmax": _clamp('MINMAX'),
+    "clamp_range": _clamp('RANGE'),
+    "invert": _colour_node("ShaderNodeInvert", Fac="linked"),
+    "rgb_to_bw": _colour_node("ShaderNodeRGBToBW"),
+    "gamma": _colour_node("ShaderNodeGamma", Gamma="linked"),
+    "bright_contrast": _colour_node("ShaderNodeBrightContrast", Bright=0.1, Contrast="linked"),
+    "separate_combine": _separate_combine,
+    "value_rgb": _values,
+    "geometry_position": _position,
+    "colour_to_number": _colour_to_number,
+}
+
+
+# Blender's side --------------------------------------------------------------------------------
+def _new_material(name):
+    """A material with nodes (5.0's always have them; 4.5's are switched on)."""
+    import bpy
+
+    material = bpy.data.materials.new(name)
+    if bpy.app.version < (5, 0):
+        material.use_nodes = True
+    return material
+
+
+def _materials(name, build):
+    """The case as Cycles bakes it (its value into an Emission) and as the engine probes it
+    (its value as a Diffuse BSDF's colour, the base colour the probe reads)."""
+
+    baked = _new_material(name)
+    t = baked.node_tree
+    t.nodes.clear()
+    output = t.nodes.new("ShaderNodeOutputMaterial")
+    value = build(t)
+    emission = t.nodes.new("ShaderNodeEmission")
+    t.links.new(value, emission.inputs["Color"])
+    t.links.new(emission.outputs[0], output.inputs["Surface"])
+    probed = baked.copy()
+    probed.name = f"{name} probed"
+    t = probed.node_tree
+    emission = next(n for n in t.nodes if n.bl_idname == "ShaderNodeEmission")
+    diffuse = t.nodes.new("ShaderNodeBsdfDiffuse")
+    t.links.new(emission.inputs["Color"].links[0].from_socket, diffuse.inputs["Color"])
+    output = next(n for n in t.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
+    t.links.new(diffuse.outputs[0], output.inputs["Surface"])
+    t.nodes.remove(emission)
+    return baked, probed
+
+
+def _bake(scene, material) -> np.ndarray:
+    """Cycles' Emit bake of `material` on a 2 x 2 plane at the origin: (SIZE, SIZE, 3), rows
+    bottom-up as the probe's."""
+    import bpy
+
+    scene.render.engine = 'CYCLES'
+    scene.cycles.device, scene.cycles.samples = 'CPU', 1
+    mesh = bpy.data.meshes.new("Plane")
+    mesh.from_pydata([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], [], [(0, 1, 2, 3)])
+    uv = mesh.uv_layers.new()
+    for loop, corner in zip(uv.data, ((0, 0), (1, 0), (1, 1), (0, 1)), strict=False):
+        loop.uv = corner
+    plane = bpy.data.objects.new("Plane", mesh)
+    scene.collection.objects.link(plane)
+    mesh.materials.append(material)
+    image = bpy.data.images.new("Bake", SIZE, SIZE, float_buffer=True)
+    target = material.node_tree.nodes.new("ShaderNodeTexImage")
+    target.image = image
+    material.node_tree.nodes.active = target
+    bpy.context.view_layer.objects.active = plane
+    plane.select_set(True)
+    bpy.ops.object.bake(type='EMIT', margin=0)
+    pixels = np.array(image.pixels[:], dtype=np.float64).reshape(SIZE, SIZE, 4)[..., :3]
+    bpy.data.objects.remove(plane)
+    bpy.data.images.remove(image)
+    material.node_tree.nodes.remove(target)
+    scene.render.engine = ENGINE_ID
+    return pixels
+
+
+def _points_material(bias=4.0):
+    """Bakes where Cycles shades: its Position, biased positive for the Emit bake."""
+
+    m = _new_material("Points")
+    t = m.node_tree
+    t.nodes.clear()
+    geometry, add = t.nodes.new("ShaderNodeNewGeometry"), t.nodes.new("ShaderNodeVectorMath")
+    add.operation = 'ADD'
+    add.inputs[1].default_value = (bias,) * 3
+    emission, output = t.nodes.new("ShaderNodeEmission"), t.nodes.new("ShaderNodeOutputMaterial")
+    t.links.new(geometry.outputs["Position"], add.inputs[0])
+    t.links.new(add.outputs[0], emission.inputs["Color"])
+    t.links.new(emission.outputs[0], output.inputs["Surface"])
+    return m, bias
+
+
+# The engine's side -----------------------------------------------------------------------------
+def _engine_scene(scene, material):
+    tree = build_tree("Case", ir.node("material", BODY))
+    next(n for n in tree.nodes if n.bl_idname == "SDFNodeMaterial").blender_material = material
+    scene.sdf.node_tree = tree
+    settings = scene.sdf
+    settings.debug_mode = 'FIELD'
+    settings.probe_slices = 1
+    settings.probe_min, settings.probe_max = (-1.0, -1.0, -1e-4), (1.0, 1.0, 1e-4)
+    scene.view_layers[0].use_pass_position = True  # the probe's base colour
+    return tree
+
+
+def _centres() -> np.ndarray:
+    """The probe's points: the plane's pixel centres, rows bottom-up."""
+    c = -1.0 + 2.0 * (np.arange(SIZE) + 0.5) / SIZE
+    x, y = np.meshgrid(c, c)
+    return np.stack([x, y, np.zeros_like(x)], axis=-1).reshape(-1, 3)
+
+
+@pytest.fixture(scope="module")
+def cycles_points():
+    """Where Cycles shades the plane's pixels (the same for every case)."""
+    scene = new_scene(None, size=(SIZE, SIZE))
+    material, bias = _points_material()
+    return _bake(scene, material).reshape(-1, 3) - bias
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_each_node_gives_blenders_value_in_numpy_and_on_the_gpu(case, cycles_points, tmp_path):
+    scene = new_scene(None, size=(SIZE, SIZE))
+    baked, probed = _materials(case, CASES[case])
+    blender = _bake(scene, baked).reshape(-1, 3)
+    tree = _engine_scene(scene, probed)
+    conversion = convert(tree)
+    assert not conversion.warnings, conversion.warnings  # every node of the case compiles
+    root = conversion.root
+    twin = evaluate.surface(root, cycles_points)["base_color"]
+    gpu = render_passes(scene, tmp_path / "probe.exr")["Position"][..., :3].reshape(-1, 3)
+    at_centres = evaluate.surface(root, _centres())["base_color"]
+    assert np.ptp(blender) > 1e-3 or case.startswith(
+        ("math_sign", "math_compare")
+    ), "the case varies over the plane"
+    errors = {"blender-numpy": np.abs(blender - twin), "gpu-numpy": np.abs(gpu - at_centres)}
+    if errors["blender-numpy"].max() > 1e-3 or errors["gpu-numpy"].max() > 1e-4 * (
+        1.0 + np.abs(at_centres).max()
+    ):
+        shape = (SIZE, SIZE, 3)
+        images = {"blender": blender, "numpy": twin, "gpu": gpu, "numpy_centres": at_centres}
+        folder = save_failure(
+            f"blender_material_{case}", {k: v.reshape(shape) for k, v in images.items()}
+        )
+        worst = {k: float(v.max()) for k, v in errors.items()}
+        pytest.fail(f"{case}: largest differences {worst}; images in {folder}")
+
+
+@pytest.mark.parametrize("fold", [True, False], ids=["folded", "values read"])
+def test_a_material_of_every_node_type_gives_numpys_colour_through_the_volume(fold, tmp_path):
+    root = ir.node("material", ir.node("sphere", radius=0.6), blender_material=every_shader_node())
+    field = probe_field(root, tmp_path, extent=1.0, fold=fold)
+    gpu, twin = field["gpu"]["red"], field["numpy"]["red"]
+    assert np.ptp(twin) > 0.1  # the colour varies over the volume
+    worst = float(np.abs(gpu - twin).max())
+    if worst > 1e-4 * (1.0 + np.abs(twin).max()):
+        folder = save_failure(f"every_shader_node_{fold}", {"gpu": gpu, "numpy": twin})
+        pytest.fail(f"largest difference {worst}; images in {folder}")
+
+
+def test_read_gives_back_the_graph_build_made(tmp_path):
+    from spheretracer.node_tree import shader_tree
+
+    new_scene(None)
+    graph = every_shader_node()
+    notes = []
+    again = shader_tree.read(shader_tree.build(graph), notes.append, graph.generated)
+    assert not notes
+    assert again.key == graph.key
+    ours, theirs = again.values(), graph.values()
+    assert ours.keys() == theirs.keys()
+    for name in ours:  # (Blender keeps its values in float32)
+        np.testing.assert_allclose(ours[name], theirs[name], rtol=1e-6, err_msg=name)
+
+
+# On bodies in renders -------------------------------------------------------------------------
+LOOK = {  # Principled values, and the same as the Material node's own
+    "Base Color": ((0.7, 0.3, 0.1, 1.0), "base_color", (0.7, 0.3, 0.1)),
+    "Metallic": (0.6, "metallic", 0.6),
+    "Roughness": (0.25, "roughness", 0.25),
+    "Specular IOR Level": (0.7, "specular", 0.7),
+    "Emission Color": ((0.2, 0.4, 1.0, 1.0), "emission", (0.2, 0.4, 1.0)),
+    "Emission Strength": (0.5, "emission_strength", 0.5),
+}
+SCENE = ir.node(
+    "union",
+    ir.node("sphere", radius=0.9),
+    ir.node("plane", offset=-0.9),
+)
+
+
+def _principled(name="Look"):
+    material = _new_material(name)
+    bsdf = next(n for n in material.node_tree.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled")
+    for socket, (value, _, _) in LOOK.items():
+        bsdf.inputs[socket].default_value = value
+    return material, bsdf
+
+
+def _material_node(scene):
+    return next(n for n in scene.sdf.node_tree.nodes if n.bl_idname == "SDFNodeMaterial")
+
+
+@pytest.mark.parametrize("integrator", ['DIRECT', 'PATH'])
+def test_a_principled_material_renders_as_the_material_node_with_its_values(integrator, tmp_path):
+    own = {param: value for _, param, value in LOOK.values()}
+    scene = new_scene(ir.node("material", SCENE, **own))
+    scene.sdf.integrator = integrator
+    scene.sdf.samples = 4 if integrator == 'PATH' else 1
+    expected = render_passes(scene, tmp_path / "own.exr")["Combined"]
+    material, _ = _principled()
+    _material_node(scene).blender_material = material
+    got = render_passes(scene, tmp_path / "blender.exr")["Combined"]
+    assert expected[..., :3].mean() > 0.05  # a lit picture, not black
+    assert np.abs(got - expected).max() < 1e-5
+
+
+def test_an_unsupported_node_is_named_and_its_input_keeps_its_own_value(tmp_path):
+    scene = new_scene(ir.node("material", SCENE))
+    material, bsdf = _principled()
+    plain = render_passes(scene, tmp_path / "default.exr")["Combined"]
+    _material_node(scene).blender_material = material
+    expected = render_passes(scene, tmp_path / "plain.exr")["Combined"]
+    voronoi = material.node_tree.nodes.new("ShaderNodeTexVoronoi")
+    voronoi.name = "Cells"
+    material.node_tree.links.new(voronoi.outputs["Color"], bsdf.inputs["Base Color"])
+    warnings = convert(scene.sdf.node_tree).warnings
+    assert any('"Cells"' in w and "not supported" in w and '"Base Color"' in w for w in warnings)
+    from spheretracer.node_tree.nodes import NOTES
+
+    assert any("Cells" in note for note in NOTES[(scene.sdf.node_tree.name, "Material")])
+    got = render_passes(scene, tmp_path / "voronoi.exr")["Combined"]
+    assert np.abs(got - expected).max() < 1e-6, "Base Color kept its own value"
+    assert np.abs(got - plain).max() > 0.05, "and the material's look is not the default's"
+
+
+def test_inputs_the_integrators_do_not_model_are_named():
+    new_scene(None)
+    material, bsdf = _principled()
+    bsdf.inputs["Coat Weight"].default_value = 0.5
+    notes = []
+    from spheretracer.node_tree import shader_tree
+
+    shader_tree.read(material, notes.append)
+    assert any("Coat Weight" in n and "not modelled" in n for n in notes)
+
+
+def test_groups_reroutes_and_muted_nodes_read_as_blender_evaluates_them():
+    import bpy
+    from spheretracer.node_tree import shader_tree
+
+    new_scene(None)
+    material, bsdf = _principled()
+    t = material.node_tree
+    coords, scale = t.nodes.new("ShaderNodeTexCoord"), t.nodes.new("ShaderNodeMath")
+    scale.operation = 'MULTIPLY'
+    t.links.new(coords.outputs["Object"], scale.inputs[0])
+    t.links.new(scale.outputs[0], bsdf.inputs["Roughness"])
+    flat = shader_tree.read(material, lambda n: None)
+
+    group = bpy.data.node_groups.new("Scale", "ShaderNodeTree")
+    group.interface.new_socket("In", in_out='INPUT', socket_type='NodeSocketVector')
+    group.interface.new_socket("Out", in_out='OUTPUT', socket_type='NodeSocketFloat')
+    inside, g_in, g_out = (
+        group.nodes.new(k) for k in ("ShaderNodeMath", "NodeGroupInput", "NodeGroupOutput")
+    )
+    inside.operation = 'MULTIPLY'
+    group.links.new(g_in.outputs[0], inside.inputs[0])
+    group.links.new(inside.outputs[0], g_out.inputs[0])
+    node = t.nodes.new("ShaderNodeGroup")
+    node.node_tree = group
+    reroute = t.nodes.new("NodeReroute")
+    t.links.new(coords.outputs["Object"], node.inputs[0])
+    t.links.new(node.outputs[0], reroute.inputs[0])
+    t.links.new(reroute.outputs[0], bsdf.inputs["Roughness"])
+    grouped = shader_tree.read(material, lambda n: None)
+    assert grouped.key == flat.key and grouped.values() == flat.values()
+
+    inside.mute = True  # a muted Math passes its first input on
+    muted = shader_tree.read(material, lambda n: None)
+    assert muted.key != flat.key and not any(n.type == "math" for n in muted.nodes)
+
+
+def test_a_material_without_an_output_shows_its_viewport_colour_and_says_so():
+    from spheretracer.node_tree import shader_tree
+
+    new_scene(None)
+    material = _new_material("Bare")
+    material.node_tree.nodes.clear()
+    material.diffuse_color = (0.1, 0.7, 0.2, 1.0)
+    notes = []
+    graph = shader_tree.read(material, notes.append)
+    assert any("no Material Output" in n for n in notes)
+    colour = graph.evaluate(np.zeros((1, 3)), np.zeros((1, 3)), *graph.values().values())
+    assert colour["base_color"][0] == pytest.approx((0.1, 0.7, 0.2))
+
+
+def test_a_value_edit_keeps_the_shader_and_a_relink_changes_it():
+    scene = new_scene(ir.node("material", SCENE))
+    material, bsdf = _principled()
+    _material_node(scene).blender_material = material
+    key = ir.topology_key(convert(scene.sdf.node_tree).root)
+    bsdf.inputs["Roughness"].default_value = 0.9
+    assert ir.topology_key(convert(scene.sdf.node_tree).root) == key
+    value = material.node_tree.nodes.new("ShaderNodeValue")
+    material.node_tree.links.new(value.outputs[0], bsdf.inputs["Roughness"])
+    assert ir.topology_key(convert(scene.sdf.node_tree).root) != key
+
+
+def test_the_same_material_on_many_bodies_compiles_one_function(tmp_path):
+    from spheretracer.sdf_engine import codegen
+
+    scene = new_scene(None)
+    material, _ = _principled()
+    bodies = [
+        ir.node("transform", ir.node("material", ir.node("sphere", radius=0.3)), location=(x, 0, 0))
+        for x in (-1, 0, 1)
+    ]
+    tree = build_tree("Many", ir.node("union", ir.node("union", *bodies[:2]), bodies[2]))
+    for n in tree.nodes:
+        if n.bl_idname == "SDFNodeMaterial":
+            n.blender_material = material
+    scene.sdf.node_tree = tree
+    root = convert(tree).root
+    functions = codegen.generate(root).functions
+    assert functions.count("SdfMaterial sdfSurface_") == 1
+    assert render_passes(scene, tmp_path / "many.exr")["Combined"][..., :3].max() > 0.1
+
+
+@pytest.mark.parametrize("fold", [True, False], ids=["folded", "values read"])
+def test_bodies_of_one_material_structure_in_a_join_read_their_own_values(fold, tmp_path):
+    """A Join's group (joins.py) shares one body function among its instances, each reading
+    its values from its rows: a Blender material's graph among them, with values of its own
+    per body, next to bodies with the Material node's own values."""
+    from spheretracer.sdf_engine.shading import GNode, Graph, Link
+
+    def look(i):
+        colour = (0.05 * i, 0.9 - 0.04 * i, 0.3)
+        return Graph(
+            (
+                GNode("texture_coordinate", (0,)),
+                GNode(
+                    "checker_texture", (), (None, colour, (0.9, 0.2, 0.1), 6.0 + i), (Link(0, 3),)
+                ),
+                GNode("principled_bsdf", (), (), (Link(1),)),
+            ),
+            name=f"Ring {i}",
+        )
+
+    bodies = []
+    for i in range(20):
+        a = 2 * np.pi * i / 20
+        shape = ir.node("sphere", radius=0.15)
+        body = ir.node("material", shape, blender_material=look(i))
+        bodies.append(ir.node("transform", body, location=(np.cos(a), np.sin(a), 0.0)))
+    plain = ir.node("material", ir.node("box", half_size=(0.3, 0.3, 0.3)), base_color=(1, 0, 0))
+    root = ir.node("union", ir.node("join", *bodies), plain)
+    field = probe_field(root, tmp_path, extent=1.3, fold=fold)
+    gpu, twin = field["gpu"], field["numpy"]
+    assert len(np.unique(twin["material"])) >= 12  # the probe sees most of the bodies
+    assert (gpu["material"] == twin["material"]).mean() >= 0.99
+    assert (np.abs(gpu["red"] - twin["red"]) < 1e-3).mean() >= 0.99
