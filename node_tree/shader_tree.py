@@ -169,6 +169,7 @@ class _Reader:
             return self.done[key]
         self.done[key] = -1
         values, links = [], []
+        menus = [self._menu(node, t, m) for m in t.menus]
         for inp in t.inputs:
             socket = _socket(node.inputs, inp.identifier)
             value = _own(socket, inp) if not t.output_value else _own(node.outputs[0], inp)
@@ -183,22 +184,26 @@ class _Reader:
                 link = Link(self._black(), 0)
             values.append(value)
             links.append(link)
-        menus = [self._menu(node, t, m) for m in t.menus]
+        values += _element_values(node, t)  # (never linked)
         self._check_ignored(frame, node, t)
         self.nodes.append(GNode(t.id, tuple(menus), tuple(values), tuple(links)))
         self.done[key] = len(self.nodes) - 1
         return self.done[key]
 
     def _menu(self, node, t: NodeType, menu) -> int:
-        value = getattr(node, menu.name, None)
+        value = _attribute(node, menu.name)
+        if menu.name == t.elements:  # the element count
+            return len(value)
         if not menu.items:
             return int(bool(value))
         if value not in menu.items or (menu.supported is not None and value not in menu.supported):
+            fallback = (menu.supported or menu.items)[0]
+            name = menu.name.rsplit(".", 1)[-1].replace("_", " ")
             self.warn(
-                f"{t.label} \"{node.name}\": {menu.name.replace('_', ' ')} {value} is not "
-                f"supported yet; {menu.items[0]} is used"
+                f"{t.label} \"{node.name}\": {name} {value} is not supported yet; {fallback} is "
+                "used"
             )
-            return 0
+            return menu.items.index(fallback)
         return menu.items.index(value)
 
     def _check_ignored(self, frame: _Frame, node, t: NodeType) -> None:
@@ -223,6 +228,29 @@ class _Reader:
         return len(self.nodes) - 1
 
 
+def _attribute(node, path: str):
+    """A property of the node by dotted path ("color_ramp.interpolation")."""
+    value = node
+    for name in path.split("."):
+        value = getattr(value, name, None)
+    return value
+
+
+def _element_values(node, t: NodeType) -> list:
+    """The values of the node's elements (a Color Ramp's stops, by position), each run in the
+    order of t.repeat."""
+    if t.elements is None:
+        return []
+    out = []
+    for element in sorted(_attribute(node, t.elements), key=lambda e: e.position):
+        for inp in t.repeat:
+            if inp.identifier == "alpha":
+                out.append(float(element.color[3]))
+            else:
+                out.append(_own_value(getattr(element, inp.identifier), inp))
+    return out
+
+
 def _socket(sockets, identifier: str):
     return next((s for s in sockets if s.identifier == identifier), None)
 
@@ -231,13 +259,33 @@ def _own(socket, inp):
     """A socket's own value as the input's type takes it (an absent socket: the default)."""
     if socket is None or inp.type == CLOSURE or not hasattr(socket, "default_value"):
         return inp.default
-    raw = socket.default_value
+    return _own_value(socket.default_value, inp)
+
+
+def _own_value(raw, inp):
     if hasattr(raw, "__len__"):
         values = tuple(float(x) for x in raw[:3])
         if inp.type == FLOAT:
             return float(np.dot(values, shading.graph.LUMINANCE)) if len(raw) >= 3 else values[0]
         return values
     return float(raw) if inp.type == FLOAT else (float(raw),) * 3
+
+
+def _set_elements(node, t: NodeType, menus, values) -> None:
+    """The node's elements (a Color Ramp's stops) as the graph has them, in position order."""
+    if t.elements is None:
+        return
+    elements = _attribute(node, t.elements)
+    while len(elements) > menus[0]:
+        elements.remove(elements[-1])
+    while len(elements) < menus[0]:
+        elements.new(1.0)
+    width = len(t.repeat)
+    for k, element in enumerate(elements):
+        names = [i.identifier for i in t.repeat]
+        run = dict(zip(names, values[k * width : (k + 1) * width], strict=True))
+        element.position = run["position"]
+        element.color = (*run["color"], run.get("alpha", 1.0))
 
 
 def _text(value) -> str:
@@ -280,7 +328,11 @@ def build(graph: Graph, name: str | None = None):
         if t.variant is not None:
             setattr(node, *t.variant)
         for menu, value in zip(t.menus, n.menus, strict=False):
-            setattr(node, menu.name, menu.items[value] if menu.items else bool(value))
+            if menu.name != t.elements:
+                owner, _, attribute = menu.name.rpartition(".")
+                owner = _attribute(node, owner) if owner else node
+                setattr(owner, attribute, menu.items[value] if menu.items else bool(value))
+        _set_elements(node, t, n.menus, n.values[len(t.inputs) :])
         for inp, value, link in zip(t.inputs, n.values, n.links, strict=False):
             socket = node.outputs[0] if t.output_value else _socket(node.inputs, inp.identifier)
             if link is not None:

@@ -384,13 +384,25 @@ def every_shader_node():
         GNode("map_range", (2, 1), (None, 0.0, 0.9, 0.2, 0.7, 4.0), (k(16),)),  # 17
         GNode("separate_color", (0,), (), (k(15),)),  # 18
         GNode("combine_color", (0,), (), (k(18, 2), k(18), k(17))),  # 19
-        GNode("principled_bsdf", (), (None, 0.3, 0.4, 1.45, 0.5, 0.0, (1, 0.5, 0), 0.2), (k(19),)),
-        GNode("diffuse_bsdf", (), (), (k(15),)),  # 21
+        GNode(
+            "principled_bsdf",
+            (),
+            (None, None, 0.4, 1.45, 0.5, 0.0, (1, 0.5, 0), 0.2),
+            (k(19), k(26)),
+        ),
+        GNode("diffuse_bsdf", (), (), (k(27),)),  # 21
         GNode("glossy_bsdf", (), (), (k(10), k(13))),  # 22
         GNode("emission", (), (None, 0.5), (k(3),)),  # 23
         GNode("mix_shader", (), (), (k(13), k(20), k(21))),  # 24
         GNode("mix_shader", (), (0.3,), (None, k(24), k(22))),  # 25
-        GNode("mix_shader", (), (0.1,), (None, k(25), k(23))),  # 26
+        GNode("noise_texture", (2, 3, 1), (None, 4.0, 2.5, 0.5, 2.0, 0.0, 1.0, 0.2), (k(0, 3),)),
+        GNode(  # 27: three stops (Linear)
+            "color_ramp",
+            (3, 2, 0),
+            (None, 0.1, (1, 0, 0), 1.0, 0.5, (0, 1, 0), 0.5, 0.9, (0, 0, 1), 1.0),
+            (k(13),),
+        ),
+        GNode("mix_shader", (), (0.1,), (None, k(25), k(23))),  # 28: the surface, last
     )
     graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
     assert {n.type for n in graph.nodes} == {t.id for t in all_types()}

@@ -53,8 +53,8 @@ def _surface_functions(nodes) -> str:
             graphs.setdefault(graph.glsl_name, graph)
     if not graphs:
         return ""
-    node_types = {t.id: t for g in graphs.values() for t in g.node_types()}
-    parts = [node_types[k].glsl.strip() for k in sorted(node_types)]
+    sources = {name: src for g in graphs.values() for name, src in g.node_sources().items()}
+    parts = [sources[k].strip() for k in sorted(sources)]
     parts += [graphs[k].glsl() for k in sorted(graphs)]
     return "\n".join(p + "\n" for p in parts)
 

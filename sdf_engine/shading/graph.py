@@ -42,6 +42,10 @@ class GNode:
     def definition(self) -> types.NodeType:
         return types.get(self.type)
 
+    @property
+    def inputs(self) -> tuple[types.In, ...]:
+        return self.definition.inputs_for(self.menus)
+
 
 @dataclass(frozen=True, eq=False)
 class Graph:
@@ -58,18 +62,18 @@ class Graph:
             t = n.definition
             if len(n.menus) != len(t.menus):
                 raise ValueError(f"{t.label} takes {len(t.menus)} menu values, got {len(n.menus)}")
-            links = tuple(n.links) + (None,) * (len(t.inputs) - len(n.links))
-            padded = _padded(n.values, t)
-            values = [_value(v, inp) for v, inp in zip(padded, t.inputs, strict=False)]
-            for inp, link in zip(t.inputs, links, strict=False):
+            inputs = t.inputs_for(n.menus)
+            links = tuple(n.links) + (None,) * (len(inputs) - len(n.links))
+            padded = tuple(n.values) + tuple(i.default for i in inputs[len(n.values) :])
+            values = [_value(v, inp) for v, inp in zip(padded, inputs, strict=False)]
+            for inp, link in zip(inputs, links, strict=False):
                 if link is None:
                     if inp.type == CLOSURE:
                         raise ValueError(f"{t.label}'s input {inp.identifier} needs a shader")
                     continue
-                if not 0 <= link.node < i or link.output >= len(
-                    self.nodes[link.node].definition.outputs
-                ):
-                    raise ValueError(f"{t.label}: a link from no earlier node's output")
+                known = 0 <= link.node < len(self.nodes) and link.node != i
+                if not known or link.output >= len(self.nodes[link.node].definition.outputs):
+                    raise ValueError(f"{t.label}: a link from no other node's output")
                 source = self.nodes[link.node].definition.outputs[link.output].type
                 if (source == CLOSURE) != (inp.type == CLOSURE):
                     raise ValueError(f"{t.label}'s input {inp.identifier} cannot take a {source}")
@@ -103,7 +107,7 @@ class Graph:
             n.definition.context
             or any(
                 i.implicit == GENERATED and k is None
-                for i, k in zip(n.definition.inputs, n.links, strict=False)
+                for i, k in zip(n.inputs, n.links, strict=False)
             )
             for n in self.nodes
         )
@@ -111,7 +115,7 @@ class Graph:
     def _value_inputs(self):
         """(node index, input index, In) of each input that reads its own value."""
         for i, n in enumerate(self.nodes):
-            for j, (inp, link) in enumerate(zip(n.definition.inputs, n.links, strict=False)):
+            for j, (inp, link) in enumerate(zip(n.inputs, n.links, strict=False)):
                 if link is None and inp.implicit is None:
                     yield i, j, inp
 
@@ -133,8 +137,12 @@ class Graph:
             out["generated_lo"], out["generated_hi"] = self.generated
         return out
 
-    def node_types(self) -> list[types.NodeType]:
-        return sorted({n.type: n.definition for n in self.nodes}.values(), key=lambda t: t.id)
+    def node_sources(self) -> dict[str, str]:
+        """The GLSL functions of the graph's nodes, by name (a Color Ramp's per stop count)."""
+        out = {}
+        for n in self.nodes:
+            out[n.definition.name_for(n.menus)] = n.definition.source_for(n.menus)
+        return out
 
     # GLSL -----------------------------------------------------------------------------------
     def glsl(self) -> str:
@@ -152,13 +160,13 @@ class Graph:
             outs = [f"v{i}_{k}" for k in range(len(t.outputs))]
             lines += [f"    {GLSL_TYPE[o.type]} {v};" for o, v in zip(t.outputs, outs, strict=True)]
             call = [str(m) for m in n.menus] + (["p", "q", "generated"] if t.context else [])
-            for j, (inp, link) in enumerate(zip(t.inputs, n.links, strict=False)):
+            for j, (inp, link) in enumerate(zip(n.inputs, n.links, strict=False)):
                 if link is not None:
                     source = self.nodes[link.node].definition.outputs[link.output].type
                     call.append(_glsl_convert(f"v{link.node}_{link.output}", source, inp.type))
                 else:
                     call.append("generated" if inp.implicit == GENERATED else f"s{i}_{j}")
-            lines.append(f"    {t.glsl_name}({', '.join(call + outs)});")
+            lines.append(f"    {t.name_for(n.menus)}({', '.join(call + outs)});")
         lines += [f"    return v{len(self.nodes) - 1}_0;", "}"]
         return "\n".join(lines)
 
@@ -178,7 +186,7 @@ class Graph:
         for i, n in enumerate(self.nodes):
             t = n.definition
             call: list[Any] = list(n.menus) + ([p, q, generated] if t.context else [])
-            for j, (inp, link) in enumerate(zip(t.inputs, n.links, strict=False)):
+            for j, (inp, link) in enumerate(zip(n.inputs, n.links, strict=False)):
                 if link is not None:
                     source = self.nodes[link.node].definition.outputs[link.output].type
                     value = _np_convert(results[link.node][link.output], source, inp.type)
@@ -227,18 +235,24 @@ def _canonical(nodes: list[GNode]) -> tuple[GNode, ...]:
     and a node that feeds nothing costs nothing."""
     order: list[int] = []
     seen: set[int] = set()
+    done: set[int] = set()
     stack = [(len(nodes) - 1, False)]
     while stack:
         i, expanded = stack.pop()
         if expanded:
             order.append(i)
+            done.add(i)
             continue
         if i in seen:
             continue
         seen.add(i)
         stack.append((i, True))
         for link in reversed(nodes[i].links):
-            if link is not None and link.node not in seen:
+            if link is None:
+                continue
+            if link.node in seen and link.node not in done:  # (seen, not done: on the path)
+                raise ValueError("the shader graph has a loop of links")
+            if link.node not in seen:
                 stack.append((link.node, False))
     new = {old: j for j, old in enumerate(order)}
     return tuple(
@@ -250,10 +264,6 @@ def _canonical(nodes: list[GNode]) -> tuple[GNode, ...]:
         )
         for i in order
     )
-
-
-def _padded(values: tuple, t: types.NodeType) -> tuple:
-    return tuple(values) + tuple(i.default for i in t.inputs[len(values) :])
 
 
 def _value(v: Any, inp: types.In) -> Any:

@@ -55,7 +55,7 @@ class NodeType:
     id: str  # stable: the type's part of a graph's key
     blender: str  # the node's bl_idname
     label: str
-    glsl: str
+    glsl: str | Callable[[int], str]  # with `repeat`: the source for a count of elements
     glsl_name: str
     fn: Callable[..., Any]
     inputs: tuple[In, ...] = ()
@@ -68,6 +68,26 @@ class NodeType:
     ignored: tuple[tuple[str, Any], ...] = ()
     # The node's value is its output's own (Value, RGB): read into its one input.
     output_value: bool = False
+    # Inputs once per element of a collection of the Blender node (a Color Ramp's stops): its
+    # path, and the run of inputs (each named for the element's attribute; "alpha": its
+    # colour's fourth). The count is the node's first menu (structure: a stop added compiles,
+    # a stop moved does not), and the GLSL is made per count (`glsl(count)`, named
+    # `<glsl_name>_<count>`).
+    elements: str | None = None
+    repeat: tuple[In, ...] = ()
+
+    def inputs_for(self, menus) -> tuple[In, ...]:
+        """The inputs of a node with these menu values (its elements' run repeated)."""
+        if not self.repeat:
+            return self.inputs
+        return self.inputs + tuple(r for k in range(menus[0]) for r in _numbered(self.repeat, k))
+
+    def name_for(self, menus) -> str:
+        return f"{self.glsl_name}_{menus[0]}" if self.repeat else self.glsl_name
+
+    def source_for(self, menus) -> str:
+        return self.glsl(menus[0]) if callable(self.glsl) else self.glsl
+
     # The node's property and value that select this type among several of one bl_idname
     # (the Mix node: data_type 'FLOAT', 'VECTOR' or 'RGBA').
     variant: tuple[str, str] | None = None
@@ -76,6 +96,10 @@ class NodeType:
     @property
     def closure(self) -> bool:
         return any(o.type == CLOSURE for o in self.outputs)
+
+
+def _numbered(run: tuple[In, ...], k: int) -> tuple[In, ...]:
+    return tuple(In(f"{i.identifier}_{k}", i.type, i.default) for i in run)
 
 
 _TYPES: dict[str, NodeType] = {}

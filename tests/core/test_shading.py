@@ -13,13 +13,22 @@ from support import every_shader_node
 TYPES = all_types()
 
 
+def _menus(t):
+    """Menu values for a node of type t: three elements where it has a run of them."""
+    menus = [0] * len(t.menus)
+    if t.repeat:
+        menus[0] = 3
+    return tuple(menus)
+
+
 @pytest.mark.parametrize("t", TYPES, ids=lambda t: t.id)
 def test_each_types_glsl_takes_what_it_declares(t):
-    found = re.findall(rf"\bvoid\s+{t.glsl_name}\s*\(([^)]*)\)\s*{{", t.glsl)
-    assert len(found) == 1, f"{t.glsl_name} defined {len(found)} times"
+    name, source = t.name_for(_menus(t)), t.source_for(_menus(t))
+    found = re.findall(rf"\bvoid\s+{name}\s*\(([^)]*)\)\s*{{", source)
+    assert len(found) == 1, f"{name} defined {len(found)} times"
     params = [p.split() for p in found[0].replace("\n", " ").split(",")]
     expected = ["int"] * len(t.menus) + (["vec3"] * 3 if t.context else [])
-    expected += [GLSL_TYPE[i.type] for i in t.inputs]
+    expected += [GLSL_TYPE[i.type] for i in t.inputs_for(_menus(t))]
     expected += [("out", GLSL_TYPE[o.type]) for o in t.outputs]
     got = [p[0] if p[0] != "out" else ("out", p[1]) for p in params]
     assert got == expected
@@ -29,8 +38,9 @@ def test_each_types_glsl_takes_what_it_declares(t):
 def test_each_types_numpy_twin_gives_its_outputs(t):
     rng = np.random.default_rng(3)
     n = 17
-    args = [0] * len(t.menus) + ([rng.normal(size=(n, 3))] * 3 if t.context else [])
-    args += [rng.uniform(0.1, 1.0, (n,) if i.type == FLOAT else (n, 3)) for i in t.inputs]
+    args = list(_menus(t)) + ([rng.normal(size=(n, 3))] * 3 if t.context else [])
+    inputs = t.inputs_for(_menus(t))
+    args += [rng.uniform(0.1, 1.0, (n,) if i.type == FLOAT else (n, 3)) for i in inputs]
     out = t.fn(*args)
     out = out if isinstance(out, tuple) else (out,)
     assert len(out) == len(t.outputs)
@@ -78,7 +88,15 @@ def _reindexed(nodes, by):
     "nodes, message",
     [
         ((GNode("value"),), "ends with a shader"),
-        ((GNode("principled_bsdf", (), (), (Link(1, 0),)), GNode("value")), "no earlier"),
+        ((GNode("principled_bsdf", (), (), (Link(1, 0),)),), "no other"),
+        (
+            (
+                GNode("mix_float", (0,), (), (Link(1),)),
+                GNode("mix_float", (0,), (), (Link(0),)),
+                GNode("principled_bsdf", (), (), (None, Link(0))),
+            ),
+            "loop of links",
+        ),
         ((GNode("value"), GNode("mix_shader", (), (), (None, Link(0, 0)))), "cannot take"),
         ((GNode("mix_shader"),), "needs a shader"),
         ((GNode("principled_bsdf", (), (float("nan"),)),), "not a finite"),

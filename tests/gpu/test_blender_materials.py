@@ -244,6 +244,49 @@ def _colour_to_number(t):
     return m.outputs[0]
 
 
+def _noise(kind, normalize=True, distortion=0.0, detail=2.5, output="Fac", roughness=0.55):
+    def build(t):
+        n = t.nodes.new("ShaderNodeTexNoise")
+        n.noise_dimensions, n.noise_type, n.normalize = '3D', kind, normalize
+        values = {"Scale": 2.5, "Detail": detail, "Roughness": roughness}
+        values.update({"Distortion": distortion, "Offset": 0.3, "Gain": 1.2})
+        for name, value in values.items():
+            _in(n, name).default_value = value  # (by identifier: some are hidden by type)
+        return _biased_colour(t, n.outputs[output])
+
+    return build
+
+
+def _ramp(
+    interpolation,
+    stops=((0.1, (0.9, 0.2, 0.1, 1.0)), (0.45, (0.1, 0.8, 0.3, 0.5)), (0.8, (0.2, 0.3, 1.0, 0.0))),
+    output="Color",
+    source="x",
+):
+    """A Color Ramp of `stops` over a number rising across the plane (or a Noise)."""
+
+    def build(t):
+        ramp = t.nodes.new("ShaderNodeValToRGB")
+        band = ramp.color_ramp
+        band.interpolation = interpolation
+        while len(band.elements) > len(stops):
+            band.elements.remove(band.elements[-1])
+        while len(band.elements) < len(stops):
+            band.elements.new(0.5)
+        for element, (position, colour) in zip(band.elements, stops, strict=True):
+            element.position, element.color = position, colour
+        if source == "noise":
+            noise = t.nodes.new("ShaderNodeTexNoise")
+            noise.inputs["Scale"].default_value = 3.0
+            t.links.new(noise.outputs["Fac"], ramp.inputs["Fac"])
+        else:
+            a, _ = _object_xy(t, sx=0.55, ox=0.45)
+            t.links.new(a, ramp.inputs["Fac"])
+        return ramp.outputs[output]
+
+    return build
+
+
 MATH = [
     'ADD', 'SUBTRACT', 'MULTIPLY', 'DIVIDE', 'MULTIPLY_ADD', 'POWER', 'LOGARITHM', 'SQRT',
     'INVERSE_SQRT', 'ABSOLUTE', 'EXPONENT', 'MINIMUM', 'MAXIMUM', 'LESS_THAN', 'GREATER_THAN',
@@ -275,6 +318,23 @@ CASES = {
             'RADIAL',
         )
     },  # fmt: skip
+    **{
+        f"noise_{k.lower()}": _noise(k)
+        for k in (
+            'FBM',
+            'MULTIFRACTAL',
+            'RIDGED_MULTIFRACTAL',
+            'HYBRID_MULTIFRACTAL',
+            'HETERO_TERRAIN',
+        )
+    },  # fmt: skip
+    "noise_fbm_not_normalized": _noise('FBM', normalize=False, detail=3.0),
+    "noise_distorted_colour": _noise('FBM', distortion=0.7, output="Color"),
+    "noise_whole_detail_colour": _noise('FBM', detail=0.0, output="Color"),
+    **{f"ramp_{k.lower()}": _ramp(k) for k in ('LINEAR', 'EASE', 'CONSTANT')},
+    "ramp_alpha": _ramp('LINEAR', output="Alpha"),
+    "ramp_one_stop": _ramp('LINEAR', stops=((0.3, (0.2, 0.6, 0.9, 1.0)),)),
+    "ramp_of_noise": _ramp('LINEAR', source="noise"),
     "checker_generated": _checker,
     "checker_object": _checker_object,
     **{
