@@ -359,6 +359,7 @@ def every_shader_node():
     part, each fed by the others: the programs' check of them all at once."""
     from spheretracer.sdf_engine.shading import GNode, Graph, Link, all_types
     from spheretracer.sdf_engine.shading.nodes.math import OP
+    from spheretracer.sdf_engine.shading.nodes.vector_math import OP as VOP
 
     def k(node, output=0):
         return Link(node, output)
@@ -402,7 +403,16 @@ def every_shader_node():
             (None, 0.1, (1, 0, 0), 1.0, 0.5, (0, 1, 0), 0.5, 0.9, (0, 0, 1), 1.0),
             (k(13),),
         ),
-        GNode("mix_shader", (), (0.1,), (None, k(25), k(23))),  # 28: the surface, last
+        GNode("vector_math", (VOP["CROSS_PRODUCT"],), (), (k(0, 3), k(8))),  # 28
+        GNode("mapping", (0,), (None, (0.1, 0, 0), (0.3, 0.2, 0.1)), (k(28),)),  # 29 (Point)
+        GNode("vector_rotate", (0, 1), (None, None, None, 0.7), (k(29),)),  # 30 (inverted)
+        GNode("vector_math", (VOP["FLOOR"],), (), (k(30),)),  # 31 (a hash wants whole inputs)
+        GNode("white_noise", (2,), (), (k(31),)),  # 32 (3D)
+        GNode("wave_texture", (1, 0, 3, 2), (None, 3.0, 0.5), (k(30), None, k(32))),  # 33
+        GNode("hue_saturation", (), (None, 0.8), (k(33, 1), None, None, None, k(33))),  # 34
+        GNode("diffuse_bsdf", (), (), (k(34),)),  # 35
+        GNode("mix_shader", (), (0.2,), (None, k(25), k(35))),  # 36
+        GNode("mix_shader", (), (0.1,), (None, k(36), k(23))),  # 37: the surface, last
     )
     graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
     assert {n.type for n in graph.nodes} == {t.id for t in all_types()}

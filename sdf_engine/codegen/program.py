@@ -53,8 +53,11 @@ def _surface_functions(nodes) -> str:
             graphs.setdefault(graph.glsl_name, graph)
     if not graphs:
         return ""
-    sources = {name: src for g in graphs.values() for name, src in g.node_sources().items()}
-    parts = [sources[k].strip() for k in sorted(sources)]
+    sources = {}  # (in order: a library before what calls it)
+    for name in sorted(graphs):
+        for function, source in graphs[name].node_sources().items():
+            sources.setdefault(function, source)
+    parts = [source.strip() for source in sources.values()]
     parts += [graphs[k].glsl() for k in sorted(graphs)]
     return "\n".join(p + "\n" for p in parts)
 

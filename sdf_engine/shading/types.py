@@ -75,6 +75,8 @@ class NodeType:
     # `<glsl_name>_<count>`).
     elements: str | None = None
     repeat: tuple[In, ...] = ()
+    # GLSL libraries (glsl_library) the function calls: each emitted once, before it.
+    libraries: tuple[str, ...] = ()
 
     def inputs_for(self, menus) -> tuple[In, ...]:
         """The inputs of a node with these menu values (its elements' run repeated)."""
@@ -103,6 +105,34 @@ def _numbered(run: tuple[In, ...], k: int) -> tuple[In, ...]:
 
 
 _TYPES: dict[str, NodeType] = {}
+_LIBRARIES: dict[str, tuple[str, tuple[str, ...]]] = {}
+
+
+def glsl_library(name: str, source: str, requires: tuple[str, ...] = ()) -> str:
+    """GLSL shared by node types (a hash, a noise): emitted once in a program, after what it
+    requires. -> its name, for NodeType.libraries."""
+    if name in _LIBRARIES and _LIBRARIES[name][0] != source:
+        raise ValueError(f"GLSL library {name!r} defined twice")
+    _LIBRARIES[name] = (source, tuple(requires))
+    return name
+
+
+def library_sources(names) -> dict[str, str]:
+    """The libraries `names` need, each after those it requires: name -> source, in order."""
+    out: dict[str, str] = {}
+
+    def add(name: str) -> None:
+        if name not in out:
+            source, requires = _LIBRARIES[name]
+            for r in requires:
+                add(r)
+            out[name] = source
+
+    for name in names:
+        add(name)
+    return out
+
+
 _DISCOVERED: list[bool] = []
 
 

@@ -109,7 +109,7 @@ def _biased_colour(t, socket):
     mix.data_type, mix.blend_type = 'RGBA', 'ADD'
     _in(mix, "Factor_Float").default_value = 1.0
     t.links.new(socket, _in(mix, "A_Color"))
-    _in(mix, "B_Color").default_value = (2.0, 2.0, 2.0, 1.0)
+    _in(mix, "B_Color").default_value = (8.0, 8.0, 8.0, 1.0)
     return _out(mix, "Result_Color")
 
 
@@ -287,6 +287,106 @@ def _ramp(
     return build
 
 
+def _object_vectors(t, scale=1.3):
+    """Two vectors varying over the plane: the Object coordinate scaled and one turned."""
+    coords = t.nodes.new("ShaderNodeTexCoord")
+    a = t.nodes.new("ShaderNodeVectorMath")
+    a.operation = 'MULTIPLY_ADD'
+    t.links.new(coords.outputs["Object"], a.inputs[0])
+    a.inputs[1].default_value = (scale, 0.9 * scale, 1.0)
+    a.inputs[2].default_value = (0.21, -0.33, 0.57)
+    b = t.nodes.new("ShaderNodeVectorMath")  # away from zero on each axis (a divisor)
+    b.operation = 'MULTIPLY_ADD'
+    t.links.new(a.outputs[0], b.inputs[0])
+    b.inputs[1].default_value = (0.3, -0.25, 0.35)
+    b.inputs[2].default_value = (1.2, 1.5, 1.1)
+    return a.outputs[0], b.outputs[0]
+
+
+def _vector_math(operation, output="Vector"):
+    def build(t):
+        # (within (-pi/2, pi/2) for the tangent: its poles blow up float rounding)
+        a, b = _object_vectors(t, scale=0.7 if operation == 'TANGENT' else 1.3)
+        m = t.nodes.new("ShaderNodeVectorMath")
+        m.operation = operation
+        t.links.new(a, m.inputs[0])
+        t.links.new(b, m.inputs[1])
+        m.inputs[2].default_value = (0.4, -0.2, 0.9)
+        _in(m, "Scale").default_value = 0.7
+        out = m.outputs["Value" if operation in ('DOT_PRODUCT', 'DISTANCE', 'LENGTH') else "Vector"]
+        return _biased_colour(t, out)
+
+    return build
+
+
+def _mapping(kind):
+    def build(t):
+        a, _ = _object_vectors(t)
+        m = t.nodes.new("ShaderNodeMapping")
+        m.vector_type = kind
+        t.links.new(a, _in(m, "Vector"))
+        _in(m, "Location").default_value = (0.3, -0.2, 0.1)
+        _in(m, "Rotation").default_value = (0.4, -0.7, 1.1)
+        _in(m, "Scale").default_value = (1.5, 0.6, 0.8)
+        return _biased_colour(t, m.outputs[0])
+
+    return build
+
+
+def _rotate(kind, invert=False):
+    def build(t):
+        a, _ = _object_vectors(t)
+        m = t.nodes.new("ShaderNodeVectorRotate")
+        m.rotation_type, m.invert = kind, invert
+        t.links.new(a, _in(m, "Vector"))
+        _in(m, "Center").default_value = (0.2, 0.1, -0.3)
+        _in(m, "Axis").default_value = (0.3, -0.4, 0.8)
+        _in(m, "Angle").default_value = 0.9
+        _in(m, "Rotation").default_value = (0.4, -0.7, 1.1)
+        return _biased_colour(t, m.outputs[0])
+
+    return build
+
+
+def _white_noise(t):
+    """White noise of whole coordinates: a hash of float bits, so its input is snapped (the
+    points where Cycles shades are known to float precision only)."""
+    a, _ = _object_vectors(t, scale=3.0)
+    snap = t.nodes.new("ShaderNodeVectorMath")
+    snap.operation = 'FLOOR'
+    t.links.new(a, snap.inputs[0])
+    n = t.nodes.new("ShaderNodeTexWhiteNoise")
+    n.noise_dimensions = '3D'
+    t.links.new(snap.outputs[0], _in(n, "Vector"))
+    return n.outputs["Color"]
+
+
+def _wave(kind, direction, profile, distortion=0.0):
+    def build(t):
+        w = t.nodes.new("ShaderNodeTexWave")
+        w.wave_type, w.wave_profile = kind, profile
+        if kind == 'BANDS':
+            w.bands_direction = direction
+        else:
+            w.rings_direction = direction
+        _in(w, "Scale").default_value = 0.7
+        _in(w, "Distortion").default_value = distortion
+        _in(w, "Phase Offset").default_value = 0.4
+        return w.outputs["Color"]
+
+    return build
+
+
+def _hue_saturation(t):
+    n = t.nodes.new("ShaderNodeHueSaturation")
+    t.links.new(_generated_colour(t), _in(n, "Color"))
+    _in(n, "Hue").default_value = 0.3
+    _in(n, "Saturation").default_value = 1.4
+    _in(n, "Value").default_value = 0.8
+    _in(n, "Fac").default_value = 0.9
+    return n.outputs[0]
+
+
 MATH = [
     'ADD', 'SUBTRACT', 'MULTIPLY', 'DIVIDE', 'MULTIPLY_ADD', 'POWER', 'LOGARITHM', 'SQRT',
     'INVERSE_SQRT', 'ABSOLUTE', 'EXPONENT', 'MINIMUM', 'MAXIMUM', 'LESS_THAN', 'GREATER_THAN',
@@ -294,6 +394,12 @@ MATH = [
     'MODULO', 'FLOORED_MODULO', 'WRAP', 'SNAP', 'PINGPONG', 'SINE', 'COSINE', 'TANGENT',
     'ARCSINE', 'ARCCOSINE', 'ARCTANGENT', 'ARCTAN2', 'SINH', 'COSH', 'TANH', 'RADIANS',
     'DEGREES',
+]  # fmt: skip
+VECTOR_MATH = [
+    'ADD', 'SUBTRACT', 'MULTIPLY', 'DIVIDE', 'MULTIPLY_ADD', 'CROSS_PRODUCT', 'PROJECT',
+    'REFLECT', 'REFRACT', 'FACEFORWARD', 'DOT_PRODUCT', 'DISTANCE', 'LENGTH', 'SCALE',
+    'NORMALIZE', 'ABSOLUTE', 'POWER', 'SIGN', 'MINIMUM', 'MAXIMUM', 'FLOOR', 'CEIL', 'FRACTION',
+    'MODULO', 'WRAP', 'SNAP', 'SINE', 'COSINE', 'TANGENT',
 ]  # fmt: skip
 BLENDS = [
     'MIX', 'DARKEN', 'MULTIPLY', 'BURN', 'LIGHTEN', 'SCREEN', 'DODGE', 'ADD', 'OVERLAY',
@@ -335,6 +441,20 @@ CASES = {
     "ramp_alpha": _ramp('LINEAR', output="Alpha"),
     "ramp_one_stop": _ramp('LINEAR', stops=((0.3, (0.2, 0.6, 0.9, 1.0)),)),
     "ramp_of_noise": _ramp('LINEAR', source="noise"),
+    **{f"vector_math_{op.lower()}": _vector_math(op) for op in VECTOR_MATH},
+    **{f"mapping_{k.lower()}": _mapping(k) for k in ('POINT', 'TEXTURE', 'VECTOR', 'NORMAL')},
+    **{
+        f"rotate_{k.lower()}": _rotate(k)
+        for k in ('AXIS_ANGLE', 'X_AXIS', 'Y_AXIS', 'Z_AXIS', 'EULER_XYZ')
+    },  # fmt: skip
+    "rotate_inverted": _rotate('EULER_XYZ', invert=True),
+    "rotate_axis_inverted": _rotate('AXIS_ANGLE', invert=True),
+    "white_noise": _white_noise,
+    "wave_bands_x_sine": _wave('BANDS', 'X', 'SIN'),
+    "wave_bands_diagonal_saw": _wave('BANDS', 'DIAGONAL', 'SAW'),
+    "wave_rings_spherical_triangle": _wave('RINGS', 'SPHERICAL', 'TRI'),
+    "wave_rings_z_distorted": _wave('RINGS', 'Z', 'SIN', distortion=2.0),
+    "hue_saturation": _hue_saturation,
     "checker_generated": _checker,
     "checker_object": _checker_object,
     **{

@@ -3,7 +3,7 @@ square root of a negative number 0, ...), and Clamp to [0, 1]."""
 
 import numpy as np
 
-from ..types import FLOAT, In, Menu, Out, shader_node
+from ..types import FLOAT, In, Menu, Out, glsl_library, shader_node
 
 OPERATIONS = (
     "ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "POWER", "LOGARITHM", "SQRT",
@@ -23,7 +23,10 @@ OP = {name: i for i, name in enumerate(OPERATIONS)}
     inputs=[In("Value", FLOAT, 0.5), In("Value_001", FLOAT, 0.5), In("Value_002", FLOAT, 0.5)],
     outputs=[Out("Value", FLOAT)],
     menus=[Menu("operation", OPERATIONS), Menu("use_clamp")],
-    glsl="""
+    libraries=(
+        glsl_library(
+            "math",
+            """
 float sn_divided(float a, float b) {
     return b != 0.0 ? a / b : 0.0;
 }
@@ -104,8 +107,10 @@ float sn_math_of(int op, float a, float b, float c) {
     if (op == 38) return tanh(a);
     if (op == 39) return a * (SDF_PI / 180.0);
     return a * (180.0 / SDF_PI);
-}
-
+}""",
+        ),
+    ),
+    glsl="""
 void sn_math(int op, int use_clamp, float a, float b, float c, out float value) {
     value = sn_math_of(op, a, b, c);
     if (use_clamp != 0) {

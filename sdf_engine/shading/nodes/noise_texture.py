@@ -13,11 +13,13 @@ seeds, as Blender's do."""
 
 import numpy as np
 
-from ..types import COLOR, FLOAT, GENERATED, VECTOR, In, Menu, Out, shader_node
+from ..types import COLOR, FLOAT, GENERATED, VECTOR, In, Menu, Out, glsl_library, shader_node
 
 DIMENSIONS = ("1D", "2D", "3D", "4D")
 TYPES = ("MULTIFRACTAL", "RIDGED_MULTIFRACTAL", "HYBRID_MULTIFRACTAL", "FBM", "HETERO_TERRAIN")
-SEEDS_GLSL = """
+HASH = glsl_library(
+    "hash",
+    """
 // lookup3's final mix of three 32-bit words; -> c
 uint sn_rot(uint x, int k) {
     return (x << k) | (x >> (32 - k));
@@ -56,6 +58,11 @@ uint sn_hash2(uint kx, uint ky) {
     return c;
 }
 
+""",
+)
+NOISE = glsl_library(
+    "noise",
+    """
 // a seed's offset in [100, 200] per axis
 vec3 sn_offset(float seed) {
     uint s = floatBitsToUint(seed);
@@ -98,10 +105,12 @@ float sn_snoise(vec3 p) {
                   mix(mix(n001, n101, u), mix(n011, n111, u), v), w);
     return 0.982 * r;
 }
-"""
-GLSL = (
-    SEEDS_GLSL
-    + """
+""",
+    requires=(HASH,),
+)
+FRACTAL = glsl_library(
+    "fractal",
+    """
 float sn_fractal(int kind, int normalize, vec3 p, float detail, float roughness,
                  float lacunarity, float offset, float gain) {
     int octaves = int(detail);
@@ -177,8 +186,10 @@ float sn_fractal(int kind, int normalize, vec3 p, float detail, float roughness,
         pwr *= roughness;
     }
     return value;
-}
-
+}""",
+    requires=(NOISE,),
+)
+GLSL = """
 void sn_noise_texture(int dimensions, int kind, int normalize, vec3 v, float scale, float detail,
                       float roughness, float lacunarity, float offset, float gain,
                       float distortion, out float fac, out vec3 color) {
@@ -196,7 +207,6 @@ void sn_noise_texture(int dimensions, int kind, int normalize, vec3 v, float sca
                  sn_fractal(kind, normalize, p + sn_offset(4.0), detail, roughness, lacunarity,
                             offset, gain));
 }"""
-)
 
 
 @shader_node(
@@ -220,6 +230,7 @@ void sn_noise_texture(int dimensions, int kind, int normalize, vec3 v, float sca
         Menu("normalize"),
     ],
     glsl=GLSL,
+    libraries=(FRACTAL,),
 )
 def noise_texture(
     dimensions, kind, normalize, v, scale, detail, roughness, lacunarity, offset, gain, distortion
