@@ -160,7 +160,8 @@ class Graph:
             t = n.definition
             outs = [f"v{i}_{k}" for k in range(len(t.outputs))]
             lines += [f"    {GLSL_TYPE[o.type]} {v};" for o, v in zip(t.outputs, outs, strict=True)]
-            call = [str(m) for m in n.menus] + (["p", "q", "generated"] if t.context else [])
+            call = [] if t.per_menus else [str(m) for m in n.menus]
+            call += ["p", "q", "generated"] if t.context else []
             for j, (inp, link) in enumerate(zip(n.inputs, n.links, strict=False)):
                 if link is not None:
                     source = self.nodes[link.node].definition.outputs[link.output].type

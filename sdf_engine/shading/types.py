@@ -55,7 +55,7 @@ class NodeType:
     id: str  # stable: the type's part of a graph's key
     blender: str  # the node's bl_idname
     label: str
-    glsl: str | Callable[[int], str]  # with `repeat`: the source for a count of elements
+    glsl: str | Callable[..., str]  # with `repeat`: for a count of elements; see per_menus
     glsl_name: str
     fn: Callable[..., Any]
     inputs: tuple[In, ...] = ()
@@ -77,6 +77,11 @@ class NodeType:
     repeat: tuple[In, ...] = ()
     # GLSL libraries (glsl_library) the function calls: each emitted once, before it.
     libraries: tuple[str, ...] = ()
+    # The GLSL is made for the node's menu values (`glsl(*menus)`, a function named
+    # `<glsl_name>_<menu>_<menu>...`, called without them), so the compiler sees only the
+    # chosen operation: one function of every operation, chosen by an int argument, made a
+    # 30-node material's program compile 3.5x as long as a plain Material's on llvmpipe.
+    per_menus: bool = False
 
     def inputs_for(self, menus) -> tuple[In, ...]:
         """The inputs of a node with these menu values (its elements' run repeated)."""
@@ -85,9 +90,13 @@ class NodeType:
         return self.inputs + tuple(r for k in range(menus[0]) for r in _numbered(self.repeat, k))
 
     def name_for(self, menus) -> str:
+        if self.per_menus:
+            return "_".join([self.glsl_name, *(str(int(m)) for m in menus)])
         return f"{self.glsl_name}_{menus[0]}" if self.repeat else self.glsl_name
 
     def source_for(self, menus) -> str:
+        if self.per_menus:
+            return self.glsl(*(int(m) for m in menus))
         return self.glsl(menus[0]) if callable(self.glsl) else self.glsl
 
     # The node's property and value that select this type among several of one bl_idname

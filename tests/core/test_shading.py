@@ -21,17 +21,32 @@ def _menus(t):
     return tuple(menus)
 
 
+def _each_menus(t):
+    """_menus(t), and where the GLSL is made per menu values, each value of each menu."""
+    if not t.per_menus:
+        return [_menus(t)]
+    out = []
+    for k, menu in enumerate(t.menus):
+        for value in range(len(menu.items) or 2):
+            menus = list(_menus(t))
+            menus[k] = value
+            out.append(tuple(menus))
+    return out
+
+
 @pytest.mark.parametrize("t", TYPES, ids=lambda t: t.id)
 def test_each_types_glsl_takes_what_it_declares(t):
-    name, source = t.name_for(_menus(t)), t.source_for(_menus(t))
-    found = re.findall(rf"\bvoid\s+{name}\s*\(([^)]*)\)\s*{{", source)
-    assert len(found) == 1, f"{name} defined {len(found)} times"
-    params = [p.split() for p in found[0].replace("\n", " ").split(",")]
-    expected = ["int"] * len(t.menus) + (["vec3"] * 3 if t.context else [])
-    expected += [GLSL_TYPE[i.type] for i in t.inputs_for(_menus(t))]
-    expected += [("out", GLSL_TYPE[o.type]) for o in t.outputs]
-    got = [p[0] if p[0] != "out" else ("out", p[1]) for p in params]
-    assert got == expected
+    for menus in _each_menus(t):
+        name, source = t.name_for(menus), t.source_for(menus)
+        found = re.findall(rf"\bvoid\s+{name}\s*\(([^)]*)\)\s*{{", source)
+        assert len(found) == 1, f"{name} defined {len(found)} times"
+        params = [p.split() for p in found[0].replace("\n", " ").split(",")]
+        expected = ["int"] * (0 if t.per_menus else len(t.menus))
+        expected += ["vec3"] * 3 if t.context else []
+        expected += [GLSL_TYPE[i.type] for i in t.inputs_for(menus)]
+        expected += [("out", GLSL_TYPE[o.type]) for o in t.outputs]
+        got = [p[0] if p[0] != "out" else ("out", p[1]) for p in params]
+        assert got == expected
 
 
 @pytest.mark.parametrize("t", [t for t in TYPES if not t.closure], ids=lambda t: t.id)

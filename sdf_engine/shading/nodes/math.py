@@ -14,6 +14,31 @@ OPERATIONS = (
     "DEGREES",
 )  # fmt: skip
 OP = {name: i for i, name in enumerate(OPERATIONS)}
+# Each operation's value of a, b and c, guarded as Blender guards it.
+EXPRESSIONS = (
+    "a + b", "a - b", "a * b", "sn_divided(a, b)", "a * b + c", "sn_power(a, b)",
+    "(a > 0.0 && b > 0.0) ? sn_divided(log(a), log(b)) : 0.0",
+    "a > 0.0 ? sqrt(a) : 0.0", "a > 0.0 ? 1.0 / sqrt(a) : 0.0", "abs(a)", "exp(a)",
+    "min(a, b)", "max(a, b)", "a < b ? 1.0 : 0.0", "a > b ? 1.0 : 0.0", "sign(a)",
+    "abs(a - b) <= max(c, 1e-5) ? 1.0 : 0.0", "sn_smooth_min(a, b, c)",
+    "-sn_smooth_min(-a, -b, c)", "floor(a + 0.5)", "floor(a)", "ceil(a)",
+    "a >= 0.0 ? floor(a) : ceil(a)", "a - floor(a)", "sn_fmod(a, b)",
+    "b != 0.0 ? a - floor(a / b) * b : 0.0", "sn_wrap(a, b, c)", "floor(sn_divided(a, b)) * b",
+    "sn_pingpong(a, b)", "sin(a)", "cos(a)", "tan(a)", "asin(clamp(a, -1.0, 1.0))",
+    "acos(clamp(a, -1.0, 1.0))", "atan(a)", "atan(a, b)", "sinh(a)", "cosh(a)", "tanh(a)",
+    "a * (SDF_PI / 180.0)", "a * (180.0 / SDF_PI)",
+)  # fmt: skip
+assert len(EXPRESSIONS) == len(OPERATIONS)
+
+
+def _glsl(op: int, use_clamp: int) -> str:
+    value = EXPRESSIONS[op]
+    if use_clamp:
+        value = f"clamp({value}, 0.0, 1.0)"
+    return f"""
+void sn_math_{op}_{use_clamp}(float a, float b, float c, out float value) {{
+    value = {value};
+}}"""
 
 
 @shader_node(
@@ -54,69 +79,28 @@ float sn_power(float a, float b) {
     return a == 0.0 ? 0.0 : pow(a, b);
 }
 
-float sn_math_of(int op, float a, float b, float c) {
-    if (op == 0) return a + b;
-    if (op == 1) return a - b;
-    if (op == 2) return a * b;
-    if (op == 3) return sn_divided(a, b);
-    if (op == 4) return a * b + c;
-    if (op == 5) return sn_power(a, b);
-    if (op == 6) return (a > 0.0 && b > 0.0) ? sn_divided(log(a), log(b)) : 0.0;
-    if (op == 7) return a > 0.0 ? sqrt(a) : 0.0;
-    if (op == 8) return a > 0.0 ? 1.0 / sqrt(a) : 0.0;
-    if (op == 9) return abs(a);
-    if (op == 10) return exp(a);
-    if (op == 11) return min(a, b);
-    if (op == 12) return max(a, b);
-    if (op == 13) return a < b ? 1.0 : 0.0;
-    if (op == 14) return a > b ? 1.0 : 0.0;
-    if (op == 15) return sign(a);
-    if (op == 16) return abs(a - b) <= max(c, 1e-5) ? 1.0 : 0.0;
-    if (op == 17) return sn_smooth_min(a, b, c);
-    if (op == 18) return -sn_smooth_min(-a, -b, c);
-    if (op == 19) return floor(a + 0.5);
-    if (op == 20) return floor(a);
-    if (op == 21) return ceil(a);
-    if (op == 22) return a >= 0.0 ? floor(a) : ceil(a);
-    if (op == 23) return a - floor(a);
-    if (op == 24) {  // C's fmod: the sign of a
-        if (b == 0.0) return 0.0;
-        float t = a / b;
-        return a - b * (t >= 0.0 ? floor(t) : ceil(t));
-    }
-    if (op == 25) return b != 0.0 ? a - floor(a / b) * b : 0.0;
-    if (op == 26) {  // wrap a into [c, b)
-        float range = b - c;
-        return range != 0.0 ? a - range * floor((a - c) / range) : c;
-    }
-    if (op == 27) return floor(sn_divided(a, b)) * b;
-    if (op == 28) {
-        if (b == 0.0) return 0.0;
-        float t = (a - b) / (b * 2.0);
-        return abs((t - floor(t)) * b * 2.0 - b);
-    }
-    if (op == 29) return sin(a);
-    if (op == 30) return cos(a);
-    if (op == 31) return tan(a);
-    if (op == 32) return asin(clamp(a, -1.0, 1.0));
-    if (op == 33) return acos(clamp(a, -1.0, 1.0));
-    if (op == 34) return atan(a);
-    if (op == 35) return atan(a, b);
-    if (op == 36) return sinh(a);
-    if (op == 37) return cosh(a);
-    if (op == 38) return tanh(a);
-    if (op == 39) return a * (SDF_PI / 180.0);
-    return a * (180.0 / SDF_PI);
+// C's fmod: the sign of a
+float sn_fmod(float a, float b) {
+    if (b == 0.0) return 0.0;
+    float t = a / b;
+    return a - b * (t >= 0.0 ? floor(t) : ceil(t));
+}
+
+// a wrapped into [c, b)
+float sn_wrap(float a, float b, float c) {
+    float range = b - c;
+    return range != 0.0 ? a - range * floor((a - c) / range) : c;
+}
+
+float sn_pingpong(float a, float b) {
+    if (b == 0.0) return 0.0;
+    float t = (a - b) / (b * 2.0);
+    return abs((t - floor(t)) * b * 2.0 - b);
 }""",
         ),
     ),
-    glsl="""
-void sn_math(int op, int use_clamp, float a, float b, float c, out float value) {
-    value = sn_math_of(op, a, b, c);
-    if (use_clamp != 0) {
-        value = clamp(value, 0.0, 1.0);
-    }
-}""",
+    glsl=_glsl,
+    per_menus=True,
 )
 def math_node(op, use_clamp, a, b, c):
     with np.errstate(all="ignore"):

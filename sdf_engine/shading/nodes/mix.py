@@ -3,7 +3,7 @@ modes but the HSV ones (Hue, Saturation, Color, Value: named in a warning, Mix u
 
 import numpy as np
 
-from ..types import COLOR, FLOAT, VECTOR, In, Menu, Out, shader_node
+from ..types import COLOR, FLOAT, VECTOR, In, Menu, Out, glsl_library, shader_node
 from ._np import saturate
 
 BLENDS = (
@@ -12,6 +12,39 @@ BLENDS = (
     "SATURATION", "COLOR", "VALUE",
 )  # fmt: skip
 SUPPORTED = BLENDS[:15]
+# Each supported mode's colour of a and b by t (u = 1 - t).
+BLEND_GLSL = (
+    "mix(a, b, t)",
+    "mix(a, min(a, b), t)",
+    "a * (u + t * b)",
+    "vec3(sn_burn(a.x, b.x, t), sn_burn(a.y, b.y, t), sn_burn(a.z, b.z, t))",
+    "mix(a, max(a, b), t)",
+    "vec3(1.0) - (vec3(u) + t * (vec3(1.0) - b)) * (vec3(1.0) - a)",
+    "vec3(sn_dodge(a.x, b.x, t), sn_dodge(a.y, b.y, t), sn_dodge(a.z, b.z, t))",
+    "a + t * b",
+    "vec3(sn_overlay(a.x, b.x, t), sn_overlay(a.y, b.y, t), sn_overlay(a.z, b.z, t))",
+    "u * a + t * ((vec3(1.0) - a) * b * a + a * (vec3(1.0) - (vec3(1.0) - b) * (vec3(1.0) - a)))",
+    "a + t * (2.0 * b - vec3(1.0))",
+    "mix(a, abs(a - b), t)",
+    "max(mix(a, a + b - 2.0 * a * b, t), vec3(0.0))",
+    "a - t * b",
+    "vec3(sn_divide(a.x, b.x, t), sn_divide(a.y, b.y, t), sn_divide(a.z, b.z, t))",
+)
+assert len(BLEND_GLSL) == len(SUPPORTED)
+
+
+def _color_glsl(mode: int, clamp_factor: int, clamp_result: int) -> str:
+    result = BLEND_GLSL[mode] if mode < len(BLEND_GLSL) else BLEND_GLSL[0]
+    if clamp_result:
+        result = f"clamp({result}, 0.0, 1.0)"
+    t = "clamp(factor, 0.0, 1.0)" if clamp_factor else "factor"
+    return f"""
+void sn_mix_color_{mode}_{clamp_factor}_{clamp_result}(float factor, vec3 a, vec3 b,
+                                                        out vec3 result) {{
+    float t = {t};
+    float u = 1.0 - t;
+    result = {result};
+}}"""
 
 
 @shader_node(
@@ -70,7 +103,10 @@ def mix_vector(mode, clamp_factor, t, t3, a, b):
     ],
     outputs=[Out("Result_Color", COLOR)],
     menus=[Menu("blend_type", BLENDS, SUPPORTED), Menu("clamp_factor"), Menu("clamp_result")],
-    glsl="""
+    libraries=(
+        glsl_library(
+            "blend",
+            """
 float sn_dodge(float a, float b, float t) {
     if (a == 0.0) return 0.0;
     float d = 1.0 - t * b;
@@ -90,40 +126,11 @@ float sn_overlay(float a, float b, float t) {
 float sn_divide(float a, float b, float t) {
     return b != 0.0 ? (1.0 - t) * a + t * a / b : a;
 }
-
-vec3 sn_blend(int mode, float t, vec3 a, vec3 b) {
-    float u = 1.0 - t;
-    if (mode == 1) return mix(a, min(a, b), t);
-    if (mode == 2) return a * (u + t * b);
-    if (mode == 3) return vec3(sn_burn(a.x, b.x, t), sn_burn(a.y, b.y, t), sn_burn(a.z, b.z, t));
-    if (mode == 4) return mix(a, max(a, b), t);
-    if (mode == 5) return vec3(1.0) - (vec3(u) + t * (vec3(1.0) - b)) * (vec3(1.0) - a);
-    if (mode == 6) return vec3(sn_dodge(a.x, b.x, t), sn_dodge(a.y, b.y, t), sn_dodge(a.z, b.z, t));
-    if (mode == 7) return a + t * b;
-    if (mode == 8) {
-        return vec3(sn_overlay(a.x, b.x, t), sn_overlay(a.y, b.y, t), sn_overlay(a.z, b.z, t));
-    }
-    if (mode == 9) {
-        vec3 screen = vec3(1.0) - (vec3(1.0) - b) * (vec3(1.0) - a);
-        return u * a + t * ((vec3(1.0) - a) * b * a + a * screen);
-    }
-    if (mode == 10) return a + t * (2.0 * b - vec3(1.0));
-    if (mode == 11) return mix(a, abs(a - b), t);
-    if (mode == 12) return max(mix(a, a + b - 2.0 * a * b, t), vec3(0.0));
-    if (mode == 13) return a - t * b;
-    if (mode == 14) {
-        return vec3(sn_divide(a.x, b.x, t), sn_divide(a.y, b.y, t), sn_divide(a.z, b.z, t));
-    }
-    return mix(a, b, t);
-}
-
-void sn_mix_color(int mode, int clamp_factor, int clamp_result, float t, vec3 a, vec3 b,
-                  out vec3 result) {
-    result = sn_blend(mode, clamp_factor != 0 ? clamp(t, 0.0, 1.0) : t, a, b);
-    if (clamp_result != 0) {
-        result = clamp(result, 0.0, 1.0);
-    }
-}""",
+""",
+        ),
+    ),
+    glsl=_color_glsl,
+    per_menus=True,
 )
 def mix_color(mode, clamp_factor, clamp_result, t, a, b):
     t = (saturate(t) if clamp_factor else t)[:, None]

@@ -4,7 +4,7 @@ the others the Vector output (the other output is 0)."""
 
 import numpy as np
 
-from ..types import FLOAT, VECTOR, In, Menu, Out, shader_node
+from ..types import FLOAT, VECTOR, In, Menu, Out, glsl_library, shader_node
 
 OPERATIONS = (
     "ADD", "SUBTRACT", "MULTIPLY", "DIVIDE", "MULTIPLY_ADD", "CROSS_PRODUCT", "PROJECT",
@@ -14,6 +14,33 @@ OPERATIONS = (
 )  # fmt: skip
 OP = {name: i for i, name in enumerate(OPERATIONS)}
 VALUE_OPS = (OP["DOT_PRODUCT"], OP["DISTANCE"], OP["LENGTH"])
+
+
+def _each(f: str, *args: str) -> str:
+    """`f` of each axis of the vectors named in args."""
+    return "vec3(" + ", ".join(f"{f}({', '.join(a + '.' + x for a in args)})" for x in "xyz") + ")"
+
+
+# Each operation's Vector (or, for VALUE_OPS, Value) of a, b, c and scale.
+EXPRESSIONS = (
+    "a + b", "a - b", "a * b", "sn_divided3(a, b)", "a * b + c", "cross(a, b)",
+    "sn_project(a, b)", "a - 2.0 * dot(sn_normalized(b), a) * sn_normalized(b)",
+    "sn_refract(a, b, scale)", "dot(c, b) < 0.0 ? a : -a", "dot(a, b)", "distance(a, b)",
+    "length(a)", "a * scale", "sn_normalized(a)", "abs(a)", _each("sn_power", "a", "b"),
+    "sign(a)", "min(a, b)", "max(a, b)", "floor(a)", "ceil(a)", "a - floor(a)",
+    _each("sn_fmod", "a", "b"), _each("sn_wrap", "a", "b", "c"),
+    "floor(sn_divided3(a, b)) * b", "sin(a)", "cos(a)", "tan(a)",
+)  # fmt: skip
+assert len(EXPRESSIONS) == len(OPERATIONS)
+
+
+def _glsl(op: int) -> str:
+    vector, value = ("vec3(0.0)", EXPRESSIONS[op]) if op in VALUE_OPS else (EXPRESSIONS[op], "0.0")
+    return f"""
+void sn_vector_math_{op}(vec3 a, vec3 b, vec3 c, float scale, out vec3 vector, out float value) {{
+    vector = {vector};
+    value = {value};
+}}"""
 
 
 @shader_node(
@@ -28,8 +55,10 @@ VALUE_OPS = (OP["DOT_PRODUCT"], OP["DISTANCE"], OP["LENGTH"])
     ],
     outputs=[Out("Vector", VECTOR), Out("Value", FLOAT)],
     menus=[Menu("operation", OPERATIONS)],
-    libraries=("math",),
-    glsl="""
+    libraries=(
+        glsl_library(
+            "vector_math",
+            """
 vec3 sn_divided3(vec3 a, vec3 b) {
     return vec3(sn_divided(a.x, b.x), sn_divided(a.y, b.y), sn_divided(a.z, b.z));
 }
@@ -39,55 +68,22 @@ vec3 sn_normalized(vec3 a) {
     return l != 0.0 ? a / l : vec3(0.0);
 }
 
-float sn_fmod(float a, float b) {
-    return sn_math_of(24, a, b, 0.0);
+vec3 sn_project(vec3 a, vec3 b) {
+    float l2 = dot(b, b);
+    return l2 != 0.0 ? (dot(a, b) / l2) * b : vec3(0.0);
 }
 
-void sn_vector_math(int op, vec3 a, vec3 b, vec3 c, float scale, out vec3 vector,
-                    out float value) {
-    vector = vec3(0.0);
-    value = 0.0;
-    if (op == 0) vector = a + b;
-    else if (op == 1) vector = a - b;
-    else if (op == 2) vector = a * b;
-    else if (op == 3) vector = sn_divided3(a, b);
-    else if (op == 4) vector = a * b + c;
-    else if (op == 5) vector = cross(a, b);
-    else if (op == 6) {
-        float l2 = dot(b, b);
-        vector = l2 != 0.0 ? (dot(a, b) / l2) * b : vec3(0.0);
-    } else if (op == 7) {
-        vec3 n = sn_normalized(b);
-        vector = a - 2.0 * dot(n, a) * n;
-    } else if (op == 8) {
-        vec3 n = sn_normalized(b);
-        float d = dot(n, a);
-        float k = 1.0 - scale * scale * (1.0 - d * d);
-        vector = k < 0.0 ? vec3(0.0) : scale * a - (scale * d + sqrt(k)) * n;
-    } else if (op == 9) vector = dot(c, b) < 0.0 ? a : -a;
-    else if (op == 10) value = dot(a, b);
-    else if (op == 11) value = distance(a, b);
-    else if (op == 12) value = length(a);
-    else if (op == 13) vector = a * scale;
-    else if (op == 14) vector = sn_normalized(a);
-    else if (op == 15) vector = abs(a);
-    else if (op == 16) {
-        vector = vec3(sn_power(a.x, b.x), sn_power(a.y, b.y), sn_power(a.z, b.z));
-    } else if (op == 17) vector = sign(a);
-    else if (op == 18) vector = min(a, b);
-    else if (op == 19) vector = max(a, b);
-    else if (op == 20) vector = floor(a);
-    else if (op == 21) vector = ceil(a);
-    else if (op == 22) vector = a - floor(a);
-    else if (op == 23) vector = vec3(sn_fmod(a.x, b.x), sn_fmod(a.y, b.y), sn_fmod(a.z, b.z));
-    else if (op == 24) {
-        vector = vec3(sn_math_of(26, a.x, b.x, c.x), sn_math_of(26, a.y, b.y, c.y),
-                      sn_math_of(26, a.z, b.z, c.z));
-    } else if (op == 25) vector = floor(sn_divided3(a, b)) * b;
-    else if (op == 26) vector = sin(a);
-    else if (op == 27) vector = cos(a);
-    else if (op == 28) vector = tan(a);
+vec3 sn_refract(vec3 a, vec3 b, float eta) {
+    vec3 n = sn_normalized(b);
+    float d = dot(n, a);
+    float k = 1.0 - eta * eta * (1.0 - d * d);
+    return k < 0.0 ? vec3(0.0) : eta * a - (eta * d + sqrt(k)) * n;
 }""",
+            requires=("math",),
+        ),
+    ),
+    glsl=_glsl,
+    per_menus=True,
 )
 def vector_math(op, a, b, c, scale):
     from .math import OP as MATH
