@@ -66,7 +66,7 @@ $(BENCH_STAMP): requirements-bench.txt $(STAMP)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-bench.txt
 	rm -f $(VENV)/.bench-* && touch $@
 
-bench: $(STAMP) $(BENCH_STAMP)  ## speed, scale, conversion, bake, light transport, cameras, image quality, viewport: bench/results.json
+bench: $(STAMP) $(BENCH_STAMP)  ## speed, scale, conversion, bake, light transport, cameras, image quality, materials, viewport: bench/results.json
 	$(PY) bench/speed.py
 	$(PY) bench/scale.py
 	$(PY) bench/convert.py
@@ -74,6 +74,7 @@ bench: $(STAMP) $(BENCH_STAMP)  ## speed, scale, conversion, bake, light transpo
 	$(PY) bench/light_transport.py
 	$(PY) bench/cameras.py
 	$(PY) bench/image_quality.py
+	$(PY) bench/materials.py
 	$(PY) bench/run.py
 
 lint: $(STAMP)

@@ -1,0 +1,192 @@
+"""`make bench` (materials part, issue 30): what Blender materials cost on bodies, side by side
+in one run through the standalone runner (bench/speed.py's way of timing a final frame).
+
+- The demo (960x540, 1 sample, Direct, folded as a final render) with its own Material values,
+  against the same scene where every Material node carries a Blender material that gives it
+  a texture: its colour through a Checker in Object space, darkened by a Gradient and mixed, its
+  roughness varied by Math: 7 shader nodes a body, compiled into the material pass. (The
+  issue's textured demo also has an image, Voronoi and bump: not compiled yet.)
+- The compile time of a sphere whose Blender material has 30 nodes, against the same sphere
+  with a plain Material node, for the viewport's program (values read from the block) and the
+  final render's (values folded).
+
+Writes the "materials" section of bench/results.json. Usage: materials.py [--frames N]"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+# why: compile times are measured; Mesa's disk cache would hand back the first compile
+os.environ.setdefault("MESA_SHADER_CACHE_DISABLE", "true")
+sys.path.insert(0, str(ROOT / "tools"))
+sys.path.insert(0, str(ROOT))
+from addon_loader import load_addon  # noqa: E402
+
+# Targets (issue 30) measurable with the nodes compiled so far: label -> test on the section.
+TARGETS = {
+    "textured demo frame <= 1.3x of its own materials (Direct)": lambda r: r["demo"]["ratio"]
+    <= 1.3,
+    "compile of a 30-node material <= 1.5x of the plain material's (viewport)": lambda r: r[
+        "compile"
+    ]["viewport_ratio"]
+    <= 1.5,
+}
+
+
+def textured(material) -> object:
+    """The Material node's look as a Blender material's graph, with a texture on it."""
+    from spheretracer.sdf_engine.shading import GNode, Graph, Link
+    from spheretracer.sdf_engine.shading.nodes.math import OP
+
+    p = material.params
+    base = tuple(p["base_color"])
+    dark = tuple(0.45 * c for c in base)
+    nodes = (
+        GNode("texture_coordinate", (0,)),  # 0
+        GNode("checker_texture", (), (None, base, dark, 3.0), (Link(0, 3),)),  # 1
+        GNode("gradient_texture", (0,), (), (Link(0, 0),)),  # 2 (Generated, along X)
+        GNode("mix_color", (2, 1, 0), (0.35, None, (1.0, 1.0, 1.0)), (None, Link(1), Link(2))),
+        GNode("separate_xyz", (), (), (Link(0, 0),)),  # 4
+        GNode("math", (OP["MULTIPLY_ADD"], 1), (None, 0.3, p["roughness"]), (Link(4, 2),)),
+        GNode(
+            "principled_bsdf",
+            (),
+            (
+                None,
+                p["metallic"],
+                None,
+                p["ior"],
+                p["specular"],
+                p["transmission"],
+                tuple(p["emission"]),
+                p["emission_strength"],
+            ),
+            (Link(3), None, Link(5)),
+        ),
+    )
+    return Graph(nodes, ((-1.0,) * 3, (1.0,) * 3), "Textured")
+
+
+def with_blender_materials(root):
+    """`root` with every Material node given a textured Blender material (its own values the
+    look's colours, so the two scenes show the same bodies)."""
+    from spheretracer.sdf_engine import ir
+
+    made = {}
+    for n in ir.walk(root):
+        inputs = tuple(made[id(c)] for c in n.inputs)
+        params = dict(n.params)
+        if n.definition.kind.value == "material":
+            params["blender_material"] = textured(n)
+        made[id(n)] = ir.Node(n.op, params, inputs)
+    return made[id(root)]
+
+
+def chain_of(count: int):
+    """A Blender material of `count` nodes: a Checker and a Gradient, then Math and Mix nodes
+    one after another, into a Principled BSDF."""
+    from spheretracer.sdf_engine.shading import GNode, Graph, Link
+    from spheretracer.sdf_engine.shading.nodes.math import OP
+
+    nodes = [
+        GNode("texture_coordinate", (0,)),
+        GNode("checker_texture", (), (None, (0.8, 0.2, 0.1), (0.1, 0.3, 0.8), 4.0), (Link(0, 3),)),
+        GNode("gradient_texture", (1,), (), (Link(0, 0),)),
+    ]
+    ops = (OP["MULTIPLY_ADD"], OP["SINE"], OP["POWER"], OP["SMOOTH_MIN"], OP["WRAP"])
+    while len(nodes) < count - 1:
+        i = len(nodes)
+        if i % 2:
+            nodes.append(GNode("math", (ops[i % len(ops)], 1), (None, 0.7, 0.2), (Link(i - 1, 0),)))
+        else:
+            nodes.append(
+                GNode(
+                    "mix_color", ((i // 2) % 15, 1, 0), (), (Link(i - 1, 0), Link(1), Link(i - 2))
+                )
+            )
+    last = len(nodes) - 1
+    nodes.append(GNode("principled_bsdf", (), (), (Link(1), None, Link(last, 0))))
+    graph = Graph(tuple(nodes), ((-1.0,) * 3, (1.0,) * 3), "Chain")
+    assert len(graph.nodes) == count, len(graph.nodes)
+    return graph
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--frames", type=int, default=5)
+    args = parser.parse_args(argv)
+    load_addon()
+    from spheretracer.sdf_engine import codegen, frame, ir, standalone
+
+    import bench.scenes as bench_scenes
+    from bench.machine import RESULTS, cpu_model, store
+
+    runner = standalone.Runner()
+
+    def folded(scene):
+        f = scene.frame
+        ctx = frame.frame_context(f.camera, f.film, f.settings)
+        return codegen.generate(scene.root, codegen.constant_slots(scene.root, ctx))
+
+    def times(scene, compiled):
+        f = scene.frame
+        params = codegen.pack_params(scene.root, frame.frame_context(f.camera, f.film, f.settings))
+        runner.render_frame(compiled, f, params)  # warm-up
+        return [runner.render_frame(compiled, f, params)[1] for _ in range(args.frames)]
+
+    own = bench_scenes.demo_scene(size=(960, 540))
+    blender = replace(own, root=with_blender_materials(own.root))
+    compiled = {name: runner.compile(folded(s)) for name, s in (("own", own), ("blender", blender))}
+    runs = {"own": [], "blender": []}
+    for _ in range(2):  # alternated: the machine's load drifts
+        for name, scene in (("own", own), ("blender", blender)):
+            runs[name] += times(scene, compiled[name])
+    demo = {name: statistics.median(ms) for name, ms in runs.items()}
+    result = {
+        "cpu": cpu_model(),
+        "frames": 2 * args.frames,
+        "demo": {
+            "own_ms_median": round(demo["own"], 1),
+            "blender_ms_median": round(demo["blender"], 1),
+            "ratio": round(demo["blender"] / demo["own"], 3),
+            "shader_nodes_a_body": len(textured(ir.materials(own.root)[0]).nodes),
+            "bodies": len(ir.materials(own.root)),
+            "own_compile_ms": round(compiled["own"].compile_ms, 1),
+            "blender_compile_ms": round(compiled["blender"].compile_ms, 1),
+        },
+    }
+    sphere = ir.node("sphere")
+    plain = ir.node("material", sphere, base_color=(0.8, 0.2, 0.1))
+    chain = ir.node("material", sphere, blender_material=chain_of(30))
+    programs = {}
+    for name, root in (("plain", plain), ("chain", chain)):
+        programs[f"{name}_viewport"] = codegen.generate(root)
+        programs[f"{name}_final"] = folded(replace(own, root=root))
+    samples = {key: [] for key in programs}
+    for _ in range(5):  # alternated, each a fresh program object: the machine's load drifts
+        for key, program in programs.items():
+            samples[key].append(runner.compile(program).compile_ms)
+    compile_ms = {key: round(statistics.median(ms), 1) for key, ms in samples.items()}
+    result["compile"] = {
+        "nodes": 30,
+        **compile_ms,
+        "viewport_ratio": round(compile_ms["chain_viewport"] / compile_ms["plain_viewport"], 3),
+        "final_ratio": round(compile_ms["chain_final"] / compile_ms["plain_final"], 3),
+    }
+    result["targets"] = {label: bool(test(result)) for label, test in TARGETS.items()}
+    store("materials", result, RESULTS)
+    print(json.dumps(result, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    status = main(sys.argv[1:])
+    sys.stdout.flush()
+    os._exit(status)
