@@ -20,18 +20,12 @@ TYPES = ("MULTIFRACTAL", "RIDGED_MULTIFRACTAL", "HYBRID_MULTIFRACTAL", "FBM", "H
 HASH = glsl_library(
     "hash",
     """
-// lookup3's final mix of three 32-bit words; -> c
 uint sn_rot(uint x, int k) {
     return (x << k) | (x >> (32 - k));
 }
 
-uint sn_hash3(uint kx, uint ky, uint kz) {
-    uint a = 0xdeadbeefu + (3u << 2) + 13u;
-    uint b = a;
-    uint c = a;
-    c += kz;
-    b += ky;
-    a += kx;
+// lookup3's final mix of three 32-bit words; -> c
+uint sn_final(uint a, uint b, uint c) {
     c ^= b; c -= sn_rot(b, 14);
     a ^= c; a -= sn_rot(c, 11);
     b ^= a; b -= sn_rot(a, 25);
@@ -40,24 +34,17 @@ uint sn_hash3(uint kx, uint ky, uint kz) {
     b ^= a; b -= sn_rot(a, 14);
     c ^= b; c -= sn_rot(b, 24);
     return c;
+}
+
+uint sn_hash3(uint kx, uint ky, uint kz) {
+    uint a = 0xdeadbeefu + (3u << 2) + 13u;
+    return sn_final(a + kx, a + ky, a + kz);
 }
 
 uint sn_hash2(uint kx, uint ky) {
     uint a = 0xdeadbeefu + (2u << 2) + 13u;
-    uint b = a;
-    uint c = a;
-    b += ky;
-    a += kx;
-    c ^= b; c -= sn_rot(b, 14);
-    a ^= c; a -= sn_rot(c, 11);
-    b ^= a; b -= sn_rot(a, 25);
-    c ^= b; c -= sn_rot(b, 16);
-    a ^= c; a -= sn_rot(c, 4);
-    b ^= a; b -= sn_rot(a, 14);
-    c ^= b; c -= sn_rot(b, 24);
-    return c;
+    return sn_final(a + kx, a + ky, a);
 }
-
 """,
 )
 NOISE = glsl_library(

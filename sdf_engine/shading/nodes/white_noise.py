@@ -5,7 +5,7 @@ and final), over the coordinates' IEEE bits."""
 import numpy as np
 
 from ..types import COLOR, FLOAT, GENERATED, VECTOR, In, Menu, Out, glsl_library, shader_node
-from .noise_texture import HASH, M32, _final, _rot
+from .noise_texture import HASH, M32, _bits, _final, _rot
 
 HASH4 = glsl_library(
     "hash4",
@@ -24,15 +24,7 @@ uint sn_hash4(uint kx, uint ky, uint kz, uint kw) {
     a -= c; a ^= sn_rot(c, 16); c += b;
     b -= a; b ^= sn_rot(a, 19); a += c;
     c -= b; c ^= sn_rot(b, 4); b += a;
-    a += kw;
-    c ^= b; c -= sn_rot(b, 14);
-    a ^= c; a -= sn_rot(c, 11);
-    b ^= a; b -= sn_rot(a, 25);
-    c ^= b; c -= sn_rot(b, 16);
-    a ^= c; a -= sn_rot(c, 4);
-    b ^= a; b -= sn_rot(a, 14);
-    c ^= b; c -= sn_rot(b, 24);
-    return c;
+    return sn_final(a + kw, b, c);
 }
 """,
     requires=(HASH,),
@@ -60,12 +52,8 @@ def white_noise(dimensions, v):
 
     k = v.astype(np.float32).view(np.uint32).astype(np.uint64)
     value = hash3(k[:, 0], k[:, 1], k[:, 2]).astype(np.float64) / 4294967295.0
-    more = [hash4(k[:, 0], k[:, 1], k[:, 2], _word(w)) / 4294967295.0 for w in (1.0, 2.0)]
+    more = [hash4(k[:, 0], k[:, 1], k[:, 2], _bits(w)[0]) / 4294967295.0 for w in (1.0, 2.0)]
     return value, np.stack([value, *more], axis=-1)
-
-
-def _word(x: float) -> np.uint64:
-    return np.uint64(np.array([x], dtype=np.float32).view(np.uint32)[0])
 
 
 def hash4(kx, ky, kz, kw):
