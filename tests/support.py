@@ -410,9 +410,10 @@ def every_shader_node():
         GNode("white_noise", (2,), (), (k(31),)),  # 32 (3D)
         GNode("wave_texture", (1, 0, 3, 2), (None, 3.0, 0.5), (k(30), None, k(32))),  # 33
         GNode("hue_saturation", (), (None, 0.8), (k(33, 1), None, None, None, k(33))),  # 34
-        GNode("diffuse_bsdf", (), (), (k(34),)),  # 35
-        GNode("mix_shader", (), (0.2,), (None, k(25), k(35))),  # 36
-        GNode("mix_shader", (), (0.1,), (None, k(36), k(23))),  # 37: the surface, last
+        GNode("magic_texture", (3,), (None, 2.0, 1.2), (k(34),)),  # 35 (Depth 3)
+        GNode("diffuse_bsdf", (), (), (k(35),)),  # 36
+        GNode("mix_shader", (), (0.2,), (None, k(25), k(36))),  # 37
+        GNode("mix_shader", (), (0.1,), (None, k(37), k(23))),  # 38: the surface, last
     )
     graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
     assert {n.type for n in graph.nodes} == {t.id for t in all_types()}

@@ -44,7 +44,8 @@ class Menu:
     """An enum (or, without items, a boolean) property of the Blender node."""
 
     name: str
-    items: tuple[str, ...] = ()  # Blender's identifiers; the value is the index
+    # Blender's identifiers (or an int property's values); the value is the index
+    items: tuple[str | int, ...] = ()
     # The choices this file implements (default: all); another one is named in a warning and
     # the first item is used.
     supported: tuple[str, ...] | None = None

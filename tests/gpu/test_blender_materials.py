@@ -377,6 +377,19 @@ def _wave(kind, direction, profile, distortion=0.0):
     return build
 
 
+def _magic(depth, distortion):
+    def build(t):
+        m = t.nodes.new("ShaderNodeTexMagic")
+        m.turbulence_depth = depth
+        coords = t.nodes.new("ShaderNodeTexCoord")
+        t.links.new(coords.outputs["Object"], m.inputs["Vector"])
+        _in(m, "Scale").default_value = 1.7
+        _in(m, "Distortion").default_value = distortion
+        return _biased_colour(t, m.outputs["Color"])  # (undistorted, it leaves [0, 1])
+
+    return build
+
+
 def _hue_saturation(t):
     n = t.nodes.new("ShaderNodeHueSaturation")
     t.links.new(_generated_colour(t), _in(n, "Color"))
@@ -454,6 +467,10 @@ CASES = {
     "wave_bands_diagonal_saw": _wave('BANDS', 'DIAGONAL', 'SAW'),
     "wave_rings_spherical_triangle": _wave('RINGS', 'SPHERICAL', 'TRI'),
     "wave_rings_z_distorted": _wave('RINGS', 'Z', 'SIN', distortion=2.0),
+    "magic_depth_0": _magic(0, 1.0),
+    "magic_depth_2": _magic(2, 2.0),
+    "magic_depth_10": _magic(10, 1.5),
+    "magic_undistorted": _magic(0, 0.0),
     "hue_saturation": _hue_saturation,
     "checker_generated": _checker,
     "checker_object": _checker_object,
