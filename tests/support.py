@@ -413,7 +413,9 @@ def every_shader_node():
         GNode("magic_texture", (3,), (None, 2.0, 1.2), (k(34),)),  # 35 (Depth 3)
         GNode("diffuse_bsdf", (), (), (k(35),)),  # 36
         GNode("mix_shader", (), (0.2,), (None, k(25), k(36))),  # 37
-        GNode("mix_shader", (), (0.1,), (None, k(37), k(23))),  # 38: the surface, last
+        GNode("glass_bsdf", (), (None, 0.2, 1.4), (k(10),)),  # 38
+        GNode("mix_shader", (), (0.1,), (None, k(37), k(38))),  # 39
+        GNode("mix_shader", (), (0.1,), (None, k(39), k(23))),  # 40: the surface, last
     )
     graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
     assert {n.type for n in graph.nodes} == {t.id for t in all_types()}

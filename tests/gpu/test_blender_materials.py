@@ -698,6 +698,25 @@ def test_a_principled_material_renders_as_the_material_node_with_its_values(inte
     assert np.abs(got - expected).max() < 1e-5
 
 
+def test_a_glass_material_renders_as_the_material_node_all_transmission(tmp_path):
+    """Glass BSDF is Principled's transmission: a sphere of it over a plane, refracting."""
+    own = {"base_color": (0.6, 0.9, 0.7), "roughness": 0.15, "ior": 1.33, "transmission": 1.0}
+    scene = new_scene(ir.node("material", SCENE, metallic=0.0, specular=0.5, **own))
+    expected = render_passes(scene, tmp_path / "own.exr")["Combined"]
+    material = _new_material("Glass")
+    t = material.node_tree
+    glass = t.nodes.new("ShaderNodeBsdfGlass")
+    glass.inputs["Color"].default_value = (0.6, 0.9, 0.7, 1.0)
+    glass.inputs["Roughness"].default_value = 0.15
+    glass.inputs["IOR"].default_value = 1.33
+    output = next(n for n in t.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
+    t.links.new(glass.outputs[0], output.inputs["Surface"])
+    _material_node(scene).blender_material = material
+    got = render_passes(scene, tmp_path / "blender.exr")["Combined"]
+    assert expected[..., :3].mean() > 0.05  # a lit picture, not black
+    assert np.abs(got - expected).max() < 1e-5
+
+
 def test_an_unsupported_node_is_named_and_its_input_keeps_its_own_value(tmp_path):
     scene = new_scene(ir.node("material", SCENE))
     material, bsdf = _principled()
