@@ -413,9 +413,10 @@ def every_shader_node():
         GNode("magic_texture", (3,), (None, 2.0, 1.2), (k(34),)),  # 35 (Depth 3)
         GNode("diffuse_bsdf", (), (), (k(35),)),  # 36
         GNode("mix_shader", (), (0.2,), (None, k(25), k(36))),  # 37
-        GNode("glass_bsdf", (), (None, 0.2, 1.4), (k(10),)),  # 38
-        GNode("mix_shader", (), (0.1,), (None, k(37), k(38))),  # 39
-        GNode("mix_shader", (), (0.1,), (None, k(39), k(23))),  # 40: the surface, last
+        GNode("voronoi_texture", (2, 0, 0, 0), (None, 3.0), (k(0, 3),)),  # 38 (3D F1)
+        GNode("glass_bsdf", (), (None, 0.2, 1.4), (k(38, 1),)),  # 39
+        GNode("mix_shader", (), (0.1,), (None, k(37), k(39))),  # 40
+        GNode("mix_shader", (), (0.1,), (None, k(40), k(23))),  # 41: the surface, last
     )
     graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
     assert {n.type for n in graph.nodes} == {t.id for t in all_types()}

@@ -390,6 +390,21 @@ def _magic(depth, distortion):
     return build
 
 
+def _voronoi(feature, metric='EUCLIDEAN', output="Distance", normalize=False, **values):
+    def build(t):
+        m = t.nodes.new("ShaderNodeTexVoronoi")
+        m.feature, m.distance, m.normalize = feature, metric, normalize
+        coords = t.nodes.new("ShaderNodeTexCoord")
+        t.links.new(coords.outputs["Object"], m.inputs["Vector"])
+        _in(m, "Scale").default_value = 2.3
+        for name, value in values.items():
+            _in(m, name.title()).default_value = value
+        out = m.outputs[output]
+        return _biased_colour(t, out) if output == "Position" else out
+
+    return build
+
+
 def _hue_saturation(t):
     n = t.nodes.new("ShaderNodeHueSaturation")
     t.links.new(_generated_colour(t), _in(n, "Color"))
@@ -467,6 +482,20 @@ CASES = {
     "wave_bands_diagonal_saw": _wave('BANDS', 'DIAGONAL', 'SAW'),
     "wave_rings_spherical_triangle": _wave('RINGS', 'SPHERICAL', 'TRI'),
     "wave_rings_z_distorted": _wave('RINGS', 'Z', 'SIN', distortion=2.0),
+    "voronoi_f1": _voronoi('F1'),
+    "voronoi_f1_lattice": _voronoi('F1', randomness=0.0),  # (no hash)
+    "voronoi_f1_colour": _voronoi('F1', output="Color"),
+    "voronoi_f1_position": _voronoi('F1', output="Position"),
+    "voronoi_f2_manhattan": _voronoi('F2', 'MANHATTAN'),
+    "voronoi_f2_colour": _voronoi('F2', 'CHEBYCHEV', output="Color"),
+    "voronoi_f1_minkowski": _voronoi('F1', 'MINKOWSKI', exponent=0.7, randomness=0.8),
+    "voronoi_smooth_f1": _voronoi('SMOOTH_F1', smoothness=0.6),
+    "voronoi_smooth_f1_colour": _voronoi('SMOOTH_F1', output="Color", smoothness=1.0),
+    "voronoi_f1_normalized": _voronoi('F1', 'CHEBYCHEV', normalize=True, randomness=0.7),
+    "voronoi_f2_normalized": _voronoi('F2', normalize=True),
+    "voronoi_edge": _voronoi('DISTANCE_TO_EDGE'),
+    "voronoi_edge_normalized": _voronoi('DISTANCE_TO_EDGE', normalize=True, randomness=0.6),
+    "voronoi_radius": _voronoi('N_SPHERE_RADIUS', output="Radius"),
     "magic_depth_0": _magic(0, 1.0),
     "magic_depth_2": _magic(2, 2.0),
     "magic_depth_10": _magic(10, 1.5),
