@@ -191,6 +191,8 @@ class _Reader:
         return self.done[key]
 
     def _menu(self, node, t: NodeType, menu) -> int:
+        if menu.versions is not None:
+            return sum(bpy.app.version >= v for v in menu.versions)
         value = _attribute(node, menu.name)
         if menu.name == t.elements:  # the element count
             return len(value)
@@ -328,7 +330,7 @@ def build(graph: Graph, name: str | None = None):
         if t.variant is not None:
             setattr(node, *t.variant)
         for menu, value in zip(t.menus, n.menus, strict=False):
-            if menu.name != t.elements:
+            if menu.name != t.elements and menu.versions is None:
                 owner, _, attribute = menu.name.rpartition(".")
                 owner = _attribute(node, owner) if owner else node
                 setattr(owner, attribute, menu.items[value] if menu.items else bool(value))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -364,6 +365,10 @@ def every_shader_node():
     def k(node, output=0):
         return Link(node, output)
 
+    # Voronoi's cell hash as the running Blender reads it (a probe goes through its nodes)
+    bpy = sys.modules.get("bpy")
+    pcg = int(bpy is None or bpy.app.version >= (5, 0))
+
     nodes = (
         GNode("texture_coordinate", (0,)),  # 0
         GNode("geometry"),  # 1
@@ -413,7 +418,7 @@ def every_shader_node():
         GNode("magic_texture", (3,), (None, 2.0, 1.2), (k(34),)),  # 35 (Depth 3)
         GNode("diffuse_bsdf", (), (), (k(35),)),  # 36
         GNode("mix_shader", (), (0.2,), (None, k(25), k(36))),  # 37
-        GNode("voronoi_texture", (2, 0, 0, 0), (None, 3.0), (k(0, 3),)),  # 38 (3D F1)
+        GNode("voronoi_texture", (2, 0, 0, 0, pcg), (None, 3.0), (k(0, 3),)),  # 38 (3D F1)
         GNode("glass_bsdf", (), (None, 0.2, 1.4), (k(38, 1),)),  # 39
         GNode("mix_shader", (), (0.1,), (None, k(37), k(39))),  # 40
         GNode("mix_shader", (), (0.1,), (None, k(40), k(23))),  # 41: the surface, last

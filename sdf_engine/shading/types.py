@@ -49,6 +49,9 @@ class Menu:
     # The choices this file implements (default: all); another one is named in a warning and
     # the first item is used.
     supported: tuple[str, ...] | None = None
+    # Not a property of the node but a choice Blender's version makes (Voronoi's cell hash):
+    # the value is how many of these versions the running Blender has reached.
+    versions: tuple[tuple[int, int], ...] | None = None
 
 
 @dataclass(frozen=True)

@@ -490,7 +490,7 @@ CASES = {
     "voronoi_f2_colour": _voronoi('F2', 'CHEBYCHEV', output="Color"),
     "voronoi_f1_minkowski": _voronoi('F1', 'MINKOWSKI', exponent=0.7, randomness=0.8),
     "voronoi_smooth_f1": _voronoi('SMOOTH_F1', smoothness=0.6),
-    "voronoi_smooth_f1_colour": _voronoi('SMOOTH_F1', output="Color", smoothness=1.0),
+    "voronoi_smooth_f1_colour": _voronoi('SMOOTH_F1', output="Color", smoothness=0.6),
     "voronoi_f1_normalized": _voronoi('F1', 'CHEBYCHEV', normalize=True, randomness=0.7),
     "voronoi_f2_normalized": _voronoi('F2', normalize=True),
     "voronoi_edge": _voronoi('DISTANCE_TO_EDGE'),
@@ -752,15 +752,15 @@ def test_an_unsupported_node_is_named_and_its_input_keeps_its_own_value(tmp_path
     plain = render_passes(scene, tmp_path / "default.exr")["Combined"]
     _material_node(scene).blender_material = material
     expected = render_passes(scene, tmp_path / "plain.exr")["Combined"]
-    voronoi = material.node_tree.nodes.new("ShaderNodeTexVoronoi")
-    voronoi.name = "Cells"
-    material.node_tree.links.new(voronoi.outputs["Color"], bsdf.inputs["Base Color"])
+    bricks = material.node_tree.nodes.new("ShaderNodeTexBrick")
+    bricks.name = "Cells"
+    material.node_tree.links.new(bricks.outputs["Color"], bsdf.inputs["Base Color"])
     warnings = convert(scene.sdf.node_tree).warnings
     assert any('"Cells"' in w and "not supported" in w and '"Base Color"' in w for w in warnings)
     from spheretracer.node_tree.nodes import NOTES
 
     assert any("Cells" in note for note in NOTES[(scene.sdf.node_tree.name, "Material")])
-    got = render_passes(scene, tmp_path / "voronoi.exr")["Combined"]
+    got = render_passes(scene, tmp_path / "bricks.exr")["Combined"]
     assert np.abs(got - expected).max() < 1e-6, "Base Color kept its own value"
     assert np.abs(got - plain).max() > 0.05, "and the material's look is not the default's"
 

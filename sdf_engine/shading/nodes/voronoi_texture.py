@@ -6,6 +6,8 @@ Normalize. Detail above 0 (the fractal sum of octaves) is named in a warning and
 import numpy as np
 
 from ..types import COLOR, FLOAT, GENERATED, VECTOR, In, Menu, Out, glsl_library, shader_node
+from .noise_texture import HASH, hash3
+from .white_noise import HASH4, hash4
 
 FEATURES = ("F1", "F2", "SMOOTH_F1", "DISTANCE_TO_EDGE", "N_SPHERE_RADIUS")
 METRICS = ("EUCLIDEAN", "MANHATTAN", "CHEBYCHEV", "MINKOWSKI")
@@ -15,9 +17,9 @@ WIDE = tuple((i, j, k) for k in range(-2, 3) for j in range(-2, 3) for i in rang
 VORONOI = glsl_library(
     "voronoi",
     """
-// Blender's hash of a cell (PCG 3D, of its whole coordinates as signed integers): three
-// numbers in [0, 1]
-vec3 sn_cell_hash(vec3 cell) {
+// Blender's hash of a cell: three numbers in [0, 1]. Since 5.0 the PCG 3D hash of its whole
+// coordinates as signed integers; before, lookup3 of their float bits (as White Noise's).
+vec3 sn_cell_hash_pcg(vec3 cell) {
     uvec3 v = uvec3(ivec3(cell)) * 1664525u + 1013904223u;
     v.x += v.y * v.z;
     v.y += v.z * v.x;
@@ -29,6 +31,13 @@ vec3 sn_cell_hash(vec3 cell) {
     return vec3(v & uvec3(0x7FFFFFFFu)) * (1.0 / 2147483647.0);
 }
 
+vec3 sn_cell_hash_lookup3(vec3 cell) {
+    uvec3 k = floatBitsToUint(cell);
+    return vec3(float(sn_hash3(k.x, k.y, k.z)),
+                float(sn_hash4(k.x, k.y, k.z, floatBitsToUint(1.0))),
+                float(sn_hash4(k.x, k.y, k.z, floatBitsToUint(2.0)))) / 4294967295.0;
+}
+
 float sn_voronoi_distance(int metric, vec3 a, vec3 b, float exponent) {
     vec3 d = abs(a - b);
     if (metric == 1) return d.x + d.y + d.z;
@@ -38,6 +47,7 @@ float sn_voronoi_distance(int metric, vec3 a, vec3 b, float exponent) {
     }
     return length(a - b);
 }""",
+    requires=(HASH, HASH4),
 )
 
 # Each feature's loop over the cells around the point's, setting distance, color, position
@@ -143,7 +153,10 @@ _LOOPS = {
 }
 
 
-def _glsl(dimensions: int, feature: int, metric: int, normalize: int) -> str:
+HASHES = ("lookup3", "pcg")
+
+
+def _glsl(dimensions: int, feature: int, metric: int, normalize: int, cell_hash: int) -> str:
     scaled = feature < 3 and normalize
     finish = ""
     if scaled:  # by the largest distance a point of the cell can have
@@ -153,13 +166,12 @@ def _glsl(dimensions: int, feature: int, metric: int, normalize: int) -> str:
     dist /= {top}sn_voronoi_distance(metric, vec3(0.0), vec3(reach), exponent);"""
     if feature == 3 and normalize:
         finish = "\n    dist /= 0.5 + 0.5 * randomness;"
-    position = (
-        "\n    position = scale != 0.0 ? (position + cell) / scale : vec3(0.0);"
-        if feature < 3
-        else ""
-    )
+    loop = _LOOPS[feature].replace("sn_cell_hash", "sn_cell_hash_" + HASHES[cell_hash])
+    position = ""
+    if feature < 3:
+        position = "\n    position = scale != 0.0 ? (position + cell) / scale : vec3(0.0);"
     return f"""
-void sn_voronoi_texture_{dimensions}_{feature}_{metric}_{normalize}(
+void sn_voronoi_texture_{dimensions}_{feature}_{metric}_{normalize}_{cell_hash}(
         vec3 v, float scale, float smoothness, float exponent, float randomness,
         out float dist, out vec3 color, out vec3 position, out float radius) {{
     const int metric = {metric};
@@ -171,7 +183,7 @@ void sn_voronoi_texture_{dimensions}_{feature}_{metric}_{normalize}(
     dist = 0.0;
     color = vec3(0.0);
     position = vec3(0.0);
-    radius = 0.0;{_LOOPS[feature]}{position}{finish}
+    radius = 0.0;{loop}{position}{finish}
 }}"""
 
 
@@ -197,13 +209,16 @@ void sn_voronoi_texture_{dimensions}_{feature}_{metric}_{normalize}(
         Menu("feature", FEATURES),
         Menu("distance", METRICS),
         Menu("normalize"),
+        Menu("cell_hash", HASHES, versions=((5, 0),)),
     ],
     ignored=(("Detail", 0.0),),  # the fractal sum of octaves: not yet
     libraries=(VORONOI,),
     glsl=_glsl,
     per_menus=True,
 )
-def voronoi_texture(dimensions, feature, metric, normalize, v, scale, smooth, exponent, rand):
+def voronoi_texture(
+    dimensions, feature, metric, normalize, hashed, v, scale, smooth, exponent, rand
+):
     n = len(v)
     smooth = np.clip(smooth / 2.0, 0.0, 0.5)[:, None]
     rand = np.clip(rand, 0.0, 1.0)[:, None]
@@ -222,6 +237,8 @@ def voronoi_texture(dimensions, feature, metric, normalize, v, scale, smooth, ex
             with np.errstate(all="ignore"):
                 return (d**e).sum(-1) ** (1.0 / e[:, 0])
         return np.linalg.norm(a - b, axis=-1)
+
+    cell_hash = pcg_hash if hashed else lookup3_hash
 
     def point(offset):
         return offset + cell_hash(cell + offset) * rand
@@ -313,8 +330,8 @@ def _smoothstep(x):
     return t * t * (3.0 - 2.0 * t)
 
 
-def cell_hash(cell):
-    """sn_cell_hash: the PCG 3D hash of a cell's whole coordinates, (N, 3) -> (N, 3) in [0, 1]."""
+def pcg_hash(cell):
+    """sn_cell_hash_pcg: PCG 3D of a cell's whole coordinates, (N, 3) -> (N, 3) in [0, 1]."""
     v = cell.astype(np.int64).astype(np.int32).view(np.uint32)
     v = v * np.uint32(1664525) + np.uint32(1013904223)
     for shift in (True, False):
@@ -327,3 +344,15 @@ def cell_hash(cell):
             v ^= (v.view(np.int32) >> 16).view(np.uint32)
     h = (v & np.uint32(0x7FFFFFFF)).astype(np.float32)
     return (h * (np.float32(1.0) / np.float32(0x7FFFFFFF))).astype(np.float64)
+
+
+def lookup3_hash(cell):
+    """sn_cell_hash_lookup3: lookup3 of the whole coordinates' float bits, (N, 3) -> (N, 3)."""
+    k = cell.astype(np.float32).view(np.uint32).astype(np.uint64)
+    one, two = (np.uint64(np.array([w], dtype=np.float32).view(np.uint32)[0]) for w in (1.0, 2.0))
+    words = (k[:, 0], k[:, 1], k[:, 2])
+    return np.stack(
+        [hash3(*words).astype(np.float64) / 4294967295.0]
+        + [hash4(*words, w) / 4294967295.0 for w in (one, two)],
+        axis=-1,
+    )
