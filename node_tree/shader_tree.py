@@ -184,7 +184,8 @@ class _Reader:
                 link = Link(self._black(), 0)
             values.append(value)
             links.append(link)
-        values += _element_values(node, t)  # (never linked)
+        values += [float(getattr(node, p.identifier)) for p in t.properties]  # (never linked)
+        values += _element_values(node, t)
         self._check_ignored(frame, node, t)
         self.nodes.append(GNode(t.id, tuple(menus), tuple(values), tuple(links)))
         self.done[key] = len(self.nodes) - 1
@@ -334,7 +335,10 @@ def build(graph: Graph, name: str | None = None):
                 owner, _, attribute = menu.name.rpartition(".")
                 owner = _attribute(node, owner) if owner else node
                 setattr(owner, attribute, menu.items[value] if menu.items else bool(value))
-        _set_elements(node, t, n.menus, n.values[len(t.inputs) :])
+        own = len(t.inputs) + len(t.properties)
+        for prop, value in zip(t.properties, n.values[len(t.inputs) : own], strict=True):
+            setattr(node, prop.identifier, value)
+        _set_elements(node, t, n.menus, n.values[own:])
         for inp, value, link in zip(t.inputs, n.values, n.links, strict=False):
             socket = node.outputs[0] if t.output_value else _socket(node.inputs, inp.identifier)
             if link is not None:

@@ -419,9 +419,10 @@ def every_shader_node():
         GNode("diffuse_bsdf", (), (), (k(35),)),  # 36
         GNode("mix_shader", (), (0.2,), (None, k(25), k(36))),  # 37
         GNode("voronoi_texture", (2, 0, 0, 0, pcg), (None, 3.0), (k(0, 3),)),  # 38 (3D F1)
-        GNode("glass_bsdf", (), (None, 0.2, 1.4), (k(38, 1),)),  # 39
-        GNode("mix_shader", (), (0.1,), (None, k(37), k(39))),  # 40
-        GNode("mix_shader", (), (0.1,), (None, k(40), k(23))),  # 41: the surface, last
+        GNode("brick_texture", (2, 3), (None,) * 10 + (0.4, 0.7), (k(38, 2),)),  # 39
+        GNode("glass_bsdf", (), (None, 0.2, 1.4), (k(39),)),  # 40
+        GNode("mix_shader", (), (0.1,), (None, k(37), k(40))),  # 41
+        GNode("mix_shader", (), (0.1,), (None, k(41), k(23))),  # 42: the surface, last
     )
     graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
     assert {n.type for n in graph.nodes} == {t.id for t in all_types()}

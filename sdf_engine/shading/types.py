@@ -79,6 +79,9 @@ class NodeType:
     # `<glsl_name>_<count>`).
     elements: str | None = None
     repeat: tuple[In, ...] = ()
+    # Number properties of the node that are values, not structure (Brick's Offset and
+    # Squash): read from the node by name into inputs after its sockets, never linked.
+    properties: tuple[In, ...] = ()
     # GLSL libraries (glsl_library) the function calls: each emitted once, before it.
     libraries: tuple[str, ...] = ()
     # The GLSL is made for the node's menu values (`glsl(*menus)`, a function named
@@ -88,10 +91,12 @@ class NodeType:
     per_menus: bool = False
 
     def inputs_for(self, menus) -> tuple[In, ...]:
-        """The inputs of a node with these menu values (its elements' run repeated)."""
+        """The inputs of a node with these menu values: its sockets, its properties, its
+        elements' run repeated."""
+        own = self.inputs + self.properties
         if not self.repeat:
-            return self.inputs
-        return self.inputs + tuple(r for k in range(menus[0]) for r in _numbered(self.repeat, k))
+            return own
+        return own + tuple(r for k in range(menus[0]) for r in _numbered(self.repeat, k))
 
     def name_for(self, menus) -> str:
         if self.per_menus:

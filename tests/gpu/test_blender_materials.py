@@ -405,6 +405,23 @@ def _voronoi(feature, metric='EUCLIDEAN', output="Distance", normalize=False, **
     return build
 
 
+def _brick(output="Color", offset=0.5, squash=1.0, frequencies=(2, 2), **values):
+    def build(t):
+        b = t.nodes.new("ShaderNodeTexBrick")
+        b.offset, b.squash = offset, squash
+        b.offset_frequency, b.squash_frequency = frequencies
+        coords = t.nodes.new("ShaderNodeTexCoord")
+        t.links.new(coords.outputs["Object"], b.inputs["Vector"])
+        _in(b, "Scale").default_value = 1.9
+        _in(b, "Color1").default_value = (0.9, 0.3, 0.1, 1.0)
+        _in(b, "Mortar").default_value = (0.2, 0.4, 0.6, 1.0)
+        for name, value in values.items():
+            _in(b, name.replace("_", " ").title()).default_value = value
+        return b.outputs[output]
+
+    return build
+
+
 def _hue_saturation(t):
     n = t.nodes.new("ShaderNodeHueSaturation")
     t.links.new(_generated_colour(t), _in(n, "Color"))
@@ -496,6 +513,11 @@ CASES = {
     "voronoi_edge": _voronoi('DISTANCE_TO_EDGE'),
     "voronoi_edge_normalized": _voronoi('DISTANCE_TO_EDGE', normalize=True, randomness=0.6),
     "voronoi_radius": _voronoi('N_SPHERE_RADIUS', output="Radius"),
+    "brick": _brick(),
+    "brick_mortar": _brick("Fac", mortar_size=0.1, mortar_smooth=0.4),
+    "brick_hard_mortar": _brick("Fac", mortar_size=0.05, mortar_smooth=0.0),
+    "brick_squashed": _brick(offset=0.3, squash=0.6, frequencies=(3, 2), bias=0.2),
+    "brick_narrow": _brick(brick_width=0.3, row_height=0.4, bias=-0.3, frequencies=(1, 4)),
     "magic_depth_0": _magic(0, 1.0),
     "magic_depth_2": _magic(2, 2.0),
     "magic_depth_10": _magic(10, 1.5),
@@ -752,15 +774,15 @@ def test_an_unsupported_node_is_named_and_its_input_keeps_its_own_value(tmp_path
     plain = render_passes(scene, tmp_path / "default.exr")["Combined"]
     _material_node(scene).blender_material = material
     expected = render_passes(scene, tmp_path / "plain.exr")["Combined"]
-    bricks = material.node_tree.nodes.new("ShaderNodeTexBrick")
-    bricks.name = "Cells"
-    material.node_tree.links.new(bricks.outputs["Color"], bsdf.inputs["Base Color"])
+    image = material.node_tree.nodes.new("ShaderNodeTexImage")
+    image.name = "Cells"
+    material.node_tree.links.new(image.outputs["Color"], bsdf.inputs["Base Color"])
     warnings = convert(scene.sdf.node_tree).warnings
     assert any('"Cells"' in w and "not supported" in w and '"Base Color"' in w for w in warnings)
     from spheretracer.node_tree.nodes import NOTES
 
     assert any("Cells" in note for note in NOTES[(scene.sdf.node_tree.name, "Material")])
-    got = render_passes(scene, tmp_path / "bricks.exr")["Combined"]
+    got = render_passes(scene, tmp_path / "image.exr")["Combined"]
     assert np.abs(got - expected).max() < 1e-6, "Base Color kept its own value"
     assert np.abs(got - plain).max() > 0.05, "and the material's look is not the default's"
 
