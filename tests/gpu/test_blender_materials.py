@@ -448,7 +448,8 @@ VECTOR_MATH = [
 ]  # fmt: skip
 BLENDS = [
     'MIX', 'DARKEN', 'MULTIPLY', 'BURN', 'LIGHTEN', 'SCREEN', 'DODGE', 'ADD', 'OVERLAY',
-    'SOFT_LIGHT', 'LINEAR_LIGHT', 'DIFFERENCE', 'EXCLUSION', 'SUBTRACT', 'DIVIDE',
+    'SOFT_LIGHT', 'LINEAR_LIGHT', 'DIFFERENCE', 'EXCLUSION', 'SUBTRACT', 'DIVIDE', 'HUE',
+    'SATURATION', 'COLOR', 'VALUE',
 ]  # fmt: skip
 CASES = {
     **{f"math_{op.lower()}": _math(op, **MATH_INPUTS.get(op, {})) for op in MATH},

@@ -1,17 +1,18 @@
-"""Mix: numbers, vectors (by one factor or one per axis) and colours by each of the blend
-modes but the HSV ones (Hue, Saturation, Color, Value: named in a warning, Mix used)."""
+"""Mix: numbers, vectors (by one factor or one per axis) and colours by each of Blender's
+blend modes."""
 
 import numpy as np
 
 from ..types import COLOR, FLOAT, VECTOR, In, Menu, Out, glsl_library, shader_node
 from ._np import saturate
+from .hue_saturation import HSV, hsv_to_rgb, rgb_to_hsv
 
 BLENDS = (
     "MIX", "DARKEN", "MULTIPLY", "BURN", "LIGHTEN", "SCREEN", "DODGE", "ADD", "OVERLAY",
     "SOFT_LIGHT", "LINEAR_LIGHT", "DIFFERENCE", "EXCLUSION", "SUBTRACT", "DIVIDE", "HUE",
     "SATURATION", "COLOR", "VALUE",
 )  # fmt: skip
-SUPPORTED = BLENDS[:15]
+SUPPORTED = BLENDS
 # Each supported mode's colour of a and b by t (u = 1 - t).
 BLEND_GLSL = (
     "mix(a, b, t)",
@@ -29,6 +30,10 @@ BLEND_GLSL = (
     "max(mix(a, a + b - 2.0 * a * b, t), vec3(0.0))",
     "a - t * b",
     "vec3(sn_divide(a.x, b.x, t), sn_divide(a.y, b.y, t), sn_divide(a.z, b.z, t))",
+    "sn_mix_hsv(t, a, b, 0)",
+    "sn_mix_hsv(t, a, b, 1)",
+    "sn_mix_hsv(t, a, b, 2)",
+    "sn_mix_hsv(t, a, b, 3)",
 )
 assert len(BLEND_GLSL) == len(SUPPORTED)
 
@@ -126,7 +131,27 @@ float sn_overlay(float a, float b, float t) {
 float sn_divide(float a, float b, float t) {
     return b != 0.0 ? (1.0 - t) * a + t * a / b : a;
 }
+
+// Hue (0), Saturation (1), Color (2) and Value (3): b's hue, saturation or value given to a
+vec3 sn_mix_hsv(float t, vec3 a, vec3 b, int kind) {
+    vec3 hsv = sn_rgb_to_hsv(a);
+    vec3 hsv2 = sn_rgb_to_hsv(b);
+    if (kind == 3) {
+        hsv.z = mix(hsv.z, hsv2.z, t);
+        return sn_hsv_to_rgb(hsv);
+    }
+    if (kind == 1) {
+        if (hsv.y == 0.0) return a;
+        hsv.y = mix(hsv.y, hsv2.y, t);
+        return sn_hsv_to_rgb(hsv);
+    }
+    if (hsv2.y == 0.0) return a;
+    hsv.x = hsv2.x;
+    if (kind == 2) hsv.y = hsv2.y;
+    return mix(a, sn_hsv_to_rgb(hsv), t);
+}
 """,
+            requires=(HSV,),
         ),
     ),
     glsl=_color_glsl,
@@ -175,4 +200,22 @@ def _blend(name, t, a, b):
             return a - t * b
         if name == "DIVIDE":
             return np.where(b != 0.0, u * a + t * a / np.where(b != 0.0, b, 1.0), a)
+        if name in ("HUE", "SATURATION", "COLOR", "VALUE"):
+            return _mix_hsv(name, t, a, b)
     return a * u + b * t
+
+
+def _mix_hsv(name, t, a, b):
+    hsv, hsv2 = rgb_to_hsv(a), rgb_to_hsv(b)
+    t = t[:, 0]
+    if name == "VALUE":
+        hsv[:, 2] = hsv[:, 2] + (hsv2[:, 2] - hsv[:, 2]) * t
+        return hsv_to_rgb(hsv)
+    if name == "SATURATION":
+        hsv[:, 1] = hsv[:, 1] + (hsv2[:, 1] - hsv[:, 1]) * t
+        return np.where((rgb_to_hsv(a)[:, 1] == 0.0)[:, None], a, hsv_to_rgb(hsv))
+    hsv[:, 0] = hsv2[:, 0]
+    if name == "COLOR":
+        hsv[:, 1] = hsv2[:, 1]
+    mixed = a + (hsv_to_rgb(hsv) - a) * t[:, None]
+    return np.where((hsv2[:, 1] == 0.0)[:, None], a, mixed)
