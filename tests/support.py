@@ -388,8 +388,8 @@ def every_shader_node():
         GNode("bright_contrast", (), (None, 0.1, 0.2), (k(14),)),  # 15
         GNode("clamp", (1,), (None, 0.8, 0.1), (k(13),)),  # 16
         GNode("map_range", (2, 1), (None, 0.0, 0.9, 0.2, 0.7, 4.0), (k(16),)),  # 17
-        GNode("separate_color", (0,), (), (k(15),)),  # 18
-        GNode("combine_color", (0,), (), (k(18, 2), k(18), k(17))),  # 19
+        GNode("separate_color", (2,), (), (k(15),)),  # 18 (HSL)
+        GNode("combine_color", (1,), (), (k(18, 2), k(18), k(17))),  # 19 (HSV)
         GNode(
             "principled_bsdf",
             (),

@@ -218,6 +218,20 @@ def _separate_combine(t):
     return again.outputs[0]
 
 
+def _colour_modes(separate, combine):
+    def build(t):
+        split = t.nodes.new("ShaderNodeSeparateColor")
+        split.mode = separate
+        t.links.new(_generated_colour(t), split.inputs["Color"])
+        join = t.nodes.new("ShaderNodeCombineColor")
+        join.mode = combine
+        for a, b in (("Red", "Red"), ("Green", "Green"), ("Blue", "Blue")):
+            t.links.new(split.outputs[a], join.inputs[b])
+        return join.outputs[0]
+
+    return build
+
+
 def _values(t):
     value, rgb = t.nodes.new("ShaderNodeValue"), t.nodes.new("ShaderNodeRGB")
     value.outputs[0].default_value = 0.37
@@ -538,6 +552,10 @@ CASES = {
     "gamma": _colour_node("ShaderNodeGamma", Gamma="linked"),
     "bright_contrast": _colour_node("ShaderNodeBrightContrast", Bright=0.1, Contrast="linked"),
     "separate_combine": _separate_combine,
+    **{
+        f"colour_{a.lower()}_{b.lower()}": _colour_modes(a, b)
+        for a, b in (('HSV', 'RGB'), ('HSL', 'RGB'), ('RGB', 'HSV'), ('RGB', 'HSL'), ('HSL', 'HSL'))
+    },
     "value_rgb": _values,
     "geometry_position": _position,
     "colour_to_number": _colour_to_number,
