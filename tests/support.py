@@ -409,8 +409,8 @@ def every_shader_node():
             (k(13),),
         ),
         GNode("vector_math", (VOP["CROSS_PRODUCT"],), (), (k(0, 3), k(8))),  # 28
-        GNode("mapping", (0,), (None, (0.1, 0, 0), (0.3, 0.2, 0.1)), (k(28),)),  # 29 (Point)
-        GNode("vector_rotate", (0, 1), (None, None, None, 0.7), (k(29),)),  # 30 (inverted)
+        GNode("map_range_vector", (3, 1), (None, (-1, -1, -1)), (k(28),)),  # 29 (Smootherstep)
+        GNode("vector_rotate", (0, 1), (None, None, None, 0.7), (k(29, 1),)),  # 30 (inverted)
         GNode("vector_math", (VOP["FLOOR"],), (), (k(30),)),  # 31 (a hash wants whole inputs)
         GNode("white_noise", (2,), (), (k(31),)),  # 32 (3D)
         GNode("wave_texture", (1, 0, 3, 2), (None, 3.0, 0.5), (k(30), None, k(32))),  # 33
@@ -419,10 +419,11 @@ def every_shader_node():
         GNode("diffuse_bsdf", (), (), (k(35),)),  # 36
         GNode("mix_shader", (), (0.2,), (None, k(25), k(36))),  # 37
         GNode("voronoi_texture", (2, 0, 0, 0, pcg), (None, 3.0), (k(0, 3),)),  # 38 (3D F1)
-        GNode("brick_texture", (2, 3), (None,) * 10 + (0.4, 0.7), (k(38, 2),)),  # 39
-        GNode("glass_bsdf", (), (None, 0.2, 1.4), (k(39),)),  # 40
-        GNode("mix_shader", (), (0.1,), (None, k(37), k(40))),  # 41
-        GNode("mix_shader", (), (0.1,), (None, k(41), k(23))),  # 42: the surface, last
+        GNode("mapping", (0,), (None, (0.1, 0, 0), (0.3, 0.2, 0.1)), (k(38, 2),)),  # 39 (Point)
+        GNode("brick_texture", (2, 3), (None,) * 10 + (0.4, 0.7), (k(39),)),  # 40
+        GNode("glass_bsdf", (), (None, 0.2, 1.4), (k(40),)),  # 41
+        GNode("mix_shader", (), (0.1,), (None, k(37), k(41))),  # 42
+        GNode("mix_shader", (), (0.1,), (None, k(42), k(23))),  # 43: the surface, last
     )
     graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
     assert {n.type for n in graph.nodes} == {t.id for t in all_types()}

@@ -153,6 +153,25 @@ def _map_range(interpolation, clamp=True):
     return build
 
 
+def _map_range_vector(interpolation, clamp=True):
+    def build(t):
+        a, _ = _object_vectors(t)
+        m = t.nodes.new("ShaderNodeMapRange")
+        m.data_type, m.interpolation_type, m.clamp = 'FLOAT_VECTOR', interpolation, clamp
+        t.links.new(a, _in(m, "Vector"))
+        for name, v in (
+            ("From_Min_FLOAT3", (-1.0, 1.2, -0.5)),  # (y's range reversed)
+            ("From_Max_FLOAT3", (1.5, -0.8, 1.0)),
+            ("To_Min_FLOAT3", (0.2, 0.1, 1.0)),
+            ("To_Max_FLOAT3", (2.0, 0.9, 0.3)),
+            ("Steps_FLOAT3", (3.0, 5.0, 2.0)),
+        ):
+            _in(m, name).default_value = v
+        return _biased_colour(t, _out(m, "Vector"))
+
+    return build
+
+
 def _clamp(kind):
     def build(t):
         a, b = _object_xy(t)
@@ -552,6 +571,11 @@ CASES = {
     "gamma": _colour_node("ShaderNodeGamma", Gamma="linked"),
     "bright_contrast": _colour_node("ShaderNodeBrightContrast", Bright=0.1, Contrast="linked"),
     "separate_combine": _separate_combine,
+    **{
+        f"map_range_vector_{k.lower()}": _map_range_vector(k)
+        for k in ('LINEAR', 'STEPPED', 'SMOOTHSTEP', 'SMOOTHERSTEP')
+    },
+    "map_range_vector_unclamped": _map_range_vector('LINEAR', clamp=False),
     **{
         f"colour_{a.lower()}_{b.lower()}": _colour_modes(a, b)
         for a, b in (('HSV', 'RGB'), ('HSL', 'RGB'), ('RGB', 'HSV'), ('RGB', 'HSL'), ('HSL', 'HSL'))

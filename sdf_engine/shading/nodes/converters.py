@@ -1,10 +1,10 @@
 """The colour and number converters: Invert, RGB to BW, Gamma, Brightness/Contrast, Clamp and
-Map Range (numbers; every interpolation)."""
+Map Range (numbers and vectors; every interpolation)."""
 
 import numpy as np
 
 from ..graph import LUMINANCE
-from ..types import COLOR, FLOAT, In, Menu, Out, shader_node
+from ..types import COLOR, FLOAT, VECTOR, In, Menu, Out, glsl_library, shader_node
 from ._np import saturate
 
 
@@ -118,7 +118,10 @@ INTERPOLATIONS = ("LINEAR", "STEPPED", "SMOOTHSTEP", "SMOOTHERSTEP")
     ],
     outputs=[Out("Result", FLOAT), Out("Vector", FLOAT, note="is the vector mode's output")],
     menus=[Menu("interpolation_type", INTERPOLATIONS), Menu("clamp")],
-    glsl="""
+    libraries=(
+        glsl_library(
+            "map_range",
+            """
 float sn_smoothstep(float e0, float e1, float x) {
     if (x < e0) return 0.0;
     if (x >= e1) return 1.0;
@@ -131,8 +134,8 @@ float sn_smootherstep(float e0, float e1, float x) {
     return t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
 }
 
-void sn_map_range(int kind, int use_clamp, float value, float from_min, float from_max,
-                  float to_min, float to_max, float steps, out float result, out float unused) {
+float sn_map_range_of(int kind, int use_clamp, float value, float from_min, float from_max,
+                      float to_min, float to_max, float steps) {
     float f = from_max != from_min ? (value - from_min) / (from_max - from_min) : 0.0;
     if (kind == 1) {
         f = steps > 0.0 ? floor(f * (steps + 1.0)) / steps : 0.0;
@@ -143,10 +146,18 @@ void sn_map_range(int kind, int use_clamp, float value, float from_min, float fr
         f = from_min > from_max ? 1.0 - sn_smootherstep(from_max, from_min, value)
                                 : sn_smootherstep(from_min, from_max, value);
     }
-    result = to_min + f * (to_max - to_min);
+    float result = to_min + f * (to_max - to_min);
     if (use_clamp != 0 && kind < 2) {
         result = to_min > to_max ? clamp(result, to_max, to_min) : clamp(result, to_min, to_max);
     }
+    return result;
+}""",
+        ),
+    ),
+    glsl="""
+void sn_map_range(int kind, int use_clamp, float value, float from_min, float from_max,
+                  float to_min, float to_max, float steps, out float result, out float unused) {
+    result = sn_map_range_of(kind, use_clamp, value, from_min, from_max, to_min, to_max, steps);
     unused = 0.0;
 }""",
 )
@@ -172,3 +183,40 @@ def map_range(kind, use_clamp, value, from_min, from_max, to_min, to_max, steps)
         swapped = np.minimum(np.maximum(result, to_max), to_min)
         result = np.where(to_min > to_max, swapped, np.minimum(np.maximum(result, to_min), to_max))
     return result, np.zeros_like(result)
+
+
+@shader_node(
+    id="map_range_vector",
+    blender="ShaderNodeMapRange",
+    variant=("data_type", "FLOAT_VECTOR"),
+    label="Map Range (Vector)",
+    inputs=[
+        In("Vector", VECTOR, (0.0, 0.0, 0.0)),
+        In("From_Min_FLOAT3", VECTOR, (0.0, 0.0, 0.0)),
+        In("From_Max_FLOAT3", VECTOR, (1.0, 1.0, 1.0)),
+        In("To_Min_FLOAT3", VECTOR, (0.0, 0.0, 0.0)),
+        In("To_Max_FLOAT3", VECTOR, (1.0, 1.0, 1.0)),
+        In("Steps_FLOAT3", VECTOR, (4.0, 4.0, 4.0)),
+    ],
+    outputs=[Out("Result", VECTOR, note="is the number mode's output"), Out("Vector", VECTOR)],
+    menus=[Menu("interpolation_type", INTERPOLATIONS), Menu("clamp")],
+    libraries=("map_range",),
+    glsl="""
+void sn_map_range_vector(int kind, int use_clamp, vec3 v, vec3 from_min, vec3 from_max,
+                         vec3 to_min, vec3 to_max, vec3 steps, out vec3 unused, out vec3 result) {
+    result = vec3(
+        sn_map_range_of(kind, use_clamp, v.x, from_min.x, from_max.x, to_min.x, to_max.x, steps.x),
+        sn_map_range_of(kind, use_clamp, v.y, from_min.y, from_max.y, to_min.y, to_max.y, steps.y),
+        sn_map_range_of(kind, use_clamp, v.z, from_min.z, from_max.z, to_min.z, to_max.z, steps.z));
+    unused = vec3(0.0);
+}""",
+)
+def map_range_vector(kind, use_clamp, v, from_min, from_max, to_min, to_max, steps):
+    axes = [
+        map_range(
+            kind, use_clamp, *(a[:, i] for a in (v, from_min, from_max, to_min, to_max, steps))
+        )[0]
+        for i in range(3)
+    ]
+    result = np.stack(axes, -1)
+    return np.zeros_like(result), result
