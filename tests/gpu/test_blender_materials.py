@@ -381,17 +381,23 @@ def _rotate(kind, invert=False):
     return build
 
 
-def _white_noise(t):
-    """White noise of whole coordinates: a hash of float bits, so its input is snapped (the
-    points where Cycles shades are known to float precision only)."""
-    a, _ = _object_vectors(t, scale=3.0)
-    snap = t.nodes.new("ShaderNodeVectorMath")
-    snap.operation = 'FLOOR'
-    t.links.new(a, snap.inputs[0])
-    n = t.nodes.new("ShaderNodeTexWhiteNoise")
-    n.noise_dimensions = '3D'
-    t.links.new(snap.outputs[0], _in(n, "Vector"))
-    return n.outputs["Color"]
+def _white_noise(dimensions):
+    def build(t):
+        """White noise of whole coordinates: a hash of float bits, so its input is snapped (the
+        points where Cycles shades are known to float precision only)."""
+        a, _ = _object_vectors(t, scale=3.0)
+        snap = t.nodes.new("ShaderNodeVectorMath")
+        snap.operation = 'FLOOR'
+        t.links.new(a, snap.inputs[0])
+        n = t.nodes.new("ShaderNodeTexWhiteNoise")
+        n.noise_dimensions = dimensions
+        t.links.new(snap.outputs[0], _in(n, "Vector"))
+        axes = t.nodes.new("ShaderNodeSeparateXYZ")  # W: the snapped point's X
+        t.links.new(snap.outputs[0], axes.inputs[0])
+        t.links.new(axes.outputs["X"], _in(n, "W"))
+        return n.outputs["Color"]
+
+    return build
 
 
 def _wave(kind, direction, profile, distortion=0.0):
@@ -528,7 +534,7 @@ CASES = {
     },  # fmt: skip
     "rotate_inverted": _rotate('EULER_XYZ', invert=True),
     "rotate_axis_inverted": _rotate('AXIS_ANGLE', invert=True),
-    "white_noise": _white_noise,
+    **{f"white_noise_{d.lower()}": _white_noise(d) for d in ('1D', '2D', '3D', '4D')},
     "wave_bands_x_sine": _wave('BANDS', 'X', 'SIN'),
     "wave_bands_diagonal_saw": _wave('BANDS', 'DIAGONAL', 'SAW'),
     "wave_rings_spherical_triangle": _wave('RINGS', 'SPHERICAL', 'TRI'),

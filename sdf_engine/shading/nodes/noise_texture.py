@@ -41,6 +41,11 @@ uint sn_hash3(uint kx, uint ky, uint kz) {
     return sn_final(a + kx, a + ky, a + kz);
 }
 
+uint sn_hash1(uint kx) {
+    uint a = 0xdeadbeefu + (1u << 2) + 13u;
+    return sn_final(a + kx, a, a);
+}
+
 uint sn_hash2(uint kx, uint ky) {
     uint a = 0xdeadbeefu + (2u << 2) + 13u;
     return sn_final(a + kx, a + ky, a);
@@ -255,6 +260,11 @@ def _final(a, b, c):
 def hash3(kx, ky, kz):
     a = np.uint64((0xDEADBEEF + (3 << 2) + 13) & 0xFFFFFFFF)
     return _final((a + kx) & M32, (a + ky) & M32, (a + kz) & M32)
+
+
+def hash1(kx):
+    a = np.uint64((0xDEADBEEF + (1 << 2) + 13) & 0xFFFFFFFF)
+    return _final((a + kx) & M32, np.full_like(kx, a), np.full_like(kx, a))
 
 
 def hash2(kx, ky):

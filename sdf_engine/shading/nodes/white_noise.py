@@ -1,6 +1,6 @@
-"""White Noise Texture (3D): a hash of the point's float bits, as Blender's: one number, and
-a colour whose G and B hash the point with a fourth word (1, then 2). lookup3 again (its mix
-and final), over the coordinates' IEEE bits."""
+"""White Noise Texture (1D to 4D): a hash of the point's float bits (and W's), as Blender's:
+one number, and a colour whose G and B hash the words again with a word more (1, then 2) or,
+in 4D, reordered. lookup3 again (its mix and final), over the IEEE bits."""
 
 import numpy as np
 
@@ -35,25 +35,50 @@ uint sn_hash4(uint kx, uint ky, uint kz, uint kw) {
     id="white_noise",
     blender="ShaderNodeTexWhiteNoise",
     label="White Noise Texture",
-    inputs=[In("Vector", VECTOR, implicit=GENERATED)],
+    inputs=[In("Vector", VECTOR, implicit=GENERATED), In("W", FLOAT, 0.0)],
     outputs=[Out("Value", FLOAT), Out("Color", COLOR)],
-    menus=[Menu("noise_dimensions", ("1D", "2D", "3D", "4D"), ("3D",))],
+    menus=[Menu("noise_dimensions", ("1D", "2D", "3D", "4D"))],
     libraries=(HASH4,),
     glsl="""
-void sn_white_noise(int dimensions, vec3 v, out float value, out vec3 color) {
+float sn_unit(uint h) {
+    return float(h) / 4294967295.0;
+}
+
+void sn_white_noise(int dimensions, vec3 v, float w, out float value, out vec3 color) {
     uvec3 k = floatBitsToUint(v);
-    value = float(sn_hash3(k.x, k.y, k.z)) / 4294967295.0;
-    color = vec3(value, float(sn_hash4(k.x, k.y, k.z, floatBitsToUint(1.0))) / 4294967295.0,
-                 float(sn_hash4(k.x, k.y, k.z, floatBitsToUint(2.0))) / 4294967295.0);
+    uint kw = floatBitsToUint(w);
+    uint one = floatBitsToUint(1.0);
+    uint two = floatBitsToUint(2.0);
+    if (dimensions == 0) {
+        color = vec3(sn_unit(sn_hash1(kw)), sn_unit(sn_hash2(kw, one)), sn_unit(sn_hash2(kw, two)));
+    } else if (dimensions == 1) {
+        color = vec3(sn_unit(sn_hash2(k.x, k.y)), sn_unit(sn_hash3(k.x, k.y, one)),
+                     sn_unit(sn_hash3(k.x, k.y, two)));
+    } else if (dimensions == 2) {
+        color = vec3(sn_unit(sn_hash3(k.x, k.y, k.z)), sn_unit(sn_hash4(k.x, k.y, k.z, one)),
+                     sn_unit(sn_hash4(k.x, k.y, k.z, two)));
+    } else {
+        color = vec3(sn_unit(sn_hash4(k.x, k.y, k.z, kw)), sn_unit(sn_hash4(k.z, k.x, kw, k.y)),
+                     sn_unit(sn_hash4(kw, k.z, k.y, k.x)));
+    }
+    value = color.x;
 }""",
 )
-def white_noise(dimensions, v):
-    from .noise_texture import hash3
+def white_noise(dimensions, v, w):
+    from .noise_texture import hash1, hash2, hash3
 
     k = v.astype(np.float32).view(np.uint32).astype(np.uint64)
-    value = hash3(k[:, 0], k[:, 1], k[:, 2]).astype(np.float64) / 4294967295.0
-    more = [hash4(k[:, 0], k[:, 1], k[:, 2], _bits(w)[0]) / 4294967295.0 for w in (1.0, 2.0)]
-    return value, np.stack([value, *more], axis=-1)
+    kw = w.astype(np.float32).view(np.uint32).astype(np.uint64)
+    x, y, z = k[:, 0], k[:, 1], k[:, 2]
+    one, two = _bits(1.0)[0], _bits(2.0)[0]
+    hashes = (
+        (hash1(kw), hash2(kw, one), hash2(kw, two)),
+        (hash2(x, y), hash3(x, y, one), hash3(x, y, two)),
+        (hash3(x, y, z), hash4(x, y, z, one), hash4(x, y, z, two)),
+        (hash4(x, y, z, kw), hash4(z, x, kw, y), hash4(kw, z, y, x)),
+    )[dimensions]
+    color = np.stack([np.asarray(h, dtype=np.float64) / 4294967295.0 for h in hashes], axis=-1)
+    return color[:, 0], color
 
 
 def hash4(kx, ky, kz, kw):
