@@ -121,8 +121,12 @@ def _evaluate(
         elif op.kind is Kind.MATERIAL:
             own = None
             if with_material:
-                fn = op.fn if n.surface is None else n.surface.evaluate
-                own = {k: np.asarray(v, dtype=np.float64) for k, v in fn(p0, p, *args).items()}
+                if n.surface is None:
+                    fields = op.fn(p0, p, *args)
+                else:
+                    seen = shading_of(root, p0, ctx) if n.surface.uses_shading else None
+                    fields = n.surface.evaluate(p0, p, *args, shading=seen)
+                own = {k: np.asarray(v, dtype=np.float64) for k, v in fields.items()}
                 own["id"] = np.full(count, material_index[id(n)], dtype=np.int64)
                 alive.append(own)  # type: ignore[arg-type]
             out = yield (n.inputs[0], p, own)
@@ -223,6 +227,21 @@ def distance(
     to the brute-force field where that is below `slack` (or near surfaces), a smaller bound
     farther out."""
     return _evaluate(root, points, False, ctx, accelerated, slack)[0]
+
+
+PROBE_STEP = 0.01  # probe.glsl's SDF_PROBE_STEP
+# sdf_normal's taps: the vertices of a tetrahedron (march.glsl)
+TAPS = np.array([(1.0, -1.0, -1.0), (-1.0, -1.0, 1.0), (-1.0, 1.0, -1.0), (1.0, 1.0, 1.0)])
+
+
+def shading_of(root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None) -> tuple:
+    """Where the probe shades a Blender material at each point (probe.glsl): the field's unit
+    gradient by sdf_normal's four taps PROBE_STEP apart, seen along it, from outside."""
+    g = np.zeros_like(points)
+    for k in TAPS:
+        g += k * distance(root, points + k * PROBE_STEP, ctx)[:, None]
+    normal = g / np.sqrt(np.maximum((g * g).sum(-1), 1e-30))[:, None]
+    return normal, normal, np.zeros(len(points))
 
 
 def surface(root: ir.Node, points: np.ndarray, ctx: FrameContext | None = None) -> Surface:

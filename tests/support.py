@@ -422,8 +422,10 @@ def every_shader_node():
         GNode("mapping", (0,), (None, (0.1, 0, 0), (0.3, 0.2, 0.1)), (k(38, 2),)),  # 39 (Point)
         GNode("brick_texture", (2, 3), (None,) * 10 + (0.4, 0.7), (k(39),)),  # 40
         GNode("glass_bsdf", (), (None, 0.2, 1.4), (k(40),)),  # 41
-        GNode("mix_shader", (), (0.1,), (None, k(37), k(41))),  # 42
-        GNode("mix_shader", (), (0.1,), (None, k(42), k(23))),  # 43: the surface, last
+        GNode("fresnel", (), (1.45,)),  # 42 (the shading normal)
+        GNode("layer_weight", (), (0.3,), (None, k(0, 3))),  # 43 (a linked normal)
+        GNode("mix_shader", (), (), (k(42), k(37), k(41))),  # 44
+        GNode("mix_shader", (), (), (k(43, 1), k(44), k(23))),  # 45: the surface, last
     )
     graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
     assert {n.type for n in graph.nodes} == {t.id for t in all_types()}

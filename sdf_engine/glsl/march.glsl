@@ -156,8 +156,7 @@ int sdf_step_budget(bool primary) {
 // its value sums to 4h times the gradient, at one evaluation fewer than central differences.
 // why a loop: the compiler inlines the field at every call site; one site instead of four
 // cuts the code it optimises (the compile time of a topology edit) by as many copies.
-vec3 sdf_normal(vec3 p, float h) {
-    float slack = 4.0 * h;
+vec3 sdf_normal_within(vec3 p, float h, float slack) {
     vec3 g = vec3(0.0);
     for (int i = 0; i < 4; i++) {
         // the vertices (1,-1,-1), (-1,-1,1), (-1,1,-1), (1,1,1): y and z from the bits of i
@@ -169,6 +168,10 @@ vec3 sdf_normal(vec3 p, float h) {
     // why not normalize(): a flat field (inside an escape-time fractal) has no gradient, and
     // normalize(0) is NaN, which would poison the pixel; a zero normal is lit by ambient only
     return g * inversesqrt(max(dot(g, g), 1e-30));
+}
+
+vec3 sdf_normal(vec3 p, float h) {
+    return sdf_normal_within(p, h, 4.0 * h);
 }
 
 // The material at a surface point, where the caller's hit lies within `slack` of the surface:

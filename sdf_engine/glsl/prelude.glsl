@@ -142,6 +142,14 @@ vec4 sdf_p[SDF_N_SLOTS];
 // Callers set it before sdf_map (sdf_map_within); 1e30 evaluates everything.
 float sdf_slack = 1e30;
 
+// Where a Blender material is shaded (its Geometry, Fresnel and Layer Weight nodes): the
+// normal facing the ray, the direction back along it, and whether the ray arrives from inside
+// a body. Whoever shades sets them before sdf_surface; the probe shades as Cycles bakes, seen
+// along the normal.
+vec3 sdf_shading_normal = vec3(0.0, 0.0, 1.0);
+vec3 sdf_shading_incoming = vec3(0.0, 0.0, 1.0);
+float sdf_shading_backfacing = 0.0;
+
 // c times the distance to the box: a smaller valid field value outside it. lo.w is c.
 float sdf_bound(vec3 p, vec4 lo, vec4 hi) {
     vec3 q = max(lo.xyz - p, p - hi.xyz);

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from . import types
-from .types import CLOSURE, COLOR, FLOAT, GENERATED, GLSL_TYPE, VECTOR
+from .types import CLOSURE, COLOR, FLOAT, GENERATED, GLSL_TYPE, NORMAL, VECTOR
 
 # Colour to a number as Cycles converts it (linear Rec.709 luminance, Blender's default
 # colour management).
@@ -112,6 +112,17 @@ class Graph:
             for n in self.nodes
         )
 
+    @property
+    def uses_shading(self) -> bool:
+        """Whether the graph reads where it is shaded (the normal, the incoming direction)."""
+        return any(
+            n.definition.shading
+            or any(
+                i.implicit == NORMAL and k is None for i, k in zip(n.inputs, n.links, strict=False)
+            )
+            for n in self.nodes
+        )
+
     def _value_inputs(self):
         """(node index, input index, In) of each input that reads its own value."""
         for i, n in enumerate(self.nodes):
@@ -167,16 +178,23 @@ class Graph:
                     source = self.nodes[link.node].definition.outputs[link.output].type
                     call.append(_glsl_convert(f"v{link.node}_{link.output}", source, inp.type))
                 else:
-                    call.append("generated" if inp.implicit == GENERATED else f"s{i}_{j}")
+                    implicit = {GENERATED: "generated", NORMAL: "sdf_shading_normal"}
+                    call.append(implicit.get(inp.implicit, f"s{i}_{j}"))
             lines.append(f"    {t.name_for(n.menus)}({', '.join(call + outs)});")
         lines += [f"    return v{len(self.nodes) - 1}_0;", "}"]
         return "\n".join(lines)
 
     # numpy ----------------------------------------------------------------------------------
-    def evaluate(self, p: np.ndarray, q: np.ndarray, *args: Any) -> dict[str, np.ndarray]:
+    def evaluate(
+        self, p: np.ndarray, q: np.ndarray, *args: Any, shading: tuple | None = None
+    ) -> dict[str, np.ndarray]:
         """The twin of glsl(): (N, 3) points, the values in arguments() order -> the material's
-        fields, as the Material op's numpy twin returns them."""
+        fields, as the Material op's numpy twin returns them. `shading`: (normal, incoming,
+        backfacing) per point, where the graph uses_shading."""
         count = len(p)
+        if shading is None:  # (seen along +Z, as Cycles bakes a plane)
+            up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), (count, 3))
+            shading = (up, up, np.zeros(count))
         named = dict(zip((name for name, _ in self.arguments()), args, strict=False))
         generated = None
         if self.uses_generated:
@@ -188,12 +206,15 @@ class Graph:
         for i, n in enumerate(self.nodes):
             t = n.definition
             call: list[Any] = list(n.menus) + ([p, q, generated] if t.context else [])
+            call += list(shading) if t.shading else []
             for j, (inp, link) in enumerate(zip(n.inputs, n.links, strict=False)):
                 if link is not None:
                     source = self.nodes[link.node].definition.outputs[link.output].type
                     value = _np_convert(results[link.node][link.output], source, inp.type)
                 elif inp.implicit == GENERATED:
                     value = generated
+                elif inp.implicit == NORMAL:
+                    value = shading[0]
                 else:
                     value = named[f"s{i}_{j}"]
                 call.append(_broadcast(value, inp.type, count))

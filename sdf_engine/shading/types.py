@@ -20,6 +20,7 @@ FLOAT, VECTOR, COLOR, CLOSURE = "float", "vector", "color", "closure"
 GLSL_TYPE = {FLOAT: "float", VECTOR: "vec3", COLOR: "vec3", CLOSURE: "SdfMaterial"}
 # What an unlinked hidden Vector input of a texture reads in Cycles: Generated coordinates.
 GENERATED = "generated"
+NORMAL = "normal"  # an unlinked Normal input: the shading point's normal (Cycles' N)
 
 
 @dataclass(frozen=True)
@@ -27,7 +28,8 @@ class In:
     identifier: str  # Blender's socket identifier (unique on the node, unlike its name)
     type: str
     default: Any = 0.0
-    implicit: str | None = None  # GENERATED: unlinked, the coordinate instead of a value
+    # GENERATED or NORMAL: unlinked, that coordinate or the shading normal instead of a value
+    implicit: str | None = None
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,10 @@ class NodeType:
     outputs: tuple[Out, ...] = ()
     menus: tuple[Menu, ...] = ()
     context: bool = False
+    # Reads where the point is shaded (the normal facing the ray, the direction back along it,
+    # whether the ray comes from inside): in GLSL the sdf_shading_* globals, in the numpy twin
+    # three arguments after the context's, before the inputs.
+    shading: bool = False
     # Inputs the integrators do not model, with the value that leaves each out of Blender's
     # result (a Principled BSDF's Coat Weight of 0): another value, or a link, is named in a
     # warning.

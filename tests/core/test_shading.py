@@ -54,6 +54,7 @@ def test_each_types_numpy_twin_gives_its_outputs(t):
     rng = np.random.default_rng(3)
     n = 17
     args = list(_menus(t)) + ([rng.normal(size=(n, 3))] * 3 if t.context else [])
+    args += [rng.normal(size=(n, 3))] * 2 + [np.zeros(n)] if t.shading else []
     inputs = t.inputs_for(_menus(t))
     args += [rng.uniform(0.1, 1.0, (n,) if i.type == FLOAT else (n, 3)) for i in inputs]
     out = t.fn(*args)
@@ -142,7 +143,7 @@ def test_the_evaluator_shades_by_the_graph():
     root = ir.node("material", ir.node("sphere"), blender_material=graph)
     p = np.random.default_rng(1).uniform(-0.6, 0.6, (50, 3))
     surface = evaluate.surface(root, p)
-    direct = graph.evaluate(p, p, *graph.values().values())
+    direct = graph.evaluate(p, p, *graph.values().values(), shading=evaluate.shading_of(root, p))
     for field in ("base_color", "metallic", "roughness", "emission"):
         np.testing.assert_allclose(surface[field], direct[field], err_msg=field)
     assert np.ptp(surface["base_color"]) > 0.1

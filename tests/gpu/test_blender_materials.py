@@ -21,6 +21,10 @@ SIZE = 24  # pixels a side of the baked plane
 # A unit box's bounds: Generated coordinates over [-1, 1]^3, as Blender's for a 2 x 2 plane
 # (its flat Z maps to one half).
 BODY = ir.node("box", half_size=(1.0, 1.0, 1.0))
+# Cases that read where they are shaded: a slab whose top face lies 0.05 above the probe's
+# points, so the field's normal there is +Z, as the baked plane's.
+SHADED = ("fresnel", "layer_weight", "geometry_normal", "reflection")
+PLANE = ir.node("transform", ir.node("box", half_size=(2.0, 2.0, 0.5)), location=(0, 0, -0.45))
 
 
 # The cases: (name, build(tree) -> the output socket to check) --------------------------------
@@ -461,6 +465,61 @@ def _brick(output="Color", offset=0.5, squash=1.0, frequencies=(2, 2), **values)
     return build
 
 
+def _unit_vectors(t):
+    """A unit vector varying over the plane, facing +Z (a normal to link)."""
+    a, _ = _object_vectors(t, scale=0.6)
+    up = t.nodes.new("ShaderNodeVectorMath")
+    up.operation = 'MULTIPLY_ADD'
+    t.links.new(a, up.inputs[0])
+    up.inputs[1].default_value = (1.0, 1.0, 0.0)
+    up.inputs[2].default_value = (0.0, 0.0, 1.0)
+    unit = t.nodes.new("ShaderNodeVectorMath")
+    unit.operation = 'NORMALIZE'
+    t.links.new(up.outputs[0], unit.inputs[0])
+    return unit.outputs[0]
+
+
+def _fresnel(linked_normal):
+    def build(t):
+        f = t.nodes.new("ShaderNodeFresnel")
+        if linked_normal:
+            t.links.new(_unit_vectors(t), f.inputs["Normal"])
+            f.inputs["IOR"].default_value = 1.45
+        else:  # (seen along the normal: the IOR varies instead)
+            x, _ = _object_xy(t)
+            ior = t.nodes.new("ShaderNodeMath")
+            ior.operation = 'MULTIPLY_ADD'
+            t.links.new(x, ior.inputs[0])
+            ior.inputs[1].default_value, ior.inputs[2].default_value = 0.8, 1.9
+            t.links.new(ior.outputs[0], f.inputs["IOR"])
+        return f.outputs[0]
+
+    return build
+
+
+def _layer_weight(output, blend):
+    def build(t):
+        w = t.nodes.new("ShaderNodeLayerWeight")
+        t.links.new(_unit_vectors(t), w.inputs["Normal"])
+        w.inputs["Blend"].default_value = blend
+        return w.outputs[output]
+
+    return build
+
+
+def _shading_vector(node, output):
+    def build(t):
+        n = t.nodes.new(node)
+        a, _ = _object_vectors(t, scale=0.3)
+        add = t.nodes.new("ShaderNodeVectorMath")
+        add.operation = 'ADD'
+        t.links.new(n.outputs[output], add.inputs[0])
+        t.links.new(a, add.inputs[1])
+        return _biased_colour(t, add.outputs[0])
+
+    return build
+
+
 def _hue_saturation(t):
     n = t.nodes.new("ShaderNodeHueSaturation")
     t.links.new(_generated_colour(t), _in(n, "Color"))
@@ -558,6 +617,14 @@ CASES = {
     "brick_hard_mortar": _brick("Fac", mortar_size=0.05, mortar_smooth=0.0),
     "brick_squashed": _brick(offset=0.3, squash=0.6, frequencies=(3, 2), bias=0.2),
     "brick_narrow": _brick(brick_width=0.3, row_height=0.4, bias=-0.3, frequencies=(1, 4)),
+    "fresnel_normal": _fresnel(True),
+    "fresnel_ior": _fresnel(False),
+    "layer_weight_fresnel": _layer_weight("Fresnel", 0.3),
+    "layer_weight_facing": _layer_weight("Facing", 0.7),
+    "layer_weight_facing_low": _layer_weight("Facing", 0.2),
+    "geometry_normal": _shading_vector("ShaderNodeNewGeometry", "Normal"),
+    "geometry_normal_incoming": _shading_vector("ShaderNodeNewGeometry", "Incoming"),
+    "reflection": _shading_vector("ShaderNodeTexCoord", "Reflection"),
     "magic_depth_0": _magic(0, 1.0),
     "magic_depth_2": _magic(2, 2.0),
     "magic_depth_10": _magic(10, 1.5),
@@ -674,8 +741,8 @@ def _points_material(bias=4.0):
 
 
 # The engine's side -----------------------------------------------------------------------------
-def _engine_scene(scene, material):
-    tree = build_tree("Case", ir.node("material", BODY))
+def _engine_scene(scene, material, body=BODY):
+    tree = build_tree("Case", ir.node("material", body))
     next(n for n in tree.nodes if n.bl_idname == "SDFNodeMaterial").blender_material = material
     scene.sdf.node_tree = tree
     settings = scene.sdf
@@ -706,7 +773,7 @@ def test_each_node_gives_blenders_value_in_numpy_and_on_the_gpu(case, cycles_poi
     scene = new_scene(None, size=(SIZE, SIZE))
     baked, probed = _materials(case, CASES[case])
     blender = _bake(scene, baked).reshape(-1, 3)
-    tree = _engine_scene(scene, probed)
+    tree = _engine_scene(scene, probed, PLANE if case.startswith(SHADED) else BODY)
     conversion = convert(tree)
     assert not conversion.warnings, conversion.warnings  # every node of the case compiles
     root = conversion.root
@@ -815,6 +882,37 @@ def test_a_glass_material_renders_as_the_material_node_all_transmission(tmp_path
     got = render_passes(scene, tmp_path / "blender.exr")["Combined"]
     assert expected[..., :3].mean() > 0.05  # a lit picture, not black
     assert np.abs(got - expected).max() < 1e-5
+
+
+def test_geometry_gives_the_rendered_normal_and_the_direction_to_the_camera(tmp_path):
+    """An Emission of Geometry's Normal (and then its Incoming), mapped to colours, equals
+    the Normal pass (the direction from the Position pass to the camera) where rays hit."""
+    scene = new_scene(ir.node("material", SCENE), size=(48, 32))
+    scene.sdf.integrator, scene.sdf.samples = 'DIRECT', 1
+    layer = scene.view_layers[0]
+    layer.use_pass_normal = layer.use_pass_emit = layer.use_pass_position = True
+    layer.use_pass_z = True
+    material = _new_material("Facing")
+    t = material.node_tree
+    geometry, emission = t.nodes.new("ShaderNodeNewGeometry"), t.nodes.new("ShaderNodeEmission")
+    mapped = t.nodes.new("ShaderNodeVectorMath")
+    mapped.operation = 'MULTIPLY_ADD'
+    mapped.inputs[1].default_value, mapped.inputs[2].default_value = (0.5,) * 3, (0.5,) * 3
+    t.links.new(geometry.outputs["Normal"], mapped.inputs[0])
+    t.links.new(mapped.outputs[0], emission.inputs["Color"])
+    output = next(n for n in t.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
+    t.links.new(emission.outputs[0], output.inputs["Surface"])
+    _material_node(scene).blender_material = material
+    passes = render_passes(scene, tmp_path / "normal.exr")
+    hit = passes["Depth"][..., 0] < 1e9
+    assert 0.2 < hit.mean() < 1.0
+    emitted = passes["Emission"][..., :3]
+    np.testing.assert_allclose(emitted[hit], 0.5 * passes["Normal"][..., :3][hit] + 0.5, atol=1e-4)
+    t.links.new(geometry.outputs["Incoming"], mapped.inputs[0])
+    passes = render_passes(scene, tmp_path / "incoming.exr")
+    to_camera = np.asarray(scene.camera.location) - passes["Position"][..., :3][hit]
+    to_camera /= np.linalg.norm(to_camera, axis=-1, keepdims=True)
+    np.testing.assert_allclose(passes["Emission"][..., :3][hit], 0.5 * to_camera + 0.5, atol=1e-3)
 
 
 def test_an_unsupported_node_is_named_and_its_input_keeps_its_own_value(tmp_path):

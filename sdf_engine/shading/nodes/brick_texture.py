@@ -17,9 +17,10 @@ float sn_brick_noise(uint n) {
     return 0.5 * (float(nn) / 1073741824.0);
 }
 
+// (Bias is `shift` here: `bias` is a name Metal's prelude uses)
 void sn_brick_texture(int offset_frequency, int squash_frequency, vec3 v, vec3 color1,
                       vec3 color2, vec3 mortar_color, float scale, float mortar_size,
-                      float mortar_smooth, float bias, float brick_width, float row_height,
+                      float mortar_smooth, float shift, float brick_width, float row_height,
                       float offset_amount, float squash_amount, out vec3 color, out float fac) {
     vec3 p = v * scale;
     int row = int(floor(p.y / row_height));
@@ -32,7 +33,7 @@ void sn_brick_texture(int offset_frequency, int squash_frequency, vec3 v, vec3 c
     int brick = int(floor((p.x + offset) / brick_width));
     float x = (p.x + offset) - brick_width * float(brick);
     float y = p.y - row_height * float(row);
-    float tint = clamp(sn_brick_noise((uint(row) << 16) + uint(brick & 0xFFFF)) + bias, 0.0, 1.0);
+    float tint = clamp(sn_brick_noise((uint(row) << 16) + uint(brick & 0xFFFF)) + shift, 0.0, 1.0);
     float edge = min(min(x, y), min(brick_width - x, row_height - y));
     float mortar = 0.0;
     if (edge < mortar_size) {

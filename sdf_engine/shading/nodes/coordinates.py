@@ -1,13 +1,15 @@
 """Texture Coordinate and Geometry: where the shaded point is. Object is the point in the
 Material node's own space (under a Transform: the body's, so a texture moves with its body);
 Generated maps the body's box to [0, 1]^3, as Blender's Generated coordinates of a mesh; UV is
-Generated's XY (bodies have no UV map yet). Position is the world-space point."""
+Generated's XY (bodies have no UV map yet). Position is the world-space point; Normal (the
+field's, facing the ray), Incoming (back along the ray), Reflection and Backfacing are where
+the point is shaded, as Cycles has them."""
 
 import numpy as np
 
 from ..types import FLOAT, VECTOR, Menu, Out, shader_node
 
-NO_NORMAL = "needs the surface's normal, which the material pass does not have yet"
+OBJECT_NORMAL = "needs the normal in the body's own space, which the material pass lacks yet"
 
 
 @shader_node(
@@ -15,14 +17,15 @@ NO_NORMAL = "needs the surface's normal, which the material pass does not have y
     blender="ShaderNodeTexCoord",
     label="Texture Coordinate",
     context=True,
+    shading=True,
     outputs=[
         Out("Generated", VECTOR),
-        Out("Normal", VECTOR, note=NO_NORMAL),
+        Out("Normal", VECTOR, note=OBJECT_NORMAL),
         Out("UV", VECTOR),
         Out("Object", VECTOR),
         Out("Camera", VECTOR, note="needs the camera, which the material pass does not have yet"),
         Out("Window", VECTOR, note="needs the camera, which the material pass does not have yet"),
-        Out("Reflection", VECTOR, note=NO_NORMAL),
+        Out("Reflection", VECTOR),
     ],
     menus=[Menu("from_instancer")],
     glsl="""
@@ -35,13 +38,15 @@ void sn_texture_coordinate(int from_instancer, vec3 p, vec3 q, vec3 generated,
     obj = q;
     camera = vec3(0.0);
     window = vec3(0.0);
-    reflection = vec3(0.0);
+    vec3 n = sdf_shading_normal;
+    reflection = 2.0 * dot(n, sdf_shading_incoming) * n - sdf_shading_incoming;
 }""",
 )
-def texture_coordinate(from_instancer, p, q, generated):
+def texture_coordinate(from_instancer, p, q, generated, normal, incoming, backfacing):
     zero = np.zeros_like(q)
     uv = np.stack([generated[:, 0], generated[:, 1], np.zeros(len(q))], axis=-1)
-    return generated, zero, uv, q, zero, zero, zero
+    reflection = 2.0 * (normal * incoming).sum(-1)[:, None] * normal - incoming
+    return generated, zero, uv, q, zero, zero, reflection
 
 
 @shader_node(
@@ -49,14 +54,15 @@ def texture_coordinate(from_instancer, p, q, generated):
     blender="ShaderNodeNewGeometry",
     label="Geometry",
     context=True,
+    shading=True,
     outputs=[
         Out("Position", VECTOR),
-        Out("Normal", VECTOR, note=NO_NORMAL),
-        Out("Tangent", VECTOR, note=NO_NORMAL),
-        Out("True Normal", VECTOR, note=NO_NORMAL),
-        Out("Incoming", VECTOR, note="needs the ray, which the material pass does not have yet"),
+        Out("Normal", VECTOR),
+        Out("Tangent", VECTOR, note="needs a direction along the surface, which a body lacks"),
+        Out("True Normal", VECTOR),
+        Out("Incoming", VECTOR),
         Out("Parametric", VECTOR, note="has no meaning on a body (it has no triangles)"),
-        Out("Backfacing", FLOAT, note="needs the ray, which the material pass does not have yet"),
+        Out("Backfacing", FLOAT),
         Out("Pointiness", FLOAT, note="is not computed for bodies"),
         Out("Random Per Island", FLOAT, note="is not computed for bodies"),
     ],
@@ -66,16 +72,16 @@ void sn_geometry(vec3 p, vec3 q, vec3 generated, out vec3 position, out vec3 nor
                  out vec3 parametric, out float backfacing, out float pointiness,
                  out float random_per_island) {
     position = p;
-    normal = vec3(0.0);
+    normal = sdf_shading_normal;
     tangent = vec3(0.0);
-    true_normal = vec3(0.0);
-    incoming = vec3(0.0);
+    true_normal = sdf_shading_normal;  // (the field's normal is also its shading normal)
+    incoming = sdf_shading_incoming;
     parametric = vec3(0.0);
-    backfacing = 0.0;
+    backfacing = sdf_shading_backfacing;
     pointiness = 0.0;
     random_per_island = 0.0;
 }""",
 )
-def geometry(p, q, generated):
+def geometry(p, q, generated, normal, incoming, backfacing):
     zero, none = np.zeros_like(p), np.zeros(len(p))
-    return p, zero, zero, zero, zero, zero, none, none, none
+    return p, normal, zero, normal, incoming, zero, backfacing, none, none
