@@ -34,7 +34,8 @@ test-lts: $(LTS_STAMP)  ## the whole suite, on bpy 4.5 LTS
 # no switch for it, tools/gpu_backend.py selects it): a subset that draws every kind of
 # program (final renders with folded and read values, tiles, passes, adaptive samples; the
 # viewport's; path tracing, depth of field, denoising; coverage; motion blur, also from the
-# data texture; a group's; the bake probe; panoramas and stereo), and test_vulkan.py: the
+# data texture; a group's; the bake probe; panoramas and stereo; a Blender material of every
+# shader node, folded and read, and one read where it is shaded), and test_vulkan.py: the
 # session is on Vulkan, and Vulkan's images are OpenGL's within 1/255. 2.5 minutes on 2 cores.
 VULKAN_TESTS := tests/gpu/test_vulkan.py tests/gpu/test_render.py tests/gpu/test_passes.py \
 	tests/gpu/test_acceleration.py tests/gpu/test_errors.py tests/gpu/test_viewport.py \
@@ -42,7 +43,9 @@ VULKAN_TESTS := tests/gpu/test_vulkan.py tests/gpu/test_render.py tests/gpu/test
 	tests/gpu/test_cameras.py \
 	tests/gpu/test_adaptive.py::test_adaptive_pixels_are_their_centre_sample_or_fully_sampled \
 	tests/gpu/test_join_renders.py::test_a_block_read_from_the_data_texture_renders_the_same \
-	tests/gpu/test_join_renders.py::test_grouped_bodies_render_as_the_same_bodies_inlined
+	tests/gpu/test_join_renders.py::test_grouped_bodies_render_as_the_same_bodies_inlined \
+	tests/gpu/test_blender_materials.py::test_a_material_of_every_node_type_gives_numpys_colour_through_the_volume \
+	tests/gpu/test_blender_materials.py::test_geometry_gives_the_rendered_normal_and_the_direction_to_the_camera
 LDCONFIG := $(shell command -v ldconfig || echo /sbin/ldconfig)
 
 test-vulkan: $(STAMP)  ## the GPU tests of every kind of program, on Vulkan (Mesa's lavapipe)

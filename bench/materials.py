@@ -3,9 +3,10 @@ in one run through the standalone runner (bench/speed.py's way of timing a final
 
 - The demo (960x540, 1 sample, Direct, folded as a final render) with its own Material values,
   against the same scene where every Material node carries a Blender material that gives it
-  a texture: its colour through a Checker in Object space, darkened by a Gradient and mixed, its
-  roughness varied by Math: 7 shader nodes a body, compiled into the material pass. (The
-  issue's textured demo also has an image, Voronoi and bump: not compiled yet.)
+  a texture: its colour a Checker in Object space multiplied by a Gradient and overlaid with
+  fBM Noise, its roughness from a Voronoi (F1) through Math: 9 shader nodes a body, compiled
+  into the material pass. (The issue's textured demo also has an image and bump: not compiled
+  yet.)
 - The compile time of a sphere whose Blender material has 30 nodes, against the same sphere
   with a plain Material node, for the viewport's program (values read from the block) and the
   final render's (values folded).
@@ -53,8 +54,12 @@ def textured(material) -> object:
         GNode("checker_texture", (), (None, base, dark, 3.0), (Link(0, 3),)),  # 1
         GNode("gradient_texture", (0,), (), (Link(0, 0),)),  # 2 (Generated, along X)
         GNode("mix_color", (2, 1, 0), (0.35, None, (1.0, 1.0, 1.0)), (None, Link(1), Link(2))),
-        GNode("separate_xyz", (), (), (Link(0, 0),)),  # 4
-        GNode("math", (OP["MULTIPLY_ADD"], 1), (None, 0.3, p["roughness"]), (Link(4, 2),)),
+        GNode(  # 4: fBM noise, 3D, normalised
+            "noise_texture", (2, 3, 1), (None, 4.0, 2.0, 0.5, 2.0, 0.0, 1.0, 0.0), (Link(0, 3),)
+        ),
+        GNode("mix_color", (8, 1, 0), (0.3,), (None, Link(3), Link(4, 1))),  # 5 (Overlay)
+        GNode("voronoi_texture", (2, 0, 0, 0, 1), (None, 5.0), (Link(0, 3),)),  # 6 (F1)
+        GNode("math", (OP["MULTIPLY_ADD"], 1), (None, 0.3, p["roughness"]), (Link(6, 0),)),
         GNode(
             "principled_bsdf",
             (),
@@ -68,7 +73,7 @@ def textured(material) -> object:
                 tuple(p["emission"]),
                 p["emission_strength"],
             ),
-            (Link(3), None, Link(5)),
+            (Link(5), None, Link(7)),
         ),
     )
     return Graph(nodes, ((-1.0,) * 3, (1.0,) * 3), "Textured")
