@@ -281,6 +281,17 @@ class _Emitter:
             x for x in statics if reads[x[0][1]] and self.material_nodes[x[0][1]].surface is None
         ]
         direct = statics if len(read) <= 1 else [x for x in statics if x not in read]
+        # Bodies that share a Blender material's structure share one call of its function in
+        # a loop, their values read from their rows even where a final render could fold them:
+        # a call each is a copy each of the graph's textures in the program (the textured demo
+        # compiled in 14.5 s, 7 copies of a Voronoi and a Noise).
+        shared: dict[str, list] = {}
+        for x in direct:
+            node = self.material_nodes[x[0][1]]
+            if node.surface is not None and self.material_rows[x[0][1] - 1] != "-1":
+                shared.setdefault(node.glsl_name, []).append(x)
+        looped = [group for group in shared.values() if len(group) > 1]
+        direct = [x for x in direct if not any(x in group for group in looped)]
         for (_, k, q), w in direct:
             add = f"{m} = sdf_add_material({m}, {self._material_call(k, q)}, {w});"
             node = self.material_nodes[k]
@@ -289,6 +300,8 @@ class _Emitter:
             self.lines.append(add if plain else f"if ({w} > 0.0) {{ {add} }}")
         if len(read) > 1:
             self._material_loop(m, read)
+        for group in looped:
+            self._material_loop(m, group)
         for leaf, w, _ in terms:
             if leaf[0] == "dynamic":
                 self.lines.append(
@@ -319,15 +332,14 @@ class _Emitter:
                 chosen = f"{i} == {j} ? {values[j]} : ({chosen})"
             return chosen
 
-        op = nodes[0].definition
         args = []
-        for j, arg in enumerate(op.arguments()):
+        for j, arg in enumerate(nodes[0].arguments()):
             menu = [_menu_literal(node, arg) for node in nodes]
             if menu[0] is None:
                 args.append(_read(arg, f"{self.material_read}({row} + {j})"))
             else:  # the leaves' own choices: literals
                 args.append(pick([_read(arg, "", v) for v in menu]))
-        call = f"{op.glsl_name}(p, {point}, {', '.join(args)})"
+        call = f"{nodes[0].glsl_name}(p, {point}, {', '.join(args)})"
         self.lines += [
             f"for (int {i} = 0; {i} < {len(statics)}; {i}++) {{",
             f"    float {weight} = {pick([w for _, w in statics])};",

@@ -1028,6 +1028,45 @@ def test_the_same_material_on_many_bodies_compiles_one_function(tmp_path):
 
 
 @pytest.mark.parametrize("fold", [True, False], ids=["folded", "values read"])
+def test_bodies_of_one_material_structure_share_one_call_and_read_their_own_values(fold, tmp_path):
+    """Bodies of a union (no Join) whose Blender materials share a structure: one call of the
+    graph's function in a loop, each body's values read from its own rows."""
+    from spheretracer.sdf_engine import codegen
+    from spheretracer.sdf_engine.shading import GNode, Graph, Link
+
+    def look(i):
+        nodes = (
+            GNode("texture_coordinate", (0,)),
+            GNode(
+                "checker_texture",
+                (),
+                (None, (0.2 * i, 0.5, 0.3), (0.9, 0.1, 0.1), 5.0 + i),
+                (Link(0, 3),),
+            ),  # fmt: skip
+            GNode("principled_bsdf", (), (), (Link(1),)),
+        )
+        return Graph(nodes, name=f"Look {i}")
+
+    bodies = [
+        ir.node(
+            "transform",
+            ir.node("material", ir.node("sphere", radius=0.35), blender_material=look(i)),
+            location=(x, 0.0, 0.0),
+        )
+        for i, x in enumerate((-0.8, 0.0, 0.8))
+    ]
+    root = ir.node("union", ir.node("union", *bodies[:2]), bodies[2])
+    scene = codegen.generate(root).scene
+    assert scene.count("sdfSurface_") == 1, "one call site for the three bodies"
+    field = probe_field(root, tmp_path, extent=1.3, fold=fold)
+    gpu, twin = field["gpu"], field["numpy"]
+    assert len(np.unique(twin["material"])) == 3  # the nearest body everywhere
+    assert (gpu["material"] == twin["material"]).mean() >= 0.99
+    assert np.ptp(twin["red"]) > 0.3
+    assert (np.abs(gpu["red"] - twin["red"]) < 1e-3).mean() >= 0.99
+
+
+@pytest.mark.parametrize("fold", [True, False], ids=["folded", "values read"])
 def test_bodies_of_one_material_structure_in_a_join_read_their_own_values(fold, tmp_path):
     """A Join's group (joins.py) shares one body function among its instances, each reading
     its values from its rows: a Blender material's graph among them, with values of its own
