@@ -88,6 +88,7 @@ def _evaluate(
     memo: dict[tuple, tuple[np.ndarray, Surface | None]] = {}
     alive: list[np.ndarray] = [p0]  # why: keeps transformed points alive, so id() keys stay unique
     default = _default_surface(count) if with_material else None
+    shaded: list[tuple] = []  # where the probe shades the points (shading_of), when asked
     packed = codegen.pack_params(root, ctx) if accelerated and plan.groups else None
 
     def ev(n: ir.Node, p: np.ndarray, surface: Surface | None):
@@ -124,7 +125,9 @@ def _evaluate(
                 if n.surface is None:
                     fields = op.fn(p0, p, *args)
                 else:
-                    seen = shading_of(root, p0, ctx) if n.surface.uses_shading else None
+                    if n.surface.uses_shading and not shaded:  # (once, for every graph)
+                        shaded.append(shading_of(root, p0, ctx))
+                    seen = shaded[0] if n.surface.uses_shading else None
                     fields = n.surface.evaluate(p0, p, *args, shading=seen)
                 own = {k: np.asarray(v, dtype=np.float64) for k, v in fields.items()}
                 own["id"] = np.full(count, material_index[id(n)], dtype=np.int64)

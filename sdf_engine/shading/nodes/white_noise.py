@@ -5,7 +5,7 @@ in 4D, reordered. lookup3 again (its mix and final), over the IEEE bits."""
 import numpy as np
 
 from ..types import COLOR, FLOAT, GENERATED, VECTOR, In, Menu, Out, glsl_library, shader_node
-from .noise_texture import HASH, M32, _bits, _final, _rot
+from .noise_texture import HASH, M32, _bits, _final, _rot, hash1, hash2, hash3
 
 HASH4 = glsl_library(
     "hash4",
@@ -65,8 +65,6 @@ void sn_white_noise(int dimensions, vec3 v, float w, out float value, out vec3 c
 }""",
 )
 def white_noise(dimensions, v, w):
-    from .noise_texture import hash1, hash2, hash3
-
     k = v.astype(np.float32).view(np.uint32).astype(np.uint64)
     kw = w.astype(np.float32).view(np.uint32).astype(np.uint64)
     x, y, z = k[:, 0], k[:, 1], k[:, 2]
