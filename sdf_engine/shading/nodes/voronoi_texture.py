@@ -6,8 +6,7 @@ Normalize. Detail above 0 (the fractal sum of octaves) is named in a warning and
 import numpy as np
 
 from ..types import COLOR, FLOAT, GENERATED, VECTOR, In, Menu, Out, glsl_library, shader_node
-from .noise_texture import HASH, hash3
-from .white_noise import HASH4, hash4
+from .white_noise import HASH4, hash_float3
 
 FEATURES = ("F1", "F2", "SMOOTH_F1", "DISTANCE_TO_EDGE", "N_SPHERE_RADIUS")
 METRICS = ("EUCLIDEAN", "MANHATTAN", "CHEBYCHEV", "MINKOWSKI")
@@ -32,10 +31,7 @@ vec3 sn_cell_hash_pcg(vec3 cell) {
 }
 
 vec3 sn_cell_hash_lookup3(vec3 cell) {
-    uvec3 k = floatBitsToUint(cell);
-    return vec3(float(sn_hash3(k.x, k.y, k.z)),
-                float(sn_hash4(k.x, k.y, k.z, floatBitsToUint(1.0))),
-                float(sn_hash4(k.x, k.y, k.z, floatBitsToUint(2.0)))) / 4294967295.0;
+    return sn_hash_float3(cell);
 }
 
 float sn_voronoi_distance(int metric, vec3 a, vec3 b, float exponent) {
@@ -47,17 +43,21 @@ float sn_voronoi_distance(int metric, vec3 a, vec3 b, float exponent) {
     }
     return length(a - b);
 }""",
-    requires=(HASH, HASH4),
+    requires=(HASH4,),
 )
 
-# Each feature's loop over the cells around the point's, setting distance, color, position
-# (in cell units, from the cell's corner) and radius; `metric`, `exponent`, `randomness` and
-# `smoothness` are in scope.
+# The 27 cells around the point's, in Cycles' order (which decides between equal distances)
+_EACH_CELL = (
+    "for (int k = -1; k <= 1; k++) for (int j = -1; j <= 1; j++) for (int i = -1; i <= 1; i++)"
+)
+# Each feature's loops over the cells around the point's (EACH_CELL), setting distance, color,
+# position (in cell units, from the cell's corner) and radius; `metric`, `exponent`,
+# `randomness` and `smoothness` are in scope.
 _LOOPS = {
     0: """
     dist = 8.0;
     vec3 target = vec3(0.0);
-    for (int k = -1; k <= 1; k++) for (int j = -1; j <= 1; j++) for (int i = -1; i <= 1; i++) {
+    EACH_CELL {
         vec3 offset = vec3(i, j, k);
         vec3 point = offset + sn_cell_hash(cell + offset) * randomness;
         float d = sn_voronoi_distance(metric, point, local, exponent);
@@ -72,7 +72,7 @@ _LOOPS = {
     dist = 8.0;
     float first = 8.0;
     vec3 near = vec3(0.0), near_point = vec3(0.0), second = vec3(0.0);
-    for (int k = -1; k <= 1; k++) for (int j = -1; j <= 1; j++) for (int i = -1; i <= 1; i++) {
+    EACH_CELL {
         vec3 offset = vec3(i, j, k);
         vec3 point = offset + sn_cell_hash(cell + offset) * randomness;
         float d = sn_voronoi_distance(metric, point, local, exponent);
@@ -106,7 +106,7 @@ _LOOPS = {
     3: """
     float nearest = 8.0;
     vec3 closest = vec3(0.0);
-    for (int k = -1; k <= 1; k++) for (int j = -1; j <= 1; j++) for (int i = -1; i <= 1; i++) {
+    EACH_CELL {
         vec3 offset = vec3(i, j, k);
         vec3 to_point = offset + sn_cell_hash(cell + offset) * randomness - local;
         float d = dot(to_point, to_point);
@@ -116,7 +116,7 @@ _LOOPS = {
         }
     }
     dist = 8.0;
-    for (int k = -1; k <= 1; k++) for (int j = -1; j <= 1; j++) for (int i = -1; i <= 1; i++) {
+    EACH_CELL {
         vec3 offset = vec3(i, j, k);
         vec3 to_point = offset + sn_cell_hash(cell + offset) * randomness - local;
         vec3 across = to_point - closest;
@@ -127,7 +127,7 @@ _LOOPS = {
     4: """
     float nearest = 8.0;
     vec3 closest = vec3(0.0), closest_offset = vec3(0.0);
-    for (int k = -1; k <= 1; k++) for (int j = -1; j <= 1; j++) for (int i = -1; i <= 1; i++) {
+    EACH_CELL {
         vec3 offset = vec3(i, j, k);
         vec3 point = offset + sn_cell_hash(cell + offset) * randomness;
         float d = distance(point, local);
@@ -139,7 +139,7 @@ _LOOPS = {
     }
     nearest = 8.0;
     vec3 next = vec3(0.0);
-    for (int k = -1; k <= 1; k++) for (int j = -1; j <= 1; j++) for (int i = -1; i <= 1; i++) {
+    EACH_CELL {
         if (i == 0 && j == 0 && k == 0) continue;
         vec3 offset = vec3(i, j, k) + closest_offset;
         vec3 point = offset + sn_cell_hash(cell + offset) * randomness;
@@ -167,6 +167,7 @@ def _glsl(dimensions: int, feature: int, metric: int, normalize: int, cell_hash:
     if feature == 3 and normalize:
         finish = "\n    dist /= 0.5 + 0.5 * randomness;"
     loop = _LOOPS[feature].replace("sn_cell_hash", "sn_cell_hash_" + HASHES[cell_hash])
+    loop = loop.replace("EACH_CELL", _EACH_CELL)
     position = ""
     if feature < 3:
         position = "\n    position = scale != 0.0 ? (position + cell) / scale : vec3(0.0);"
@@ -238,7 +239,7 @@ def voronoi_texture(
                 return (d**e).sum(-1) ** (1.0 / e[:, 0])
         return np.linalg.norm(a - b, axis=-1)
 
-    cell_hash = pcg_hash if hashed else lookup3_hash
+    cell_hash = pcg_hash if hashed else hash_float3
 
     def point(offset):
         return offset + cell_hash(cell + offset) * rand
@@ -344,15 +345,3 @@ def pcg_hash(cell):
             v ^= (v.view(np.int32) >> 16).view(np.uint32)
     h = (v & np.uint32(0x7FFFFFFF)).astype(np.float32)
     return (h * (np.float32(1.0) / np.float32(0x7FFFFFFF))).astype(np.float64)
-
-
-def lookup3_hash(cell):
-    """sn_cell_hash_lookup3: lookup3 of the whole coordinates' float bits, (N, 3) -> (N, 3)."""
-    k = cell.astype(np.float32).view(np.uint32).astype(np.uint64)
-    one, two = (np.uint64(np.array([w], dtype=np.float32).view(np.uint32)[0]) for w in (1.0, 2.0))
-    words = (k[:, 0], k[:, 1], k[:, 2])
-    return np.stack(
-        [hash3(*words).astype(np.float64) / 4294967295.0]
-        + [hash4(*words, w) / 4294967295.0 for w in (one, two)],
-        axis=-1,
-    )

@@ -26,6 +26,14 @@ uint sn_hash4(uint kx, uint ky, uint kz, uint kw) {
     c -= b; c ^= sn_rot(b, 4); b += a;
     return sn_final(a + kw, b, c);
 }
+
+// Blender's hash_float3_to_float3: the point's bits hashed, then again with a word 1 and 2
+vec3 sn_hash_float3(vec3 v) {
+    uvec3 k = floatBitsToUint(v);
+    return vec3(float(sn_hash3(k.x, k.y, k.z)),
+                float(sn_hash4(k.x, k.y, k.z, floatBitsToUint(1.0))),
+                float(sn_hash4(k.x, k.y, k.z, floatBitsToUint(2.0)))) / 4294967295.0;
+}
 """,
     requires=(HASH,),
 )
@@ -55,8 +63,7 @@ void sn_white_noise(int dimensions, vec3 v, float w, out float value, out vec3 c
         color = vec3(sn_unit(sn_hash2(k.x, k.y)), sn_unit(sn_hash3(k.x, k.y, one)),
                      sn_unit(sn_hash3(k.x, k.y, two)));
     } else if (dimensions == 2) {
-        color = vec3(sn_unit(sn_hash3(k.x, k.y, k.z)), sn_unit(sn_hash4(k.x, k.y, k.z, one)),
-                     sn_unit(sn_hash4(k.x, k.y, k.z, two)));
+        color = sn_hash_float3(v);
     } else {
         color = vec3(sn_unit(sn_hash4(k.x, k.y, k.z, kw)), sn_unit(sn_hash4(k.z, k.x, kw, k.y)),
                      sn_unit(sn_hash4(kw, k.z, k.y, k.x)));
@@ -65,16 +72,18 @@ void sn_white_noise(int dimensions, vec3 v, float w, out float value, out vec3 c
 }""",
 )
 def white_noise(dimensions, v, w):
+    if dimensions == 2:
+        color = hash_float3(v)
+        return color[:, 0], color
     k = v.astype(np.float32).view(np.uint32).astype(np.uint64)
     kw = w.astype(np.float32).view(np.uint32).astype(np.uint64)
     x, y, z = k[:, 0], k[:, 1], k[:, 2]
     one, two = _bits(1.0)[0], _bits(2.0)[0]
-    hashes = (
-        (hash1(kw), hash2(kw, one), hash2(kw, two)),
-        (hash2(x, y), hash3(x, y, one), hash3(x, y, two)),
-        (hash3(x, y, z), hash4(x, y, z, one), hash4(x, y, z, two)),
-        (hash4(x, y, z, kw), hash4(z, x, kw, y), hash4(kw, z, y, x)),
-    )[dimensions]
+    hashes = {
+        0: (hash1(kw), hash2(kw, one), hash2(kw, two)),
+        1: (hash2(x, y), hash3(x, y, one), hash3(x, y, two)),
+        3: (hash4(x, y, z, kw), hash4(z, x, kw, y), hash4(kw, z, y, x)),
+    }[dimensions]
     color = np.stack([np.asarray(h, dtype=np.float64) / 4294967295.0 for h in hashes], axis=-1)
     return color[:, 0], color
 
@@ -91,3 +100,11 @@ def hash4(kx, ky, kz, kw):
         a, b, c = words["a"], words["b"], words["c"]
     a = (a + kw) & M32
     return _final(a, b, c).astype(np.float64)
+
+
+def hash_float3(v):
+    """sn_hash_float3: (N, 3) points -> (N, 3) in [0, 1]."""
+    k = v.astype(np.float32).view(np.uint32).astype(np.uint64)
+    words = (k[:, 0], k[:, 1], k[:, 2])
+    hashes = [hash3(*words), *(hash4(*words, _bits(w)[0]) for w in (1.0, 2.0))]
+    return np.stack([np.asarray(h, dtype=np.float64) / 4294967295.0 for h in hashes], axis=-1)
