@@ -59,7 +59,8 @@ def _surface_functions(nodes) -> str:
             sources.setdefault(function, source)
     parts = [source.strip() for source in sources.values()]
     parts += [graphs[k].glsl() for k in sorted(graphs)]
-    if any(g.uses_shading for g in graphs.values()):  # (the probe then finds the normal)
+    # (only then do the tracer and the probe hand the material pass the normal)
+    if any(g.uses_shading for g in graphs.values()):
         parts.insert(0, "#define SDF_SHADING_CONTEXT")
     return "\n".join(p + "\n" for p in parts)
 

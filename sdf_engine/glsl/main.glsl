@@ -236,9 +236,11 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         vec3 p = ro + rd * h.t;
         float eps = max(F.march.z * h.t, 1e-6);
         vec3 n = sdf_normal(p, eps);
+#ifdef SDF_SHADING_CONTEXT
         sdf_shading_normal = inside ? -n : n;
         sdf_shading_incoming = -rd;
         sdf_shading_backfacing = inside ? 1.0 : 0.0;
+#endif
         SdfSurface surface = sdf_surface_within(p, 2.0 * sdf_hit_epsilon() * (h.t + travelled) + 4.0 * eps);
         if (!shade && cover >= 0.5) {
             first = sdf_first_hit(true, h.t * depth_per_t, h.steps, surface.id, n, p,

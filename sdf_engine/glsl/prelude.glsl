@@ -144,8 +144,8 @@ float sdf_slack = 1e30;
 
 // Where a Blender material is shaded (its Geometry, Fresnel and Layer Weight nodes): the
 // normal facing the ray, the direction back along it, and whether the ray arrives from inside
-// a body. Whoever shades sets them before sdf_surface; the probe shades as Cycles bakes, seen
-// along the normal.
+// a body. Whoever shades sets them before sdf_surface where a graph reads them
+// (SDF_SHADING_CONTEXT); the probe shades as Cycles bakes, seen along the normal.
 vec3 sdf_shading_normal = vec3(0.0, 0.0, 1.0);
 vec3 sdf_shading_incoming = vec3(0.0, 0.0, 1.0);
 float sdf_shading_backfacing = 0.0;
