@@ -15,6 +15,7 @@ import numpy as np
 from ..sdf_engine import shading
 from ..sdf_engine.shading import GNode, Graph, Link
 from ..sdf_engine.shading.types import CLOSURE, FLOAT, NodeType
+from . import images
 
 OUTPUT = "ShaderNodeOutputMaterial"
 REROUTE, GROUP = "NodeReroute", "ShaderNodeGroup"
@@ -184,16 +185,24 @@ class _Reader:
                 link = Link(self._black(), 0)
             values.append(value)
             links.append(link)
-        values += [float(getattr(node, p.identifier)) for p in t.properties]  # (never linked)
+        values += [self._property(node, t, p) for p in t.properties]  # (never linked)
         values += _element_values(node, t)
         self._check_ignored(frame, node, t)
         self.nodes.append(GNode(t.id, tuple(menus), tuple(values), tuple(links)))
         self.done[key] = len(self.nodes) - 1
         return self.done[key]
 
+    def _property(self, node, t: NodeType, prop) -> float:
+        if prop.identifier == t.image:  # its slot in the image pool
+            return images.slot_of(node.image, self.warn, f"{t.label} \"{node.name}\"")
+        return float(getattr(node, prop.identifier))
+
     def _menu(self, node, t: NodeType, menu) -> int:
         if menu.versions is not None:
             return sum(bpy.app.version >= v for v in menu.versions)
+        if menu.linked is not None:
+            out = _socket(node.outputs, menu.linked)
+            return int(out is not None and any(not k.is_muted for k in out.links))
         value = _attribute(node, menu.name)
         if menu.name == t.elements:  # the element count
             return len(value)
@@ -331,13 +340,16 @@ def build(graph: Graph, name: str | None = None):
         if t.variant is not None:
             setattr(node, *t.variant)
         for menu, value in zip(t.menus, n.menus, strict=False):
-            if menu.name != t.elements and menu.versions is None:
+            if menu.name != t.elements and menu.versions is None and menu.linked is None:
                 owner, _, attribute = menu.name.rpartition(".")
                 owner = _attribute(node, owner) if owner else node
                 setattr(owner, attribute, menu.items[value] if menu.items else bool(value))
         own = len(t.inputs) + len(t.properties)
         for prop, value in zip(t.properties, n.values[len(t.inputs) : own], strict=True):
-            setattr(node, prop.identifier, value)
+            if prop.identifier == t.image:
+                node.image = bpy.data.images.get(images.POOL.name_of(int(value)) or "")
+            else:
+                setattr(node, prop.identifier, value)
         _set_elements(node, t, n.menus, n.values[own:])
         for inp, value, link in zip(t.inputs, n.values, n.links, strict=False):
             socket = node.outputs[0] if t.output_value else _socket(node.inputs, inp.identifier)

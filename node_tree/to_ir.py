@@ -24,7 +24,7 @@ from ..sdf_engine.registry import (
     SceneContext,
 )
 from ..sdf_engine.shading.graph import DEFAULT_BOX
-from . import shader_tree
+from . import images, shader_tree
 from .ids import TREE_IDNAME
 from .nodes import BOUNDS, ERRORS, NOTES, SDFNodeGroup, SDFNodeOutput
 
@@ -73,6 +73,7 @@ def convert(tree, scene: SceneContext | None = None) -> Conversion:
         raise TreeError(
             f"node tree \"{tree.name}\" has {len(outputs)} Scene Output nodes; keep one"
         )
+    images.begin()
     conversion = _converted(tree, outputs[0], "shape", scene)
     BOUNDS[tree.name] = ir.lipschitz(conversion.root)
     return conversion

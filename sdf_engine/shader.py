@@ -44,7 +44,10 @@ PUSH_CONSTANTS = (("VEC2", "tile_offset"),)
 PAGED_PUSH_CONSTANTS = (("INT", "sdf_output_page"),)
 SAMPLERS = ((0, "sdf_mask"),      # the adaptive pass's (adaptive.py)
             (1, "sdf_data_tex"),  # groups, grids, a large block (joins.py)
-            (2, "sdf_points"))    # the probe's points (probe.glsl, bake.py)
+            (2, "sdf_points"),    # the probe's points (probe.glsl, bake.py)
+            (3, "sdf_image_table"),   # the image pool's slots (shading/images.py)
+            (4, "sdf_image_bytes"),   # its 8-bit texels
+            (5, "sdf_image_floats"))  # and its float ones
 # fmt: on
 
 # Blender's METAL_CONSTRUCTOR_n macros (glsl/prelude.glsl's Metal rules): its prelude defines

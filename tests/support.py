@@ -28,6 +28,8 @@ def new_scene(
     from spheretracer.sdf_engine.blender.render_engine import ENGINE_ID
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
+    if _TEXELS:  # (again: the graph every_shader_node gave names it)
+        _texels_slot()
     scene = bpy.context.scene
     scene.render.engine = ENGINE_ID
     scene.render.resolution_x, scene.render.resolution_y = size
@@ -355,6 +357,31 @@ def blur_radius_px(image) -> float:
     return math.sqrt(2.0 * second)  # a disc of radius R: <r^2> = R^2 / 2
 
 
+_TEXELS: list[bool] = []
+
+
+def _texels_slot() -> float:
+    """An image of the pool for every_shader_node's Image Texture: a Blender image where bpy
+    runs (so the material built from the graph reads back the same slot), else its pixels."""
+    rng = np.random.default_rng(3)
+    pixels = rng.uniform(0.0, 1.0, (6, 9, 4)).astype(np.float32)
+    pixels[..., 3] = rng.uniform(0.3, 1.0, (6, 9))
+    bpy = sys.modules.get("bpy")
+    if bpy is None:
+        from spheretracer.sdf_engine.shading.images import POOL
+
+        return float(POOL.add(("every node texels",), "texels", pixels, srgb=True, byte=True))
+    from spheretracer.node_tree import images
+
+    _TEXELS.append(True)
+    image = bpy.data.images.get("Every Node Texels")
+    if image is None:
+        image = bpy.data.images.new("Every Node Texels", 9, 6, alpha=True)
+        image.pixels.foreach_set(pixels.ravel())
+        image.pack()
+    return images.slot_of(image, print, "every_shader_node")
+
+
 def every_shader_node():
     """A Blender material's graph (sdf_engine/shading) in which every shader node type takes
     part, each fed by the others: the programs' check of them all at once."""
@@ -425,7 +452,11 @@ def every_shader_node():
         GNode("fresnel", (), (1.45,)),  # 42 (the shading normal)
         GNode("layer_weight", (), (0.3,), (None, k(0, 3))),  # 43 (a linked normal)
         GNode("mix_shader", (), (), (k(42), k(37), k(41))),  # 44
-        GNode("mix_shader", (), (), (k(43, 1), k(44), k(23))),  # 45: the surface, last
+        GNode("mix_shader", (), (), (k(43, 1), k(44), k(23))),  # 45
+        # 46: Cubic, Box, Mirror, its Alpha used
+        GNode("image_texture", (2, 1, 3, 1), (None, 0.3, _texels_slot()), (k(39),)),
+        GNode("diffuse_bsdf", (), (), (k(46),)),  # 47
+        GNode("mix_shader", (), (), (k(46, 1), k(45), k(47))),  # 48: the surface, last
     )
     graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
     assert {n.type for n in graph.nodes} == {t.id for t in all_types()}

@@ -13,6 +13,7 @@ import numpy as np
 from .. import adaptive, codegen, shader
 from ..codegen import Program, data_texture
 from ..frame import Frame, draws, pack
+from ..shading import images
 
 TARGETS = shader.OUTPUTS  # the fragment outputs, in slot order
 
@@ -284,6 +285,28 @@ def _no_mask():
     return _MASK_RESOURCES["none"]
 
 
+_IMAGE_TEXTURES: dict[str, object] = process_cache({})
+
+
+def image_textures() -> tuple:
+    """The image pool (shading/images.py) on the GPU: its slot table and its 8-bit and float
+    texels, uploaded again only when the pool changed."""
+    import gpu
+
+    pool = images.POOL
+    if _IMAGE_TEXTURES.get("version") != pool.version:
+        _IMAGE_TEXTURES.clear()
+        table, as_bytes, floats = pool.arrays()
+        as_bytes = as_bytes / np.float32(255.0)  # (bpy uploads from floats only)
+        made = []
+        for values, kind in ((table, 'RGBA32F'), (as_bytes, 'RGBA8'), (floats, 'RGBA32F')):
+            size = (values.shape[1], values.shape[0])
+            made.append(gpu.types.GPUTexture(size, format=kind, data=_buffer(values)))
+        _IMAGE_TEXTURES["textures"] = tuple(made)
+        _IMAGE_TEXTURES["version"] = pool.version
+    return _IMAGE_TEXTURES["textures"]
+
+
 def draw_tracer(
     compiled: CompiledShader,
     frame_ubo,
@@ -307,6 +330,8 @@ def draw_tracer(
     compiled.shader.uniform_float("tile_offset", (float(offset[0]), float(offset[1])))
     compiled.shader.uniform_sampler("sdf_mask", mask if mask is not None else _no_mask())
     compiled.shader.uniform_sampler("sdf_points", points if points is not None else _no_mask())
+    for name, texture in zip(("table", "bytes", "floats"), image_textures(), strict=True):
+        compiled.shader.uniform_sampler(f"sdf_image_{name}", texture)
     compiled.batch.draw(compiled.shader)
 
 

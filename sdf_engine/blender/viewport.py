@@ -20,11 +20,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ...node_tree import images
 from ...node_tree.nodes import ERRORS, SDFNodeOutput
 from ...node_tree.to_ir import TreeError, convert
 from .. import codegen, ir
 from ..camera import Film, camera_from_matrices, crop_plane, view_plane
 from ..frame import Frame, Settings, frame_context, pack
+from ..shading.images import POOL
 from . import extract, final, gpu_runtime
 from .display import Offscreen, _display_key, _display_shader, _finish, _Managed
 from .properties import settings_of
@@ -178,7 +180,12 @@ class ViewportSession:
             self._sync_s += time.perf_counter() - started
 
     def _sync(self, depsgraph) -> None:
+        import bpy
+
         scene = depsgraph.scene
+        for update in getattr(depsgraph, "updates", ()):
+            if isinstance(update.id, bpy.types.Image):  # painted, reloaded: read it again
+                images.forget(update.id.name_full)
         warnings: list[str] = []
         try:
             conversion = convert(scene.sdf.node_tree, extract.scene_context_of(depsgraph))
@@ -206,7 +213,8 @@ class ViewportSession:
             1.0 / ir.lipschitz(root),
             scene.sdf.viewport_samples,
             scene.sdf.viewport_fps,
-            (key, ir.to_dict(root)["nodes"], settings, lights, world, zenith),
+            # (the image pool's version: an image painted in place keeps its slot)
+            (key, ir.to_dict(root)["nodes"], settings, lights, world, zenith, POOL.version),
         )
         if self.shown is not None and key == self.shown.key:  # values only
             self.pending = None

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from . import types
-from .types import CLOSURE, COLOR, FLOAT, GENERATED, GLSL_TYPE, NORMAL, VECTOR
+from .types import CLOSURE, COLOR, FLOAT, GENERATED, GLSL_TYPE, NORMAL, UV, VECTOR
 
 # Colour to a number as Cycles converts it (linear Rec.709 luminance, Blender's default
 # colour management).
@@ -106,7 +106,7 @@ class Graph:
         return any(
             n.definition.context
             or any(
-                i.implicit == GENERATED and k is None
+                i.implicit in (GENERATED, UV) and k is None
                 for i, k in zip(n.inputs, n.links, strict=False)
             )
             for n in self.nodes
@@ -116,7 +116,7 @@ class Graph:
     def uses_shading(self) -> bool:
         """Whether the graph reads where it is shaded (the normal, the incoming direction)."""
         return any(
-            n.definition.shading
+            n.definition.reads_shading(n.menus)
             or any(
                 i.implicit == NORMAL and k is None for i, k in zip(n.inputs, n.links, strict=False)
             )
@@ -178,7 +178,11 @@ class Graph:
                     source = self.nodes[link.node].definition.outputs[link.output].type
                     call.append(_glsl_convert(f"v{link.node}_{link.output}", source, inp.type))
                 else:
-                    implicit = {GENERATED: "generated", NORMAL: "sdf_shading_normal"}
+                    implicit = {
+                        GENERATED: "generated",
+                        UV: "vec3(generated.xy, 0.0)",
+                        NORMAL: "sdf_shading_normal",
+                    }
                     call.append(implicit.get(inp.implicit, f"s{i}_{j}"))
             lines.append(f"    {t.name_for(n.menus)}({', '.join(call + outs)});")
         lines += [f"    return v{len(self.nodes) - 1}_0;", "}"]
@@ -213,6 +217,8 @@ class Graph:
                     value = _np_convert(results[link.node][link.output], source, inp.type)
                 elif inp.implicit == GENERATED:
                     value = generated
+                elif inp.implicit == UV:
+                    value = generated * np.array([1.0, 1.0, 0.0])
                 elif inp.implicit == NORMAL:
                     value = shading[0]
                 else:

@@ -21,6 +21,7 @@ GLSL_TYPE = {FLOAT: "float", VECTOR: "vec3", COLOR: "vec3", CLOSURE: "SdfMateria
 # What an unlinked hidden Vector input of a texture reads in Cycles: Generated coordinates.
 GENERATED = "generated"
 NORMAL = "normal"  # an unlinked Normal input: the shading point's normal (Cycles' N)
+UV = "uv"  # an Image Texture's unlinked Vector: UV coordinates (bodies': Generated's XY)
 
 
 @dataclass(frozen=True)
@@ -28,7 +29,7 @@ class In:
     identifier: str  # Blender's socket identifier (unique on the node, unlike its name)
     type: str
     default: Any = 0.0
-    # GENERATED or NORMAL: unlinked, that coordinate or the shading normal instead of a value
+    # GENERATED, UV or NORMAL: unlinked, that coordinate or the shading normal, not a value
     implicit: str | None = None
 
 
@@ -54,6 +55,9 @@ class Menu:
     # Not a property of the node but a choice Blender's version makes (Voronoi's cell hash):
     # the value is how many of these versions the running Blender has reached.
     versions: tuple[tuple[int, int], ...] | None = None
+    # Not a property but whether this output of the node is linked (Image Texture's Alpha,
+    # which changes what its Color gives): 1 where it is.
+    linked: str | None = None
 
 
 @dataclass(frozen=True)
@@ -70,8 +74,9 @@ class NodeType:
     context: bool = False
     # Reads where the point is shaded (the normal facing the ray, the direction back along it,
     # whether the ray comes from inside): in GLSL the sdf_shading_* globals, in the numpy twin
-    # three arguments after the context's, before the inputs.
-    shading: bool = False
+    # three arguments after the context's, before the inputs. A function of the menus where
+    # only some read it (Image Texture's Box projection).
+    shading: bool | Callable[[tuple[int, ...]], bool] = False
     # Inputs the integrators do not model, with the value that leaves each out of Blender's
     # result (a Principled BSDF's Coat Weight of 0): another value, or a link, is named in a
     # warning.
@@ -88,6 +93,9 @@ class NodeType:
     # Number properties of the node that are values, not structure (Brick's Offset and
     # Squash): read from the node by name into inputs after its sockets, never linked.
     properties: tuple[In, ...] = ()
+    # The property (of `properties`) that holds the node's image: its slot in the image pool
+    # (shading/images.py), read from the Blender node's image.
+    image: str | None = None
     # GLSL libraries (glsl_library) the function calls: each emitted once, before it.
     libraries: tuple[str, ...] = ()
     # The GLSL is made for the node's menu values (`glsl(*menus)`, a function named
@@ -95,6 +103,9 @@ class NodeType:
     # chosen operation: one function of every operation, chosen by an int argument, made a
     # 30-node material's program compile 3.5x as long as a plain Material's on llvmpipe.
     per_menus: bool = False
+
+    def reads_shading(self, menus) -> bool:
+        return bool(self.shading(menus) if callable(self.shading) else self.shading)
 
     def inputs_for(self, menus) -> tuple[In, ...]:
         """The inputs of a node with these menu values: its sockets, its properties, its
@@ -164,7 +175,7 @@ def shader_node(**kwargs: Any) -> Callable[[Callable[..., Any]], Callable[..., A
     """Decorator: registers the decorated numpy function as the twin of one node's GLSL."""
 
     def wrap(fn: Callable[..., Any]) -> Callable[..., Any]:
-        for name in ("inputs", "outputs", "menus"):
+        for name in ("inputs", "outputs", "menus", "properties", "libraries"):
             kwargs[name] = tuple(kwargs.get(name, ()))
         kwargs.setdefault("glsl_name", "sn_" + kwargs["id"])
         defn = NodeType(fn=fn, **kwargs)

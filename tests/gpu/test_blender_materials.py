@@ -23,7 +23,7 @@ SIZE = 24  # pixels a side of the baked plane
 BODY = ir.node("box", half_size=(1.0, 1.0, 1.0))
 # Cases that read where they are shaded: a slab whose top face lies 0.05 above the probe's
 # points, so the field's normal there is +Z, as the baked plane's.
-SHADED = ("fresnel", "layer_weight", "geometry_normal", "reflection")
+SHADED = ("fresnel", "layer_weight", "geometry_normal", "reflection", "image_box")
 PLANE = ir.node("transform", ir.node("box", half_size=(2.0, 2.0, 0.5)), location=(0, 0, -0.45))
 
 
@@ -520,6 +520,94 @@ def _shading_vector(node, output):
     return build
 
 
+# Image files as OpenImageIO writes them: (extension, pixel type); Blender reads the 16-bit
+# PNG and the EXR as float images.
+FILES = {"png8": (".png", "uint8"), "png16": (".png", "uint16"), "exr": (".exr", "half")}
+
+
+def _file_image(kind, size):
+    import tempfile
+
+    import bpy
+    import OpenImageIO as oiio
+
+    suffix, pixel_type = FILES[kind]
+    width, height = size
+    rng = np.random.default_rng(11)
+    pixels = rng.uniform(0.0, 1.0, (height, width, 3)).astype(np.float32)
+    path = f"{tempfile.mkdtemp(prefix='sdf-image-')}/texels_{kind}{suffix}"
+    out = oiio.ImageOutput.create(path)
+    out.open(path, oiio.ImageSpec(width, height, 3, pixel_type))
+    out.write_image(pixels)
+    out.close()
+    return bpy.data.images.load(path)
+
+
+def _test_image(kind="byte", size=(7, 5), alpha=False):
+    """A small image of seeded random texels: 8-bit sRGB ("byte"), 8-bit in another colour
+    space ("noncolor", "acescg") or float ("float", HDR values above 1)."""
+    import bpy
+
+    name = f"texels {kind} {size} {alpha}"
+    if name in bpy.data.images:
+        return bpy.data.images[name]
+    width, height = size
+    if kind in FILES:
+        return _file_image(kind, size)
+    image = bpy.data.images.new(name, width, height, alpha=True, float_buffer=kind == "float")
+    # (the colour space first: setting it regenerates a generated image's pixels)
+    if kind == "noncolor":
+        image.colorspace_settings.name = "Non-Color"
+    elif kind == "acescg":
+        image.colorspace_settings.name = "ACEScg"
+    rng = np.random.default_rng(7)
+    pixels = rng.uniform(0.0, 2.5 if kind == "float" else 1.0, (height, width, 4))
+    pixels[..., 3] = rng.uniform(0.2, 1.0, (height, width)) if alpha else 1.0
+    image.pixels.foreach_set(pixels.astype(np.float32).ravel())
+    image.alpha_mode = 'STRAIGHT' if alpha else 'NONE'
+    image.pack()  # (Cycles reads it as a file would be)
+    return image
+
+
+def _image(
+    interpolation='Linear',
+    extension='REPEAT',
+    projection='FLAT',
+    kind="byte",
+    blend=0.0,
+    vector="scaled",
+    output="Color",
+    alpha=False,
+):
+    """Image Texture of _test_image at coordinates that run past its edges ("scaled"), inside
+    it ("inside"), or its implicit UV ("uv")."""
+
+    def build(t):
+        n = t.nodes.new("ShaderNodeTexImage")
+        n.image = _test_image(kind, alpha=alpha)
+        n.interpolation, n.extension, n.projection = interpolation, extension, projection
+        n.projection_blend = blend
+        if vector != "uv":
+            spans = (1.15, 0.3, 1.3, 0.4) if vector == "scaled" else (0.45, 0.5, 0.42, 0.5)
+            a, b = _object_xy(t, *spans)
+            xyz = t.nodes.new("ShaderNodeCombineXYZ")
+            t.links.new(a, xyz.inputs[0])
+            t.links.new(b, xyz.inputs[1])
+            xyz.inputs[2].default_value = 0.35
+            t.links.new(xyz.outputs[0], n.inputs["Vector"])
+        if output == "both":  # Color + Alpha: the colour as Cycles gives it with Alpha used
+            mix = t.nodes.new("ShaderNodeMix")
+            mix.data_type, mix.blend_type = 'RGBA', 'ADD'
+            _in(mix, "Factor_Float").default_value = 1.0
+            t.links.new(n.outputs["Color"], _in(mix, "A_Color"))
+            t.links.new(n.outputs["Alpha"], _in(mix, "B_Color"))
+            return _out(mix, "Result_Color")
+        socket = n.outputs[output]
+        return _biased_colour(t, socket) if kind == "acescg" else socket
+
+    return build
+
+
 def _hue_saturation(t):
     n = t.nodes.new("ShaderNodeHueSaturation")
     t.links.new(_generated_colour(t), _in(n, "Color"))
@@ -630,6 +718,22 @@ CASES = {
     "magic_depth_10": _magic(10, 1.5),
     "magic_undistorted": _magic(0, 0.0),
     "hue_saturation": _hue_saturation,
+    **{
+        f"image_{i.lower()}_{e.lower()}": _image(i, e)
+        for i in ('Linear', 'Closest', 'Cubic', 'Smart')
+        for e in ('REPEAT', 'EXTEND', 'CLIP', 'MIRROR')
+    },
+    "image_uv": _image(vector="uv"),
+    "image_float": _image('Linear', kind="float"),
+    **{f"image_file_{kind}": _image('Linear', kind=kind) for kind in FILES},
+    "image_non_color": _image('Cubic', kind="noncolor"),
+    "image_acescg": _image('Closest', kind="acescg"),
+    "image_straight_alpha": _image('Linear', kind="byte", alpha=True),
+    "image_straight_alpha_alpha": _image('Cubic', kind="byte", alpha=True, output="Alpha"),
+    "image_straight_alpha_both": _image('Linear', kind="byte", alpha=True, output="both"),
+    "image_sphere": _image('Linear', projection='SPHERE', vector="inside"),
+    "image_tube": _image('Linear', projection='TUBE', vector="inside"),
+    "image_box_top": _image('Linear', projection='BOX', blend=0.2),
     "checker_generated": _checker,
     "checker_object": _checker_object,
     **{
@@ -694,15 +798,19 @@ def _materials(name, build):
     return baked, probed
 
 
-def _bake(scene, material) -> np.ndarray:
-    """Cycles' Emit bake of `material` on a 2 x 2 plane at the origin: (SIZE, SIZE, 3), rows
-    bottom-up as the probe's."""
+def _bake(scene, material, rotation=None) -> np.ndarray:
+    """Cycles' Emit bake of `material` on a 2 x 2 plane at the origin (its vertices turned by
+    `rotation`, a 3 x 3 matrix, the object itself not): (SIZE, SIZE, 3), rows bottom-up as the
+    probe's."""
     import bpy
 
     scene.render.engine = 'CYCLES'
     scene.cycles.device, scene.cycles.samples = 'CPU', 1
     mesh = bpy.data.meshes.new("Plane")
-    mesh.from_pydata([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], [], [(0, 1, 2, 3)])
+    corners = np.array([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], dtype=float)
+    if rotation is not None:
+        corners = corners @ np.asarray(rotation).T
+    mesh.from_pydata([tuple(c) for c in corners], [], [(0, 1, 2, 3)])
     uv = mesh.uv_layers.new()
     for loop, corner in zip(uv.data, ((0, 0), (1, 0), (1, 1), (0, 1)), strict=False):
         loop.uv = corner
@@ -784,7 +892,11 @@ def test_each_node_gives_blenders_value_in_numpy_and_on_the_gpu(case, cycles_poi
         ("math_sign", "math_compare")
     ), "the case varies over the plane"
     errors = {"blender-numpy": np.abs(blender - twin), "gpu-numpy": np.abs(gpu - at_centres)}
-    if errors["blender-numpy"].max() > 1e-3 or errors["gpu-numpy"].max() > 1e-4 * (
+    # (an 8-bit image within 1/255, as the file holds it)
+    # (a 16-bit PNG: Cycles' own sRGB decoding of 16-bit texels is 2.2e-3 off the exact one)
+    eight_bit = case.startswith("image_") and not case.endswith(("float", "exr"))
+    tolerance = 1 / 255 if eight_bit else 1e-3
+    if errors["blender-numpy"].max() > tolerance or errors["gpu-numpy"].max() > 1e-4 * (
         1.0 + np.abs(at_centres).max()
     ):
         shape = (SIZE, SIZE, 3)
@@ -794,6 +906,48 @@ def test_each_node_gives_blenders_value_in_numpy_and_on_the_gpu(case, cycles_poi
         )
         worst = {k: float(v.max()) for k, v in errors.items()}
         pytest.fail(f"{case}: largest differences {worst}; images in {folder}")
+
+
+# Planes facing each side of the box, and between sides (two blended, three near a corner).
+BOX_FACINGS = {
+    "+x": (0.0, 1.5707963, 0.0),
+    "-x": (0.0, -1.5707963, 0.0),
+    "+y": (-1.5707963, 0.0, 0.0),
+    "-y": (1.5707963, 0.0, 0.0),
+    "-z": (3.1415926, 0.0, 0.0),
+    "edge": (-0.7, 0.0, 0.0),
+    "corner": (-0.6, 0.65, 0.0),
+    "near_corner": (-0.9, 0.5, 0.3),
+}
+
+
+@pytest.mark.parametrize("blend", [0.0, 0.3, 0.8])
+@pytest.mark.parametrize("facing", sorted(BOX_FACINGS))
+def test_box_projection_gives_cycles_sides_and_blends(facing, blend):
+    """Box projection by the shading normal on planes facing every way: Cycles' bake against
+    the numpy twin there (the GPU's equals the twin's on the +Z face: the node cases)."""
+    from mathutils import Euler
+
+    rotation = np.array(Euler(BOX_FACINGS[facing]).to_matrix())
+    scene = new_scene(None, size=(SIZE, SIZE))
+    points, bias = _points_material()
+    where = _bake(scene, points, rotation).reshape(-1, 3) - bias
+    baked, probed = _materials(
+        f"box {facing} {blend}", _image('Linear', projection='BOX', blend=blend)
+    )
+    blender = _bake(scene, baked, rotation).reshape(-1, 3)
+    slab = ir.node("box", half_size=(2.0, 2.0, 0.5))
+    moved = ir.node(
+        "transform",
+        slab,
+        location=tuple(rotation @ (0.0, 0.0, -0.45)),
+        rotation=BOX_FACINGS[facing],
+    )
+    tree = _engine_scene(scene, probed, moved)
+    twin = evaluate.surface(convert(tree).root, where)["base_color"]
+    worst = float(np.abs(blender - twin).max())
+    assert np.ptp(blender) > 1e-2
+    assert worst < 1 / 255, f"{facing}, blend {blend}: largest difference {worst}"
 
 
 @pytest.mark.parametrize("fold", [True, False], ids=["folded", "values read"])
@@ -921,14 +1075,14 @@ def test_an_unsupported_node_is_named_and_its_input_keeps_its_own_value(tmp_path
     plain = render_passes(scene, tmp_path / "default.exr")["Combined"]
     _material_node(scene).blender_material = material
     expected = render_passes(scene, tmp_path / "plain.exr")["Combined"]
-    image = material.node_tree.nodes.new("ShaderNodeTexImage")
-    image.name = "Cells"
-    material.node_tree.links.new(image.outputs["Color"], bsdf.inputs["Base Color"])
+    wires = material.node_tree.nodes.new("ShaderNodeWireframe")  # (bodies have no edges)
+    wires.name = "Wires"
+    material.node_tree.links.new(wires.outputs["Fac"], bsdf.inputs["Base Color"])
     warnings = convert(scene.sdf.node_tree).warnings
-    assert any('"Cells"' in w and "not supported" in w and '"Base Color"' in w for w in warnings)
+    assert any('"Wires"' in w and "not supported" in w and '"Base Color"' in w for w in warnings)
     from spheretracer.node_tree.nodes import NOTES
 
-    assert any("Cells" in note for note in NOTES[(scene.sdf.node_tree.name, "Material")])
+    assert any("Wires" in note for note in NOTES[(scene.sdf.node_tree.name, "Material")])
     got = render_passes(scene, tmp_path / "image.exr")["Combined"]
     assert np.abs(got - expected).max() < 1e-6, "Base Color kept its own value"
     assert np.abs(got - plain).max() > 0.05, "and the material's look is not the default's"
@@ -1099,3 +1253,55 @@ def test_bodies_of_one_material_structure_in_a_join_read_their_own_values(fold, 
     assert len(np.unique(twin["material"])) >= 12  # the probe sees most of the bodies
     assert (gpu["material"] == twin["material"]).mean() >= 0.99
     assert (np.abs(gpu["red"] - twin["red"]) < 1e-3).mean() >= 0.99
+
+
+def _glowing_image(image):
+    """A material that shows its image as it is: Image Texture -> Emission."""
+    material = _new_material(f"Shows {image.name if image else 'nothing'}")
+    t = material.node_tree
+    t.nodes.clear()
+    texture, emission = t.nodes.new("ShaderNodeTexImage"), t.nodes.new("ShaderNodeEmission")
+    texture.name, texture.image = "Photo", image
+    t.links.new(texture.outputs["Color"], emission.inputs["Color"])
+    t.links.new(emission.outputs[0], t.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
+    return material
+
+
+@pytest.mark.parametrize("how", ["deleted file", "no image"])
+def test_an_image_that_cannot_be_read_renders_magenta_and_says_why(how, tmp_path):
+    import bpy
+    import OpenImageIO as oiio
+
+    scene = new_scene(ir.node("material", ir.node("sphere", radius=0.9)))
+    image = None
+    if how == "deleted file":
+        path = tmp_path / "photo.png"
+        oiio.ImageBuf(np.full((4, 4, 3), 0.5, np.float32)).write(str(path))
+        image = bpy.data.images.load(str(path))
+        path.unlink()
+        image.reload()
+    _material_node(scene).blender_material = _glowing_image(image)
+    warnings = convert(scene.sdf.node_tree).warnings
+    said = "no file" if image else "has no image"
+    assert any('"Photo"' in w and said in w and "magenta" in w for w in warnings), warnings
+    centre = render_passes(scene, tmp_path / "magenta.exr")["Combined"][18, 32, :3]
+    assert centre[0] > 0.5 and centre[2] > 0.5 and centre[1] < 0.05 * centre[0], centre
+
+
+def test_images_beyond_the_memory_limit_stop_the_render_with_what_they_need(tmp_path, monkeypatch):
+    import bpy
+    from spheretracer.node_tree.to_ir import TreeError
+    from spheretracer.sdf_engine.shading.images import POOL
+
+    scene = new_scene(ir.node("material", ir.node("sphere", radius=0.9)))
+    large = bpy.data.images.new("Large", 1024, 512, float_buffer=True)
+    _material_node(scene).blender_material = _glowing_image(large)
+    monkeypatch.setattr(POOL, "limit_bytes", 4 * 2**20)
+    with pytest.raises(
+        TreeError, match=r"\"Large\" \(1024 x 512, 8 MiB\) does not fit in the 4 MiB"
+    ):
+        convert(scene.sdf.node_tree)
+    with pytest.raises(RuntimeError, match="does not fit"):
+        render_passes(scene, tmp_path / "large.exr")
+    monkeypatch.undo()
+    assert np.isfinite(render_passes(scene, tmp_path / "fits.exr")["Combined"]).all()

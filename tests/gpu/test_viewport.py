@@ -731,3 +731,63 @@ def test_a_value_edit_in_the_shader_editor_compiles_nothing_and_a_relink_compile
     assert after_relink == 2, "a relink compiles once"
     for previous, current in zip(images, images[1:], strict=False):
         assert np.abs(current - previous).max() > 0.05, "every edit reached the GPU"
+
+
+def _image(name, colour):
+    image = bpy.data.images.new(name, 4, 4)
+    image.pixels.foreach_set(np.tile(np.array([*colour, 1.0], np.float32), 16))
+    return image
+
+
+def test_an_image_swap_and_a_shader_editor_edit_compile_nothing():
+    """A Blender material with an Image Texture on the scene's body: another image, an image
+    painted in place and a slider of the Shader Editor each reach the viewport without a
+    compile."""
+    from spheretracer.node_tree import images
+
+    scene = new_scene(node("material", node("sphere", radius=0.9)), size=SIZE, **VIEW)
+    scene.sdf.viewport_samples = 1
+    material = bpy.data.materials.new("Textured")
+    if bpy.app.version < (5, 0):
+        material.use_nodes = True
+    bsdf = next(n for n in material.node_tree.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled")
+    texture = material.node_tree.nodes.new("ShaderNodeTexImage")
+    texture.image = _image("Red", (0.8, 0.1, 0.1))
+    material.node_tree.links.new(texture.outputs["Color"], bsdf.inputs["Base Color"])
+    next(
+        n for n in scene.sdf.node_tree.nodes if n.bl_idname == "SDFNodeMaterial"
+    ).blender_material = material
+    blue = _image("Blue", (0.1, 0.1, 0.8))
+
+    def paint():  # (what a paint stroke leaves: new pixels, and Blender's update of the image)
+        blue.pixels.foreach_set(np.tile(np.array([0.1, 0.8, 0.1, 1.0], np.float32), 16))
+        images.forget(blue.name_full)
+
+    edits = [
+        lambda: setattr(texture, "image", blue),
+        paint,
+        lambda: setattr(bsdf.inputs["Roughness"], "default_value", 0.05),
+    ]
+
+    def job(engine):
+        cache = gpu_runtime.ShaderCache()
+        session = viewport.ViewportSession(engine, cache)
+        target = display.Offscreen(*SIZE)
+        sync(session)
+        converge(session, view, target, scene)
+        compiles, shown = cache.compiles, [target.read()["color"]]
+        for edit in edits:
+            edit()
+            sync(session)
+            converge(session, view, target, scene)
+            shown.append(target.read()["color"])
+        return compiles, cache.compiles, shown
+
+    view = camera_view(scene)
+    before, after, shown = in_gpu_context(job)
+    assert before == 1 and after == 1, "image and value edits compile nothing"
+    centre = [image[SIZE[1] // 2, SIZE[0] // 2, :3] for image in shown]
+    assert centre[0][0] > 2 * centre[0][2], "red first"
+    assert centre[1][2] > 2 * centre[1][0], "then blue"
+    assert centre[2][1] > 2 * centre[2][2], "then painted green"
+    assert np.abs(shown[3] - shown[2]).max() > 0.02, "the slider reached the GPU too"
