@@ -5,11 +5,13 @@ in one run through the standalone runner (bench/speed.py's way of timing a final
   against the same scene where every Material node carries a Blender material that gives it
   a texture: its colour a Checker in Object space multiplied by a Gradient and overlaid with
   fBM Noise, its roughness from a Voronoi (F1) through Math: 9 shader nodes a body, compiled
-  into the material pass. (The issue's textured demo also has an image and bump: not compiled
-  yet.)
+  into the material pass, and an image in Box projection multiplied in (11 nodes). (The
+  issue's textured demo also has bump: not compiled yet.)
 - The compile time of a sphere whose Blender material has 30 nodes, against the same sphere
   with a plain Material node, for the viewport's program (values read from the block) and the
   final render's (values folded).
+- A tiled image on a floor to the horizon, a 30-frame dolly at 1 sample: footprint filtering
+  (Filter Textures) against plain texel reads, PSNR and flicker against a 64-sample reference.
 
 Writes the "materials" section of bench/results.json. Usage: materials.py [--frames N]"""
 
@@ -38,6 +40,14 @@ TARGETS = {
         "compile"
     ]["viewport_ratio"]
     <= 1.5,
+    "horizon: footprint filtering flickers less than plain texel reads (1 sample)": lambda r: r[
+        "horizon"
+    ]["flicker_ratio"]
+    < 1.0,
+    "horizon: PSNR against the 64-sample reference >= 3 dB better": lambda r: r["horizon"][
+        "psnr_gain_db"
+    ]
+    >= 3.0,
 }
 
 
@@ -60,6 +70,9 @@ def textured(material) -> object:
         GNode("mix_color", (8, 1, 0), (0.3,), (None, Link(3), Link(4, 1))),  # 5 (Overlay)
         GNode("voronoi_texture", (2, 0, 0, 0, 1), (None, 5.0), (Link(0, 3),)),  # 6 (F1)
         GNode("math", (OP["MULTIPLY_ADD"], 1), (None, 0.3, p["roughness"]), (Link(6, 0),)),
+        # 8: an image in Box projection (Linear, Blend 0.2), multiplied in
+        GNode("image_texture", (0, 1, 0, 0), (None, 0.2, texels_slot()), (Link(0, 3),)),
+        GNode("mix_color", (2, 1, 0), (0.5,), (None, Link(5), Link(8))),  # 9 (Multiply)
         GNode(
             "principled_bsdf",
             (),
@@ -73,10 +86,25 @@ def textured(material) -> object:
                 tuple(p["emission"]),
                 p["emission_strength"],
             ),
-            (Link(5), None, Link(7)),
+            (Link(9), None, Link(7)),
         ),
     )
     return Graph(nodes, ((-1.0,) * 3, (1.0,) * 3), "Textured")
+
+
+def texels_slot(name: str = "bench texels", size: int = 256) -> float:
+    """A test image in the engine's pool (8-bit sRGB, as a photograph): 16 x 16 cells of
+    seeded colours, each with a thin dark frame, so detail reaches down to single texels."""
+    import numpy as np
+    from spheretracer.sdf_engine.shading.images import POOL
+
+    rng = np.random.default_rng(5)
+    cells = rng.uniform(0.15, 1.0, (16, 16, 3))
+    pixels = np.ones((size, size, 4), np.float32)
+    pixels[..., :3] = np.kron(cells, np.ones((size // 16, size // 16, 1)))
+    pixels[:: size // 16, :, :3] *= 0.1
+    pixels[:, :: size // 16, :3] *= 0.1
+    return float(POOL.add((name, size), name, pixels, srgb=True, byte=True))
 
 
 def with_blender_materials(root):
@@ -121,6 +149,76 @@ def chain_of(count: int):
     graph = Graph(tuple(nodes), ((-1.0,) * 3, (1.0,) * 3), "Chain")
     assert len(graph.nodes) == count, len(graph.nodes)
     return graph
+
+
+def horizon_floor(size=(320, 180), frames: int = 30):
+    """A tiled image on a floor seen to the horizon (Object coordinates scaled so a tile is
+    half a metre), and a dolly of `frames` frames towards it: (root, the frames' cameras)."""
+    from spheretracer.sdf_engine import ir
+    from spheretracer.sdf_engine.shading import GNode, Graph, Link
+
+    from bench.scenes import look_at
+
+    nodes = (
+        GNode("texture_coordinate", (0,)),
+        GNode(
+            "mapping",
+            (0,),
+            (None, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (2.0, 2.0, 2.0)),
+            (Link(0, 3),),
+        ),  # fmt: skip
+        GNode("image_texture", (0, 0, 0, 0), (None, 0.0, texels_slot()), (Link(1),)),
+        GNode("principled_bsdf", (), (None, 0.0, 0.6), (Link(2),)),
+    )
+    graph = Graph(nodes, ((-1.0,) * 3, (1.0,) * 3), "Tiled floor")
+    root = ir.node("material", ir.node("plane"), blender_material=graph)
+    cameras = [
+        look_at((0.0, -4.0 + 0.04 * k, 0.6), (0.0, 40.0, -0.2), lens=35.0) for k in range(frames)
+    ]
+    return root, cameras
+
+
+def horizon(runner, size=(320, 180), frames: int = 30, reference_samples: int = 64) -> dict:
+    """Footprint filtering against plain texel reads on horizon_floor, each frame at 1 sample,
+    against a reference of `reference_samples` jittered samples of plain reads: the PSNR and
+    the flicker (the mean change from frame to frame that the reference's own change does not
+    explain)."""
+    import numpy as np
+    from spheretracer.sdf_engine import codegen, frame
+
+    from bench.scenes import _frame, sun
+
+    root, cameras = horizon_floor(size, frames)
+    base = _frame(root, cameras[0], [sun((0.8, 0.0, 0.6))], size, adaptive_threshold=0.0)
+    compiled = runner.compile(codegen.generate(root))
+
+    def render(camera, **settings):
+        f = replace(base.frame, camera=camera, settings=replace(base.frame.settings, **settings))
+        params = codegen.pack_params(root, frame.frame_context(f.camera, f.film, f.settings))
+        image, _ = runner.render_frame(compiled, f, params)
+        return np.clip(image["color"][..., :3], 0.0, 1.0)  # (as a display shows it)
+
+    shots = {"filtered": [], "plain": [], "reference": []}
+    for camera in cameras:
+        shots["filtered"].append(render(camera, texture_filter=True))
+        shots["plain"].append(render(camera, texture_filter=False))
+        shots["reference"].append(render(camera, texture_filter=False, samples=reference_samples))
+
+    def psnr(a, b):
+        return float(10.0 * np.log10(1.0 / max(float(np.mean((a - b) ** 2)), 1e-12)))
+
+    out = {"size": list(size), "frames": frames, "reference_samples": reference_samples}
+    ref = shots["reference"]
+    for name in ("filtered", "plain"):
+        own = shots[name]
+        out[f"{name}_psnr_db"] = round(float(np.mean([psnr(a, b) for a, b in zip(own, ref)])), 2)
+        flicker = [
+            np.mean(np.abs((own[k] - own[k - 1]) - (ref[k] - ref[k - 1]))) for k in range(1, frames)
+        ]
+        out[f"{name}_flicker"] = round(float(np.mean(flicker)), 5)
+    out["psnr_gain_db"] = round(out["filtered_psnr_db"] - out["plain_psnr_db"], 2)
+    out["flicker_ratio"] = round(out["filtered_flicker"] / max(out["plain_flicker"], 1e-12), 3)
+    return out
 
 
 def main(argv: list[str]) -> int:
@@ -185,6 +283,7 @@ def main(argv: list[str]) -> int:
         "viewport_ratio": round(compile_ms["chain_viewport"] / compile_ms["plain_viewport"], 3),
         "final_ratio": round(compile_ms["chain_final"] / compile_ms["plain_final"], 3),
     }
+    result["horizon"] = horizon(runner)
     result["targets"] = {label: bool(test(result)) for label, test in TARGETS.items()}
     store("materials", result, RESULTS)
     print(json.dumps(result, indent=2))

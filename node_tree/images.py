@@ -47,6 +47,9 @@ def slot_of(image, warn: Callable[[str], None], where: str) -> float:
     except _Unreadable as error:
         warn(f"{where}: image \"{image.name}\" {error}: it renders magenta")
         return float(POOL.missing)
+    broken = int(np.count_nonzero(~np.isfinite(pixels)))
+    if broken:
+        warn(f"{where}: image \"{image.name}\" has {broken} NaN or infinite values: they read 0")
     return float(POOL.add(key, image.name, pixels, srgb, image.alpha_mode, byte))
 
 

@@ -32,7 +32,8 @@ FIELDS = (                 # name, vec4 count
     ("march", 1),          # max_steps, max_distance, epsilon, step scale (1 / Lipschitz bound)
     ("shading", 1),        # bounces, shadows (0/1), film transparent (0/1), light count
     ("sampling", 1),       # samples per pixel, soft shadows (0/1), AO distance, sample index
-    ("draw", 1),           # the samples [first, end) this draw traces (draws()), -, -
+    ("draw", 1),           # the samples [first, end) this draw traces (draws()), the
+                           # footprint share a sample's textures average (texture_filter), -
     ("world", 1),          # background (horizon) radiance rgb, ambient occlusion strength
     ("sky", 1),            # zenith radiance rgb, sky gradient (0/1)
     ("probe", 2),          # field probe: (min xyz, slack), (max xyz, slices); see probe.glsl
@@ -92,6 +93,9 @@ class Settings:
     # pixels whose neighbourhood differs by more than this get the other samples; 0: all do.
     adaptive_threshold: float = 0.02
     soft_shadows: bool = True  # off: every light casts a hard shadow, whatever its size
+    # Image Textures average a camera ray's footprint from their mip levels (glsl prelude's
+    # sdf_texture_footprint); off: every texel as Cycles reads it
+    texture_filter: bool = True
     film_transparent: bool = False
     lod_scale: float = 1.0  # engine-wide factor on every LOD node's p; 0 turns LOD off
     # Over-relaxed steps, bounding boxes, pixel-footprint hits, shorter secondary rays (see
@@ -215,7 +219,11 @@ def pack(frame: Frame) -> np.ndarray:
         "march": (s.max_steps, s.max_distance, s.epsilon, frame.step_scale),
         "shading": (s.bounces, float(s.shadows), float(s.film_transparent), len(lights)),
         "sampling": (s.samples, float(s.soft_shadows), s.ao_distance, frame.sample_index),
-        "draw": (*(frame.sample_range or (0, max(s.samples, 1))), 0.0, 0.0),
+        "draw": (
+            *(frame.sample_range or (0, max(s.samples, 1))),
+            float(s.texture_filter) / math.sqrt(max(s.samples, 1)),  # (each sample's share)
+            0.0,
+        ),
         "world": (*frame.world_color, s.ao_strength),
         "sky": (*(frame.zenith_color or frame.world_color), float(frame.zenith_color is not None)),
         "probe": ((*s.probe_min, s.probe_slack), (*s.probe_max, s.probe_slices)),

@@ -15,6 +15,7 @@ from . import adaptive, frame, shader
 from .codegen import Program, data_texture
 
 DATA_UNIT = 4  # the data texture's unit (the mask program uses 0 to 2)
+IMAGE_UNITS = {"sdf_image_table": 5, "sdf_image_bytes": 6, "sdf_image_floats": 7}
 
 
 def fragment_source(src: shader.ShaderSource) -> str:
@@ -28,9 +29,7 @@ def fragment_source(src: shader.ShaderSource) -> str:
         + "layout(std140) uniform SdfParamsBlock { SdfParams P; };\n"
         + "layout(std140) uniform SdfParamsEndBlock { SdfParams Q; };\n"
         + "uniform vec2 tile_offset;\n"
-        + "uniform sampler2D sdf_mask;\n"
-        + "uniform sampler2D sdf_data_tex;\n"
-        + "uniform sampler2D sdf_points;\n"
+        + "".join(f"uniform sampler2D {name};\n" for _, name in shader.SAMPLERS)
         + outputs
         + src.fragment
     )
@@ -55,6 +54,29 @@ class Runner:
         self.local_params = shader.is_software(self.renderer)
         self._vbo = self.ctx.buffer(np.array([-1, -1, 3, -1, -1, 3], dtype="f4").tobytes())
         self._mask_vao = None  # the mask program's, compiled at the first adaptive frame
+        self._image_textures: tuple[int, dict] | None = None  # (pool version, textures)
+
+    def _images(self) -> dict:
+        """The image pool (shading/images.py) as gpu_runtime.image_textures uploads it."""
+        from .shading.images import POOL
+
+        if self._image_textures is None or self._image_textures[0] != POOL.version:
+            if self._image_textures is not None:
+                for texture in self._image_textures[1].values():
+                    texture.release()
+            table, as_bytes, floats = POOL.arrays()
+            made = {}
+            for name, values, dtype in (
+                ("sdf_image_table", table, "f4"),
+                ("sdf_image_bytes", as_bytes, "f1"),
+                ("sdf_image_floats", floats, "f4"),
+            ):
+                data = np.ascontiguousarray(values).tobytes()
+                texture = self.ctx.texture(values.shape[1::-1], 4, data, dtype=dtype)
+                texture.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
+                made[name] = texture
+            self._image_textures = (POOL.version, made)
+        return self._image_textures[1]
 
     def compile(self, program: Program, count_evals: bool = False) -> StandaloneShader:
         return self.compile_source(shader.assemble(program, count_evals, self.local_params))
@@ -106,6 +128,10 @@ class Runner:
             prog["sdf_mask"].value = 0  # texture unit 0: render_frame's mask, when it masks
         if "sdf_data_tex" in prog:
             prog["sdf_data_tex"].value = DATA_UNIT
+        for name, texture in self._images().items():
+            texture.use(location=IMAGE_UNITS[name])
+            if name in prog:
+                prog[name].value = IMAGE_UNITS[name]
         frame_buf.bind_to_uniform_block(0)
         param_buf.bind_to_uniform_block(1)
         end_buf.bind_to_uniform_block(2)

@@ -231,6 +231,13 @@ class SDFSceneSettings(bpy.types.PropertyGroup):
         "shadows from every light",
         default=True,
     )
+    texture_filter: bpy.props.BoolProperty(
+        name="Filter Textures",
+        description="Image textures average each pixel's footprint from their mip levels, so "
+        "a tiled floor does not alias or flicker at the horizon; off: every texel as Cycles "
+        "reads it (sharper, and noisy where texels are smaller than a pixel)",
+        default=True,
+    )
     ao_distance: bpy.props.FloatProperty(
         name="AO Distance",
         description="How far nearby geometry occludes the world's ambient light",
@@ -347,6 +354,7 @@ def settings_of(scene, root: ir.Node | None = None) -> Settings:
         clamp_indirect=s.clamp_indirect,
         noise_threshold=s.noise_threshold,
         soft_shadows=s.soft_shadows,
+        texture_filter=s.texture_filter,
         film_transparent=scene.render.film_transparent,
         lod_scale=s.lod_scale,
         accelerate=s.accelerate,

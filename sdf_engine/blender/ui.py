@@ -116,6 +116,7 @@ class SDF_PT_render_sampling(SDFPanel, bpy.types.Panel):
             layout.prop(settings, "time_limit")
         else:
             layout.prop(settings, "adaptive_threshold")
+        layout.prop(settings, "texture_filter")
         layout.prop(settings, "viewport_samples")
         layout.prop(settings, "use_denoising")
 

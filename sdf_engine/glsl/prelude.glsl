@@ -149,6 +149,15 @@ float sdf_slack = 1e30;
 vec3 sdf_shading_normal = vec3(0.0, 0.0, 1.0);
 vec3 sdf_shading_incoming = vec3(0.0, 0.0, 1.0);
 float sdf_shading_backfacing = 0.0;
+// How much of the pixel's footprint Image Textures average from their mip levels: for camera
+// rays (whose neighbours in the 2 x 2 pixel quad give the footprint) under Filter Textures,
+// each of n samples its 1 / sqrt(n) share (the samples cover the rest); 0: other rays and the
+// probe, which read the texels as Cycles does.
+float sdf_texture_footprint = 0.0;
+// Image Texture reads so far: the quad's pixels read their footprint from each other only
+// where they agree on it (all four reading the same texture at once; a derivative across a
+// pixel that took another path, such as one the adaptive pass left out, is meaningless).
+int sdf_texture_reads = 0;
 
 // c times the distance to the box: a smaller valid field value outside it. lo.w is c.
 float sdf_bound(vec3 p, vec4 lo, vec4 hi) {

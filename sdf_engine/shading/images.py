@@ -36,14 +36,22 @@ class ImageError(ValueError):
 class _Entry:
     key: object
     name: str
-    pixels: np.ndarray  # (height, width, 4) float32, rows bottom-up: the values as stored
+    levels: list[np.ndarray]  # (height, width, 4) float32 each, rows bottom-up: as stored
     flags: int
     row: int = 0  # its first row in its texel texture (bytes or floats)
     used: int = 0  # the generation that last asked for it
 
     @property
+    def pixels(self) -> np.ndarray:
+        return self.levels[0]
+
+    @property
+    def texels(self) -> int:
+        return sum(level.shape[0] * level.shape[1] for level in self.levels)
+
+    @property
     def rows(self) -> int:
-        return -(-self.pixels.shape[0] * self.pixels.shape[1] // WIDTH)
+        return -(-self.texels // WIDTH)
 
     @property
     def bytes(self) -> bool:
@@ -95,8 +103,7 @@ class ImagePool:
         pixels = np.ascontiguousarray(pixels, dtype=np.float32)
         if pixels.ndim != 3 or pixels.shape[2] != 4 or 0 in pixels.shape:
             raise ImageError(f"image \"{name}\" has no pixels of four channels")
-        pixels = np.nan_to_num(pixels, nan=0.0, posinf=65504.0, neginf=-65504.0)
-        pixels = np.clip(pixels, -65504.0, 65504.0)  # (what RGBA16F holds)
+        pixels = np.where(np.isfinite(pixels), pixels, 0.0)  # (the reader says where)
         if byte:  # (what the RGBA8 texture holds, exactly)
             pixels = np.round(np.clip(pixels, 0.0, 1.0) * 255.0)
         else:
@@ -111,8 +118,10 @@ class ImagePool:
         if byte:
             pixels = (pixels / 255.0).astype(np.float32)
         associated = alpha in ('STRAIGHT', 'PREMUL')
+        levels = mip_levels(pixels, srgb, byte)
         flags = (SRGB if srgb else 0) | (ASSOCIATED if associated else 0) | (BYTES if byte else 0)
-        entry = _Entry(key, name, pixels, flags, used=self.generation)
+        flags |= len(levels) << 3
+        entry = _Entry(key, name, levels, flags, used=self.generation)
         # An earlier state of the same image (painted, reloaded) that this reading has not
         # asked for gives its slot up.
         for i, e in enumerate(self.slots):
@@ -188,7 +197,7 @@ class ImagePool:
                 held = [e for e in self.slots if e is not None and e.bytes == byte]
                 for e in sorted(held, key=lambda e: e.row):
                     flat = np.zeros((e.rows * WIDTH, 4), np.float32)
-                    flat[: e.pixels.shape[0] * e.pixels.shape[1]] = e.pixels.reshape(-1, 4)
+                    flat[: e.texels] = np.concatenate([v.reshape(-1, 4) for v in e.levels])
                     rows.append(flat.reshape(e.rows, WIDTH, 4))
                 texels.append(np.concatenate(rows[1:] if len(rows) > 1 else rows))
             as_bytes = np.round(texels[0] * 255.0).astype(np.uint8)
@@ -199,7 +208,40 @@ class ImagePool:
         self.__init__(self.limit_bytes)
 
 
-POOL = ImagePool()
+def mip_levels(pixels: np.ndarray, srgb: bool, byte: bool) -> list[np.ndarray]:
+    """The image and its mip levels down to one texel, each half the last (rounded up: an odd
+    edge texel counts twice), averaged in linear light (sRGB values decoded, averaged, encoded
+    again) and stored as the image is (8-bit values rounded)."""
+    levels = [pixels]
+    linear = srgb_decode(pixels) if srgb else pixels
+    while linear.shape[0] > 1 or linear.shape[1] > 1:
+        h, w = linear.shape[:2]
+        padded = np.pad(linear, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+        linear = 0.25 * (
+            padded[0::2, 0::2] + padded[1::2, 0::2] + padded[0::2, 1::2] + padded[1::2, 1::2]
+        )
+        stored = srgb_encode(linear) if srgb else linear
+        if byte:
+            stored = np.round(np.clip(stored, 0.0, 1.0) * 255.0) / 255.0
+        levels.append(stored.astype(np.float32))
+    return levels
+
+
+def srgb_decode(values: np.ndarray) -> np.ndarray:
+    """sRGB values -> linear (colour channels; alpha as it is)."""
+    out = np.array(values, dtype=np.result_type(values, np.float32))
+    c = out[..., :3]
+    out[..., :3] = np.where(
+        c < 0.04045, np.maximum(c, 0.0) / 12.92, ((np.maximum(c, 0.04045) + 0.055) / 1.055) ** 2.4
+    )
+    return out
+
+
+def srgb_encode(values: np.ndarray) -> np.ndarray:
+    out = np.array(values, dtype=np.result_type(values, np.float32))
+    c = np.maximum(out[..., :3], 0.0)
+    out[..., :3] = np.where(c < 0.0031308, c * 12.92, 1.055 * c ** (1.0 / 2.4) - 0.055)
+    return out
 
 
 # Sampling: Cycles' rules, in numpy (the GLSL is nodes/image_texture.py's) ----------------------
@@ -271,11 +313,7 @@ def finish(out: np.ndarray, flags: int, unassociate: bool) -> np.ndarray:
         alpha = out[:, 3]
         partial = (alpha != 0.0) & (alpha != 1.0)
         out[partial, :3] /= alpha[partial, None]
-    if flags & SRGB:
-        c = out[:, :3]
-        out[:, :3] = np.where(
-            c < 0.04045,
-            np.maximum(c, 0.0) / 12.92,
-            ((np.maximum(c, 0.04045) + 0.055) / 1.055) ** 2.4,
-        )
-    return out
+    return srgb_decode(out) if flags & SRGB else out
+
+
+POOL = ImagePool()  # the process's

@@ -21,7 +21,8 @@ def test_an_image_is_held_once_and_its_slot_names_it():
     assert pool.name_of(a) == "A" and pool.name_of(pool.missing) is None
     table, as_bytes, floats = pool.arrays()
     # (after the missing image's row; straight alpha, Blender's default, held premultiplied)
-    assert table[0, a].tolist() == [1.0, 3.0, 2.0, float(images.ASSOCIATED)]
+    # (and its mip levels, 3 x 2, 2 x 1, 1 x 1: their count above the flags' bits)
+    assert table[0, a].tolist() == [1.0, 3.0, 2.0, float(images.ASSOCIATED | 3 << 3)]
     assert floats.shape[1:] == (images.WIDTH, 4) and as_bytes.dtype == np.uint8
 
 
@@ -30,7 +31,7 @@ def test_eight_bit_images_keep_their_values_exactly_and_premultiply_as_integers(
     pixels = np.array([[[200 / 255, 100 / 255, 3 / 255, 128 / 255]]], np.float32)
     slot = pool.add("b", "B", pixels, srgb=True, alpha='STRAIGHT', byte=True)
     entry = pool.entry(slot)
-    assert entry.flags == images.SRGB | images.ASSOCIATED | images.BYTES
+    assert entry.flags == images.SRGB | images.ASSOCIATED | images.BYTES | 1 << 3
     # floor(200 * 128 / 255) = 100, floor(100 * 128 / 255) = 50, floor(3 * 128 / 255) = 1
     assert np.allclose(entry.pixels[0, 0] * 255, [100, 50, 1, 128])
     _, as_bytes, _ = pool.arrays()
@@ -38,8 +39,8 @@ def test_eight_bit_images_keep_their_values_exactly_and_premultiply_as_integers(
 
 
 def test_images_nobody_asks_for_again_make_room_and_the_others_keep_their_slots():
-    side = 256  # (256 x 256 floats: 1 MiB)
-    pool = ImagePool(limit_bytes=3 * 2**20 + 2**17)  # (three, and the missing image's row)
+    side = 256  # (256 x 256 floats and their mip levels: 4/3 MiB)
+    pool = ImagePool(limit_bytes=4 * 2**20 + 2**18)  # (three, and the missing image's row)
     first = pool.add("1", "one", _pixels(side, side, 0.1))
     second = pool.add("2", "two", _pixels(side, side, 0.2))
     pool.begin()  # a new reading asks for the second only
@@ -53,7 +54,7 @@ def test_images_nobody_asks_for_again_make_room_and_the_others_keep_their_slots(
     for slot, value in ((second, 0.2), (third, 0.3), (fourth, 0.4)):
         row = int(table[0, slot, 0])
         assert floats[row, 0, 0] == pytest.approx(value), "each slot finds its own texels"
-    with pytest.raises(ImageError, match=r"\"five\" \(256 x 256, 1 MiB\) does not fit in the 3"):
+    with pytest.raises(ImageError, match=r"\"five\" \(256 x 256, 1 MiB\) does not fit in the 4"):
         pool.add("5", "five", _pixels(side, side))
 
 
@@ -89,3 +90,13 @@ def test_sampling_follows_cycles_rules_at_points_worked_by_hand():
     assert red('Linear', 'MIRROR') == [0.0, 0.5, 1.0, 0.0]
     # the cubic B-spline at a texel centre: 1/6 of each neighbour, 2/3 of its own
     assert red('Cubic', 'REPEAT')[0] == pytest.approx(1 / 6 + 1 / 6)
+
+
+def test_mip_levels_halve_to_one_texel_and_average_in_linear_light():
+    pixels = np.zeros((4, 5, 4), np.float32)
+    pixels[:, ::2, :3] = 1.0  # white and black columns
+    pixels[..., 3] = 1.0
+    levels = images.mip_levels(pixels, srgb=True, byte=True)
+    assert [level.shape[:2] for level in levels] == [(4, 5), (2, 3), (1, 2), (1, 1)]
+    # half white in linear light is sRGB 0.735 (188 / 255), not 0.5
+    assert levels[1][0, 0, 0] * 255 == pytest.approx(188)

@@ -1298,10 +1298,50 @@ def test_images_beyond_the_memory_limit_stop_the_render_with_what_they_need(tmp_
     _material_node(scene).blender_material = _glowing_image(large)
     monkeypatch.setattr(POOL, "limit_bytes", 4 * 2**20)
     with pytest.raises(
-        TreeError, match=r"\"Large\" \(1024 x 512, 8 MiB\) does not fit in the 4 MiB"
+        TreeError, match=r"\"Large\" \(1024 x 512, 11 MiB\) does not fit in the 4 MiB"
     ):
         convert(scene.sdf.node_tree)
     with pytest.raises(RuntimeError, match="does not fit"):
         render_passes(scene, tmp_path / "large.exr")
     monkeypatch.undo()
     assert np.isfinite(render_passes(scene, tmp_path / "fits.exr")["Combined"]).all()
+
+
+def test_footprint_filtering_brings_a_tiled_floor_near_its_supersampled_reference(tmp_path):
+    """A tiled image on a floor seen to the horizon: at 1 sample, Filter Textures' mip levels
+    come >= 3 dB nearer to 32 samples of plain texel reads than 1 sample of them does."""
+    import bpy
+
+    scene = new_scene(
+        ir.node("material", ir.node("plane", offset=0.0)),
+        size=(96, 54),
+        camera_location=(0.0, -4.0, 0.6),
+        camera_rotation=(1.52, 0.0, 0.0),
+    )
+    scene.sdf.adaptive_threshold = 0.0
+    grid = bpy.data.images.new("Grid", 256, 256)
+    grid.generated_type = 'COLOR_GRID'
+    material = _new_material("Tiles")
+    t = material.node_tree
+    bsdf = next(n for n in t.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled")
+    texture, mapping = t.nodes.new("ShaderNodeTexImage"), t.nodes.new("ShaderNodeMapping")
+    texture.image = grid
+    mapping.inputs["Scale"].default_value = (2.0, 2.0, 2.0)
+    t.links.new(t.nodes.new("ShaderNodeTexCoord").outputs["Object"], mapping.inputs[0])
+    t.links.new(mapping.outputs[0], texture.inputs["Vector"])
+    t.links.new(texture.outputs["Color"], bsdf.inputs["Base Color"])
+    _material_node(scene).blender_material = material
+
+    def shot(name, samples, filtered):
+        scene.sdf.samples, scene.sdf.texture_filter = samples, filtered
+        image = render_passes(scene, tmp_path / f"{name}.exr")["Combined"][..., :3]
+        return np.clip(image, 0.0, 1.0)
+
+    reference = shot("reference", 32, False)
+    errors = {
+        name: float(np.mean((shot(name, 1, filtered) - reference) ** 2))
+        for name, filtered in (("filtered", True), ("plain", False))
+    }
+    gain = 10.0 * np.log10(errors["plain"] / errors["filtered"])
+    assert np.ptp(reference) > 0.3  # (a textured floor, not a blank)
+    assert gain >= 3.0, f"{gain:.1f} dB nearer ({errors})"

@@ -24,11 +24,20 @@ SAMPLING = glsl_library(
 vec4 sn_image_entry(float slot) {{
     return texelFetch(sdf_image_table, ivec2(int(slot), 0), 0);
 }}
-// A texel at integer coordinates near the image (sn_image_sample reduces the coordinates
-// first, so one period added or taken away is enough), extended past the edges.
-vec4 sn_image_texel(vec4 e, int x, int y, int extension) {{
-    int w = int(e.y);
-    int h = int(e.z);
+// Mip level k of an image: (its first texel, width, height); each level halves the last,
+// rounding up, and follows it in the pool.
+ivec3 sn_image_level(vec4 e, int k) {{
+    ivec3 level = ivec3(int(e.x) << SN_IMAGE_SHIFT, int(e.y), int(e.z));
+    for (int j = 0; j < k; j++) {{
+        level = ivec3(level.x + level.y * level.z, (level.y + 1) >> 1, (level.z + 1) >> 1);
+    }}
+    return level;
+}}
+// A texel at integer coordinates near the level (sn_image_at reduces the coordinates first,
+// so one period added or taken away is enough), extended past the edges.
+vec4 sn_image_texel(vec4 e, ivec3 level, int x, int y, int extension) {{
+    int w = level.y;
+    int h = level.z;
     bool inside = x >= 0 && x < w && y >= 0 && y < h;
     if (extension == 0) {{
         x = x < 0 ? x + w : (x >= w ? x - w : x);
@@ -44,7 +53,7 @@ vec4 sn_image_texel(vec4 e, int x, int y, int extension) {{
     if (extension == 2 && !inside) {{
         return vec4(0.0);
     }}
-    int i = (int(e.x) << SN_IMAGE_SHIFT) + y * w + x;
+    int i = level.x + y * w + x;
     ivec2 at = ivec2(i & ((1 << SN_IMAGE_SHIFT) - 1), i >> SN_IMAGE_SHIFT);
     return (int(e.w) & {images.BYTES}) != 0 ? texelFetch(sdf_image_bytes, at, 0)
                                             : texelFetch(sdf_image_floats, at, 0);
@@ -57,41 +66,82 @@ vec4 sn_bspline(float t) {{
     return vec4(s * s * s, 3.0 * t * t * t - 6.0 * t * t + 4.0,
                 3.0 * s * s * s - 6.0 * s * s + 4.0, t * t * t) / 6.0;
 }}
-// The image at uv ([0, 1] over it): interpolation 0 Linear, 1 Closest, 2 Cubic; extension
-// 0 Repeat, 1 Extend, 2 Clip, 3 Mirror; unassociate: the colour divided by alpha (where the
-// node's Alpha output is used, as in Cycles). -> linear colour and alpha.
-// (Clip: the texels past the edges are transparent black, so an edge fades over a texel.)
-vec4 sn_image_sample(vec4 e, vec2 uv, int interpolation, int extension, bool unassociate) {{
+// One level at uv: interpolation 0 Linear, 1 Closest, 2 Cubic; extension 0 Repeat, 1 Extend,
+// 2 Clip (the texels past the edges transparent black, so an edge fades over a texel),
+// 3 Mirror. -> the texels as stored, interpolated.
+vec4 sn_image_at(vec4 e, ivec3 level, vec2 uv, int interpolation, int extension) {{
     // (periodic, or constant beyond one texel past the edges: reduced so ints stay small)
     vec2 r = extension == 0 ? uv - floor(uv) :
              (extension == 3 ? uv - 2.0 * floor(uv * 0.5) : clamp(uv, vec2(-1.0), vec2(2.0)));
-    vec2 size = e.yz;
-    vec2 t = r * size;
-    vec4 c;
+    vec2 t = r * vec2(level.yz);
     if (interpolation == 1) {{
         ivec2 i = ivec2(floor(t));
-        c = sn_image_texel(e, i.x, i.y, extension);
-    }} else if (interpolation == 0) {{
-        vec2 x = t - 0.5;
-        ivec2 i = ivec2(floor(x));
-        vec2 f = x - floor(x);
-        c = mix(mix(sn_image_texel(e, i.x, i.y, extension),
-                    sn_image_texel(e, i.x + 1, i.y, extension), f.x),
-                mix(sn_image_texel(e, i.x, i.y + 1, extension),
-                    sn_image_texel(e, i.x + 1, i.y + 1, extension), f.x), f.y);
+        return sn_image_texel(e, level, i.x, i.y, extension);
+    }}
+    vec2 x = t - 0.5;
+    ivec2 i = ivec2(floor(x));
+    vec2 f = x - floor(x);
+    if (interpolation == 0) {{
+        return mix(mix(sn_image_texel(e, level, i.x, i.y, extension),
+                       sn_image_texel(e, level, i.x + 1, i.y, extension), f.x),
+                   mix(sn_image_texel(e, level, i.x, i.y + 1, extension),
+                       sn_image_texel(e, level, i.x + 1, i.y + 1, extension), f.x), f.y);
+    }}
+    vec4 wx = sn_bspline(f.x);
+    vec4 wy = sn_bspline(f.y);
+    vec4 c = vec4(0.0);
+    for (int b = 0; b < 4; b++) {{
+        vec4 row = wx.x * sn_image_texel(e, level, i.x - 1, i.y + b - 1, extension)
+                 + wx.y * sn_image_texel(e, level, i.x, i.y + b - 1, extension)
+                 + wx.z * sn_image_texel(e, level, i.x + 1, i.y + b - 1, extension)
+                 + wx.w * sn_image_texel(e, level, i.x + 2, i.y + b - 1, extension);
+        c += wy[b] * row;
+    }}
+    return c;
+}}
+// The image at uv ([0, 1] over it), as Cycles reads it; unassociate: the colour divided by
+// alpha (where the node's Alpha output is used, as in Cycles). Where the pixel's footprint
+// (its sdf_texture_footprint share: camera rays, Filter Textures on) covers over a texel, it is
+// averaged instead: up to four taps along the footprint's long axis, each between the two mip
+// levels of its short axis, so a tiled floor does not alias at the horizon. -> linear colour
+// and alpha.
+vec4 sn_image_sample(vec4 e, vec2 uv, int interpolation, int extension, bool unassociate,
+                     bool seam) {{
+    // (the screen derivatives before any branch: every pixel of the quad computes them)
+    sdf_texture_reads += 1;
+    float read = float(sdf_texture_reads);
+    bool lockstep = abs(dFdx(read)) + abs(dFdy(read)) < 0.5;
+    vec2 du = dFdx(uv);
+    vec2 dv = dFdy(uv);
+    if (seam) {{  // (Sphere and Tube: u wraps from 1 to 0 across the back)
+        du.x -= floor(du.x + 0.5);
+        dv.x -= floor(dv.x + 0.5);
+    }}
+    vec2 dx = du * e.yz * sdf_texture_footprint;
+    vec2 dy = dv * e.yz * sdf_texture_footprint;
+    int levels = int(e.w) >> 3;
+    vec2 major = dot(dx, dx) > dot(dy, dy) ? dx : dy;
+    float minor = sqrt(min(dot(dx, dx), dot(dy, dy)));
+    float taps = clamp(ceil(length(major) / max(minor, 1e-20)), 1.0, 4.0);
+    float lod = log2(max(max(length(major) / taps, minor), 1e-20));
+    vec4 c;
+    if (!lockstep || interpolation == 1 || lod <= 0.0 || levels < 2) {{
+        c = sn_image_at(e, sn_image_level(e, 0), uv, interpolation, extension);
     }} else {{
-        vec2 x = t - 0.5;
-        ivec2 i = ivec2(floor(x));
-        vec4 wx = sn_bspline(x.x - floor(x.x));
-        vec4 wy = sn_bspline(x.y - floor(x.y));
+        lod = min(lod, float(levels - 1));
+        int k = int(floor(lod));
+        ivec3 fine = sn_image_level(e, k);
+        ivec3 coarse = sn_image_level(e, min(k + 1, levels - 1));
+        vec2 along = major / e.yz;
         c = vec4(0.0);
-        for (int b = 0; b < 4; b++) {{
-            vec4 row = wx.x * sn_image_texel(e, i.x - 1, i.y + b - 1, extension)
-                     + wx.y * sn_image_texel(e, i.x, i.y + b - 1, extension)
-                     + wx.z * sn_image_texel(e, i.x + 1, i.y + b - 1, extension)
-                     + wx.w * sn_image_texel(e, i.x + 2, i.y + b - 1, extension);
-            c += wy[b] * row;
+        for (int j = 0; j < 4; j++) {{
+            if (float(j) < taps) {{
+                vec2 at = uv + along * ((float(j) + 0.5) / taps - 0.5);
+                c += mix(sn_image_at(e, fine, at, 0, extension),
+                         sn_image_at(e, coarse, at, 0, extension), lod - float(k));
+            }}
         }}
+        c /= taps;
     }}
     int flags = int(e.w);
     if (unassociate && (flags & {ASSOCIATED}) != 0 && c.a != 0.0 && c.a != 1.0) {{
@@ -189,7 +239,8 @@ vec2 sn_map_to_tube(vec3 d) {
 def _glsl(interpolation: int, projection: int, extension: int, alpha: int) -> str:
     i = 2 if interpolation == 3 else interpolation  # (Smart: Cubic)
     name = f"sn_image_texture_{interpolation}_{projection}_{extension}_{alpha}"
-    menus = f"{i}, {extension}, {'true' if alpha else 'false'}"
+    seam = "true" if projection in (2, 3) else "false"
+    menus = f"{i}, {extension}, {'true' if alpha else 'false'}, {seam}"
     if projection == 1:
         body = _BOX_GLSL.replace("I, E", menus)
     else:
