@@ -211,7 +211,8 @@ def horizon(runner, size=(320, 180), frames: int = 30, reference_samples: int = 
     ref = shots["reference"]
     for name in ("filtered", "plain"):
         own = shots[name]
-        out[f"{name}_psnr_db"] = round(float(np.mean([psnr(a, b) for a, b in zip(own, ref, strict=False)])), 2)
+        psnrs = [psnr(a, b) for a, b in zip(own, ref, strict=True)]
+        out[f"{name}_psnr_db"] = round(float(np.mean(psnrs)), 2)
         flicker = [
             np.mean(np.abs((own[k] - own[k - 1]) - (ref[k] - ref[k - 1]))) for k in range(1, frames)
         ]
