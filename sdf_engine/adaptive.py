@@ -25,8 +25,8 @@ SAMPLED = {"color": (0, 1, 2, 3), "normal": (3,), "position": (3,), "emission": 
 # 1 where a pixel needs the rest of its samples. Colours are compared after sqrt(c / (1 + c)):
 # the fraction bounds bright values (a hot highlight would otherwise mark everything around
 # it), the square root weighs dark differences up as a display's curve does (a dark edge in a
-# shadow shows). Neighbours beyond the texture are not compared: tiles are traced with a
-# one-pixel apron (apron()). Thin features do not slip between pixel centres while the
+# shadow shows). Neighbours beyond the texture are not compared: tiles are traced with an
+# apron (apron()). Thin features do not slip between pixel centres while the
 # tracer hits at the pixel footprint: a wire a quarter of a pixel wide shows in the centre
 # sample too (measured: its brightness within 2% of 4 samples everywhere, and adaptive
 # sampling's equal to theirs).
@@ -35,21 +35,27 @@ vec4 sdf_toned(vec4 c) {
     return vec4(sqrt(max(c.rgb, 0.0) / (1.0 + max(c.rgb, 0.0))), c.a);
 }
 
+// Marks whole 2 x 2 quads (a quad where any of its pixels is an edge): the quad's pixels then
+// take the second pass's samples in step, so their screen derivatives (an Image Texture's
+// footprint) hold there.
 void main() {
-    ivec2 p = ivec2(gl_FragCoord.xy);
     ivec2 size = textureSize(color_tex, 0);
-    vec4 c = sdf_toned(texelFetch(color_tex, p, 0));
-    vec4 a = texelFetch(aux_tex, p, 0);  // depth, steps, material index, hit
+    ivec2 quad = (ivec2(gl_FragCoord.xy) >> 1) << 1;
     bool edge = false;
-    for (int dy = -1; dy <= 1; dy++) {
-        for (int dx = -1; dx <= 1; dx++) {
-            ivec2 q = p + ivec2(dx, dy);
-            if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
-                continue;
+    for (int k = 0; k < 4; k++) {
+        ivec2 p = min(quad + ivec2(k & 1, k >> 1), size - 1);
+        vec4 c = sdf_toned(texelFetch(color_tex, p, 0));
+        vec4 a = texelFetch(aux_tex, p, 0);  // depth, steps, material index, hit
+        for (int dy = -1; dy <= 1; dy++) {
+            for (int dx = -1; dx <= 1; dx++) {
+                ivec2 q = p + ivec2(dx, dy);
+                if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
+                    continue;
+                }
+                vec4 b = texelFetch(aux_tex, q, 0);
+                vec4 d = abs(sdf_toned(texelFetch(color_tex, q, 0)) - c);
+                edge = edge || max(max(d.x, d.y), max(d.z, d.w)) > threshold || b.zw != a.zw;
             }
-            vec4 b = texelFetch(aux_tex, q, 0);
-            vec4 d = abs(sdf_toned(texelFetch(color_tex, q, 0)) - c);
-            edge = edge || max(max(d.x, d.y), max(d.z, d.w)) > threshold || b.zw != a.zw;
         }
     }
     out_mask = vec4(edge ? 1.0 : 0.0);
@@ -103,11 +109,12 @@ def still_noisy(
 
 
 def apron(x: int, y: int, width: int, height: int, film: tuple[int, int]):
-    """A tile grown by a pixel on each side inside the film, so that its mask sees every
-    neighbour and a tiled image equals an untiled one; -> (x, y, width, height) of the grown
+    """A tile grown inside the film so that its mask sees every neighbour of the quads it
+    marks (two pixels on each side) and its quads are the film's (its corner on even
+    coordinates): a tiled image equals an untiled one; -> (x, y, width, height) of the grown
     tile and the tile's (left, bottom) inside it."""
-    x0, y0 = max(x - 1, 0), max(y - 1, 0)
-    x1, y1 = min(x + width + 1, film[0]), min(y + height + 1, film[1])
+    x0, y0 = max((x - 1) & ~1, 0), max((y - 1) & ~1, 0)
+    x1, y1 = min(x + width + 2, film[0]), min(y + height + 2, film[1])
     return (x0, y0, x1 - x0, y1 - y0), (x - x0, y - y0)
 
 

@@ -242,8 +242,10 @@ SdfPath sdf_trace_path(vec2 pixel, bool shade, out SdfFirstHit first) {
         sdf_shading_backfacing = inside ? 1.0 : 0.0;
 #endif
         sdf_texture_footprint = primary ? F.draw.z : 0.0;
+        sdf_closure_sample = tracing ? sdf_random2().x : -1.0;
         SdfSurface surface = sdf_surface_within(p, 2.0 * sdf_hit_epsilon() * (h.t + travelled) + 4.0 * eps);
         sdf_texture_footprint = 0.0;
+        sdf_closure_sample = -1.0;
         if (!shade && cover >= 0.5) {
             first = sdf_first_hit(true, h.t * depth_per_t, h.steps, surface.id, n, p,
                                 surface.material.base_color);
@@ -412,21 +414,9 @@ void sdf_pixel(out vec4 out_color, out vec4 out_normal, out vec4 out_aux, out ve
     // The adaptive pass (adaptive.py): only the pixels the mask marks, before any other work.
     // (Tracing a compacted list of them instead measured only 10% faster: marked pixels are
     // the costly ones, edges and detail.)
-    // A pixel is traced where any pixel of its 2 x 2 quad is marked: the quad then takes
-    // the same samples in step, so its pixels' screen derivatives (an Image Texture's
-    // footprint) hold.
     bool masked = F.film.w > 0.5;
-    if (masked) {
-        ivec2 quad = (ivec2(gl_FragCoord.xy) >> 1) << 1;
-        ivec2 last = textureSize(sdf_mask, 0) - 1;
-        float marked = 0.0;
-        for (int i = 0; i < 4; i++) {
-            ivec2 q = min(quad + ivec2(i & 1, i >> 1), last);
-            marked = max(marked, texelFetch(sdf_mask, q, 0).x);
-        }
-        if (marked < 0.5) {
-            discard;
-        }
+    if (masked && texelFetch(sdf_mask, ivec2(gl_FragCoord.xy), 0).x < 0.5) {
+        discard;
     }
 #if defined(SDF_LOCAL_PARAMS) && !defined(SDF_PARAMS_IN_DATA)
     sdf_copy_params();

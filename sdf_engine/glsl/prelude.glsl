@@ -154,6 +154,11 @@ float sdf_shading_backfacing = 0.0;
 // each of n samples its 1 / sqrt(n) share (the samples cover the rest); 0: other rays and the
 // probe, which read the texels as Cycles does.
 float sdf_texture_footprint = 0.0;
+// Path tracing: a uniform number in [0, 1) by which each Mix Shader takes one of its two
+// shaders, the second with probability Fac (an unbiased estimate of the mixture, whatever the
+// two are: a glass and a diffuse); it is rescaled to [0, 1) again for the mixes inside the one
+// taken. < 0 (the Direct integrator, the probe): Mix Shader blends the shaders' values.
+float sdf_closure_sample = -1.0;
 // Image Texture reads so far: the quad's pixels read their footprint from each other only
 // where they agree on it (all four reading the same texture at once; a derivative across a
 // pixel that took another path, such as one the adaptive pass left out, is meaningless).

@@ -35,9 +35,11 @@ def test_many_samples_are_drawn_a_range_at_a_time_that_covers_each_once():
 
 
 def test_the_apron_grows_a_tile_inside_the_film():
-    assert adaptive.apron(0, 0, 16, 16, (40, 20)) == ((0, 0, 17, 17), (0, 0))
-    assert adaptive.apron(16, 16, 16, 4, (40, 20)) == ((15, 15, 18, 5), (1, 1))
-    assert adaptive.apron(32, 0, 8, 16, (40, 20)) == ((31, 0, 9, 17), (1, 0))
+    # (two pixels a side, its corner on even coordinates: the film's 2 x 2 quads)
+    assert adaptive.apron(0, 0, 16, 16, (40, 20)) == ((0, 0, 18, 18), (0, 0))
+    assert adaptive.apron(16, 16, 16, 4, (40, 20)) == ((14, 14, 20, 6), (2, 2))
+    assert adaptive.apron(32, 0, 8, 16, (40, 20)) == ((30, 0, 10, 18), (2, 0))
+    assert adaptive.apron(7, 5, 8, 8, (40, 20)) == ((6, 4, 11, 11), (1, 1))
 
 
 def test_marked_pixels_take_the_second_pass_averages_and_keep_the_centre_hit():

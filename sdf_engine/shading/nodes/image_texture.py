@@ -27,17 +27,17 @@ vec4 sn_image_entry(float slot) {{
 // Mip level k of an image: (its first texel, width, height); each level halves the last,
 // rounding up, and follows it in the pool.
 ivec3 sn_image_level(vec4 e, int k) {{
-    ivec3 level = ivec3(int(e.x) << SN_IMAGE_SHIFT, int(e.y), int(e.z));
+    ivec3 mip = ivec3(int(e.x) << SN_IMAGE_SHIFT, int(e.y), int(e.z));
     for (int j = 0; j < k; j++) {{
-        level = ivec3(level.x + level.y * level.z, (level.y + 1) >> 1, (level.z + 1) >> 1);
+        mip = ivec3(mip.x + mip.y * mip.z, (mip.y + 1) >> 1, (mip.z + 1) >> 1);
     }}
-    return level;
+    return mip;
 }}
-// A texel at integer coordinates near the level (sn_image_at reduces the coordinates first,
+// A texel at integer coordinates near the mip level (sn_image_at reduces the coordinates first,
 // so one period added or taken away is enough), extended past the edges.
-vec4 sn_image_texel(vec4 e, ivec3 level, int x, int y, int extension) {{
-    int w = level.y;
-    int h = level.z;
+vec4 sn_image_texel(vec4 e, ivec3 mip, int x, int y, int extension) {{
+    int w = mip.y;
+    int h = mip.z;
     bool inside = x >= 0 && x < w && y >= 0 && y < h;
     if (extension == 0) {{
         x = x < 0 ? x + w : (x >= w ? x - w : x);
@@ -53,7 +53,7 @@ vec4 sn_image_texel(vec4 e, ivec3 level, int x, int y, int extension) {{
     if (extension == 2 && !inside) {{
         return vec4(0.0);
     }}
-    int i = level.x + y * w + x;
+    int i = mip.x + y * w + x;
     ivec2 at = ivec2(i & ((1 << SN_IMAGE_SHIFT) - 1), i >> SN_IMAGE_SHIFT);
     return (int(e.w) & {images.BYTES}) != 0 ? texelFetch(sdf_image_bytes, at, 0)
                                             : texelFetch(sdf_image_floats, at, 0);
@@ -66,35 +66,35 @@ vec4 sn_bspline(float t) {{
     return vec4(s * s * s, 3.0 * t * t * t - 6.0 * t * t + 4.0,
                 3.0 * s * s * s - 6.0 * s * s + 4.0, t * t * t) / 6.0;
 }}
-// One level at uv: interpolation 0 Linear, 1 Closest, 2 Cubic; extension 0 Repeat, 1 Extend,
+// One mip level at uv: interpolation 0 Linear, 1 Closest, 2 Cubic; extension 0 Repeat, 1 Extend,
 // 2 Clip (the texels past the edges transparent black, so an edge fades over a texel),
 // 3 Mirror. -> the texels as stored, interpolated.
-vec4 sn_image_at(vec4 e, ivec3 level, vec2 uv, int interpolation, int extension) {{
+vec4 sn_image_at(vec4 e, ivec3 mip, vec2 uv, int interpolation, int extension) {{
     // (periodic, or constant beyond one texel past the edges: reduced so ints stay small)
     vec2 r = extension == 0 ? uv - floor(uv) :
              (extension == 3 ? uv - 2.0 * floor(uv * 0.5) : clamp(uv, vec2(-1.0), vec2(2.0)));
-    vec2 t = r * vec2(level.yz);
+    vec2 t = r * vec2(mip.yz);
     if (interpolation == 1) {{
         ivec2 i = ivec2(floor(t));
-        return sn_image_texel(e, level, i.x, i.y, extension);
+        return sn_image_texel(e, mip, i.x, i.y, extension);
     }}
     vec2 x = t - 0.5;
     ivec2 i = ivec2(floor(x));
     vec2 f = x - floor(x);
     if (interpolation == 0) {{
-        return mix(mix(sn_image_texel(e, level, i.x, i.y, extension),
-                       sn_image_texel(e, level, i.x + 1, i.y, extension), f.x),
-                   mix(sn_image_texel(e, level, i.x, i.y + 1, extension),
-                       sn_image_texel(e, level, i.x + 1, i.y + 1, extension), f.x), f.y);
+        return mix(mix(sn_image_texel(e, mip, i.x, i.y, extension),
+                       sn_image_texel(e, mip, i.x + 1, i.y, extension), f.x),
+                   mix(sn_image_texel(e, mip, i.x, i.y + 1, extension),
+                       sn_image_texel(e, mip, i.x + 1, i.y + 1, extension), f.x), f.y);
     }}
     vec4 wx = sn_bspline(f.x);
     vec4 wy = sn_bspline(f.y);
     vec4 c = vec4(0.0);
     for (int b = 0; b < 4; b++) {{
-        vec4 row = wx.x * sn_image_texel(e, level, i.x - 1, i.y + b - 1, extension)
-                 + wx.y * sn_image_texel(e, level, i.x, i.y + b - 1, extension)
-                 + wx.z * sn_image_texel(e, level, i.x + 1, i.y + b - 1, extension)
-                 + wx.w * sn_image_texel(e, level, i.x + 2, i.y + b - 1, extension);
+        vec4 row = wx.x * sn_image_texel(e, mip, i.x - 1, i.y + b - 1, extension)
+                 + wx.y * sn_image_texel(e, mip, i.x, i.y + b - 1, extension)
+                 + wx.z * sn_image_texel(e, mip, i.x + 1, i.y + b - 1, extension)
+                 + wx.w * sn_image_texel(e, mip, i.x + 2, i.y + b - 1, extension);
         c += wy[b] * row;
     }}
     return c;
