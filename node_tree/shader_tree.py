@@ -15,7 +15,7 @@ import numpy as np
 from ..sdf_engine import shading
 from ..sdf_engine.shading import GNode, Graph, Link
 from ..sdf_engine.shading.types import CLOSURE, FLOAT, NodeType
-from . import images
+from . import curves, images
 
 OUTPUT = "ShaderNodeOutputMaterial"
 REROUTE, GROUP = "NodeReroute", "ShaderNodeGroup"
@@ -195,6 +195,8 @@ class _Reader:
     def _property(self, node, t: NodeType, prop) -> float:
         if prop.identifier == t.image:  # its slot in the image pool
             return images.slot_of(node.image, self.warn, f"{t.label} \"{node.name}\"")
+        if prop.identifier == t.table:  # its curve's table, in the pool too
+            return curves.slot_of(node, rgb=len(node.mapping.curves) == 4)
         return float(getattr(node, prop.identifier))
 
     def _menu(self, node, t: NodeType, menu) -> int:
@@ -348,6 +350,8 @@ def build(graph: Graph, name: str | None = None):
         for prop, value in zip(t.properties, n.values[len(t.inputs) : own], strict=True):
             if prop.identifier == t.image:
                 node.image = bpy.data.images.get(images.POOL.name_of(int(value)) or "")
+            elif prop.identifier == t.table:
+                pass  # (a table is not a curve again: the node keeps Blender's default)
             else:
                 setattr(node, prop.identifier, value)
         _set_elements(node, t, n.menus, n.values[own:])

@@ -357,6 +357,31 @@ def blur_radius_px(image) -> float:
     return math.sqrt(2.0 * second)  # a disc of radius R: <r^2> = R^2 / 2
 
 
+def _curve_slot(rgb: bool) -> float:
+    """A curve's table in the pool for every_shader_node: Blender's default curve of the node
+    where bpy runs (what the material built from the graph reads back), else a bent one."""
+    bpy = sys.modules.get("bpy")
+    if bpy is None:
+        from spheretracer.sdf_engine.shading.nodes.curves import TABLE, table_slot
+
+        x = np.linspace(0.0, 1.0, TABLE)
+        table = np.zeros((1, TABLE + 1, 4), np.float32)
+        table[0, 0] = (0.0, 1.0, 1.0, 0.0)
+        table[0, 1:, :3] = (x**1.5)[:, None]
+        return table_slot(table, "curve")
+    from spheretracer.node_tree import curves
+
+    material = bpy.data.materials.get("Every Node Curves") or bpy.data.materials.new(
+        "Every Node Curves"
+    )
+    if material.node_tree is None:
+        material.use_nodes = True
+    node = material.node_tree.nodes.new("ShaderNodeRGBCurve" if rgb else "ShaderNodeFloatCurve")
+    slot = curves.slot_of(node, rgb)
+    bpy.data.materials.remove(material)
+    return slot
+
+
 _TEXELS: list[bool] = []
 
 
@@ -456,7 +481,11 @@ def every_shader_node():
         # 46: Cubic, Box, Mirror, its Alpha used
         GNode("image_texture", (2, 1, 3, 1), (None, 0.3, _texels_slot()), (k(39),)),
         GNode("diffuse_bsdf", (), (), (k(46),)),  # 47
-        GNode("mix_shader", (), (), (k(46, 1), k(45), k(47))),  # 48: the surface, last
+        GNode("rgb_curves", (), (0.8, None, _curve_slot(True)), (None, k(46))),  # 48
+        GNode("float_curve", (), (None, None, _curve_slot(False)), (None, k(46, 1))),  # 49
+        GNode("principled_bsdf", (), (), (k(48), None, k(49))),  # 50
+        GNode("mix_shader", (), (0.3,), (None, k(47), k(50))),  # 51
+        GNode("mix_shader", (), (), (k(46, 1), k(45), k(51))),  # 52: the surface, last
     )
     graph = Graph(nodes, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)), "Every Node")
     assert {n.type for n in graph.nodes} == {t.id for t in all_types()}

@@ -96,6 +96,9 @@ class NodeType:
     # The property (of `properties`) that holds the node's image: its slot in the image pool
     # (shading/images.py), read from the Blender node's image.
     image: str | None = None
+    # The property that holds the node's curve as a lookup table in the pool (RGB Curves),
+    # read from the Blender node's mapping.
+    table: str | None = None
     # GLSL libraries (glsl_library) the function calls: each emitted once, before it.
     libraries: tuple[str, ...] = ()
     # The GLSL is made for the node's menu values (`glsl(*menus)`, a function named

@@ -608,6 +608,36 @@ def _image(
     return build
 
 
+def _curves(kind, extend='EXTRAPOLATED', fac=1.0):
+    """RGB Curves of the Generated colour, or Float Curve of a number that runs past the
+    curve's range ([-0.2, 1.2] against [0, 1]), with points moved and added."""
+
+    def build(t):
+        n = t.nodes.new("ShaderNodeRGBCurve" if kind == "rgb" else "ShaderNodeFloatCurve")
+        mapping = n.mapping
+        mapping.extend = extend
+        if kind == "rgb":
+            combined, red = mapping.curves[3], mapping.curves[0]
+            combined.points.new(0.4, 0.6)
+            red.points[0].location = (0.1, 0.2)
+            red.points.new(0.7, 0.3)
+            mapping.curves[2].points[1].location = (0.9, 0.7)
+            t.links.new(_generated_colour(t), n.inputs["Color"])
+        else:
+            curve = mapping.curves[0]
+            curve.points[0].location = (0.0, 0.3)
+            curve.points.new(0.35, 0.8).handle_type = 'VECTOR'
+            curve.points.new(0.7, 0.2)
+            x, _ = _object_xy(t, 0.7, 0.5)
+            t.links.new(x, n.inputs["Value"])
+        mapping.update()
+        (n.inputs["Fac"] if kind == "rgb" else n.inputs["Factor"]).default_value = fac
+        out = n.outputs[0]
+        return _biased(t, out) if kind == "float" else out
+
+    return build
+
+
 def _hue_saturation(t):
     n = t.nodes.new("ShaderNodeHueSaturation")
     t.links.new(_generated_colour(t), _in(n, "Color"))
@@ -718,6 +748,10 @@ CASES = {
     "magic_depth_10": _magic(10, 1.5),
     "magic_undistorted": _magic(0, 0.0),
     "hue_saturation": _hue_saturation,
+    "rgb_curves": _curves("rgb"),
+    "rgb_curves_half": _curves("rgb", fac=0.6),
+    "float_curve": _curves("float"),
+    "float_curve_horizontal": _curves("float", extend='HORIZONTAL'),
     **{
         f"image_{i.lower()}_{e.lower()}": _image(i, e)
         for i in ('Linear', 'Closest', 'Cubic', 'Smart')
