@@ -1,10 +1,11 @@
 """RGB Curves and Float Curve, as Cycles looks them up: a table of the curve at TABLE evenly
 spaced points over the curves' range (Blender's own evaluation, node_tree/curves.py makes it),
 the two entries around the input blended, and past the range the line through the last two
-entries (Extrapolated; Horizontal: the end entry); the result mixed with the input by Fac. The table lives in the image pool
-(shading/images.py) as a one-row image whose first texel holds the range, so dragging a curve
-point swaps a value (its slot) and compiles nothing. RGB Curves' table holds each channel's
-curve after the combined curve (C), as Blender composes them."""
+entries (Extrapolated; Horizontal: the end entry); the result mixed with the input by Fac.
+The table lives in the image pool (shading/images.py) as a one-row image whose first texel
+holds the range, so dragging a curve point swaps a value (its slot) and compiles nothing. RGB
+Curves' table holds each channel's curve after the combined curve (C), as Blender composes
+them."""
 
 import hashlib
 
