@@ -183,10 +183,68 @@ def _material(name: str, material: ir.Node | None):
     return mat
 
 
-def mesh_object(context, name: str, baked: bake.Mesh, root: ir.Node):
+def _blender_material(node: ir.Node | None, root: ir.Node, warnings: list[str]):
+    """(the Blender material a Material node shades with, its Generated box), or None where it
+    has none (or the material is gone)."""
+    graph = node.params.get("blender_material") if node is not None else None
+    material = bpy.data.materials.get(graph.name) if graph is not None else None
+    if material is None:
+        return None
+    if _under_domain(root, node):
+        warnings.append(
+            f"material \"{material.name}\" is shaded in a moved or deformed space (a node "
+            "such as Transform above its Material node): the baked mesh's Generated and "
+            "Object coordinates are the world's, so its texture may sit elsewhere"
+        )
+    return material, graph.generated
+
+
+def _under_domain(root: ir.Node, target: ir.Node) -> bool:
+    """Whether a domain op (Transform, Twist...) lies between the root and `target`."""
+    stack = [(root, False)]
+    while stack:
+        n, moved = stack.pop()
+        if n is target:
+            return moved
+        moved = moved or n.definition.kind.value == "domain"
+        stack += [(c, moved) for c in n.inputs]
+    return False
+
+
+def _coordinates(mesh, baked: bake.Mesh, boxes: dict, corners, sizes, warnings) -> None:
+    """The coordinates the engine shaded the bodies' Blender materials with, on the mesh: its
+    texture space the body's box (Generated, as the engine maps it to [0, 1]^3) and a UV map
+    of each face's Generated XY (bodies' UV)."""
+    boxes_seen = {tuple(map(tuple, b)) for b in boxes.values()}
+    (lo, hi) = next(iter(boxes.values()))
+    lo, hi = np.asarray(lo, np.float64), np.asarray(hi, np.float64)
+    if len(boxes_seen) > 1:
+        warnings.append(
+            "the baked bodies' Blender materials span different boxes; the mesh has one "
+            "texture space, the first's (their UV maps are each body's own)"
+        )
+    mesh.use_auto_texspace = False
+    mesh.texspace_location = tuple((lo + hi) / 2.0)
+    mesh.texspace_size = tuple(np.maximum((hi - lo) / 2.0, 1e-9))
+    face_of_corner = np.repeat(np.arange(len(sizes)), sizes.astype(np.int64))
+    corner_slot = baked.face_ids[face_of_corner]
+    uv = np.zeros((len(corners), 2))
+    points = baked.vertices[corners.astype(np.int64)]
+    for slot, (b_lo, b_hi) in boxes.items():
+        b_lo, b_hi = np.asarray(b_lo, np.float64), np.asarray(b_hi, np.float64)
+        on = corner_slot == slot
+        uv[on] = ((points[on] - b_lo) / np.maximum(b_hi - b_lo, 1e-20))[:, :2]
+    layer = mesh.uv_layers.new(name="UVMap")
+    layer.data.foreach_set("uv", uv.astype(np.float32).ravel())
+
+
+def mesh_object(context, name: str, baked: bake.Mesh, root: ir.Node, warnings=None):
     """A mesh object in the active collection: smooth shaded, the base colour as the "Color"
-    point attribute, material slot i for material index i (the IndexMA pass's). Written
-    through the attribute API (why: 10x faster than MeshVertex.co and MeshLoop at millions)."""
+    point attribute, material slot i for material index i (the IndexMA pass's): the Material
+    node's Blender material itself where it has one, with the coordinates the engine shaded it
+    with (_coordinates). Written through the attribute API (why: 10x faster than
+    MeshVertex.co and MeshLoop at millions). `warnings` gets what the mesh cannot keep."""
+    warnings = [] if warnings is None else warnings
     mesh = bpy.data.meshes.new(name)
     faces = baked.faces
     sizes = np.concatenate([np.full(len(f), f.shape[1]) for f in faces]) if faces else np.zeros(0)
@@ -201,11 +259,19 @@ def mesh_object(context, name: str, baked: bake.Mesh, root: ir.Node):
     mesh.polygons.foreach_set("loop_start", starts.astype(np.int32))
     materials = ir.materials(root)
     top = int(baked.face_ids.max()) if len(baked.face_ids) else 0
+    boxes = {}  # slot -> the Generated box its Blender material was shaded with
     for i in range(max(top, len(materials)) + 1):
         node = materials[i - 1] if 0 < i <= len(materials) else None
-        mesh.materials.append(_material(f"{name} {'Default' if i == 0 else i}", node))
+        own = _blender_material(node, root, warnings)
+        if own is not None:
+            boxes[i] = own[1]
+        mesh.materials.append(
+            own[0] if own else _material(f"{name} {'Default' if i == 0 else i}", node)
+        )
     index = attributes.new("material_index", 'INT', 'FACE')
     index.data.foreach_set("value", baked.face_ids.astype(np.int32))
+    if boxes:
+        _coordinates(mesh, baked, boxes, corners, sizes, warnings)
     colors = mesh.color_attributes.new("Color", 'FLOAT_COLOR', 'POINT')
     rgba = np.concatenate([baked.colors, np.ones((len(baked.colors), 1))], axis=1)
     colors.data.foreach_set("color", rgba.astype(np.float32).ravel())
@@ -330,7 +396,8 @@ def _echo(done: float, what: str) -> None:
 
 class SPHERETRACER_OT_bake_mesh(_BakeOperator, bpy.types.Operator):
     """Turn the Spheretracer scene (or the active node's subtree) into a mesh object, with the
-    base colour as a colour attribute and a material slot per Material node"""
+    base colour as a colour attribute and a material slot per Material node (its Blender
+    material, where it has one)"""
 
     bl_idname = "spheretracer.bake_mesh"
     bl_label = "Bake to Mesh"
@@ -341,7 +408,10 @@ class SPHERETRACER_OT_bake_mesh(_BakeOperator, bpy.types.Operator):
     def apply(self, context, prepared: Setup, baked) -> set:
         if baked is None or not baked.faces:
             return self._fail(bake.BakeError("the bake found no surface inside the box"))
-        obj = mesh_object(context, f"{prepared.name} Baked", baked, prepared.root)
+        notes: list[str] = []
+        obj = mesh_object(context, f"{prepared.name} Baked", baked, prepared.root, notes)
+        for note in notes:
+            self.report({'WARNING'}, f"Spheretracer: {note}")
         for other in context.view_layer.objects.selected:
             other.select_set(False)
         obj.select_set(True)

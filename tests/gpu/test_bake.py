@@ -3,11 +3,13 @@ meshes lie on the numpy evaluator's surface and are closed, their colours and ma
 are the Material nodes', the .vdb is a level set that Blender loads as a Volume object, and
 bad input is a clear report (and leaves the file as it was)."""
 
+import sys
+
 import numpy as np
 import pytest
 from spheretracer.sdf_engine import bake, evaluate
 from spheretracer.sdf_engine.ir import node
-from support import new_scene, render_passes, silhouette_iou
+from support import ROOT, new_scene, render_passes, silhouette_iou
 
 RED, BLUE = (0.8, 0.2, 0.1), (0.1, 0.3, 0.9)
 
@@ -228,3 +230,58 @@ def test_a_render_says_which_objects_it_does_not_draw(tmp_path, capfd):
     render_passes(scene, tmp_path / "r.exr")
     out = capfd.readouterr().out
     assert "1 mesh, curve, text or volume object(s) are not drawn" in out and '"Cube"' in out
+
+
+def test_a_baked_body_keeps_its_blender_material_and_cycles_renders_it_as_the_engine(tmp_path):
+    """A body textured by a Blender material (Noise in Generated through a Color Ramp, and an
+    image on its UV): the baked mesh takes the material itself, with the texture space and UV
+    map the engine shaded it with, and Cycles renders it as the engine path traces the body."""
+    import bpy
+
+    sys.path.insert(0, str(ROOT))
+    from bench import light_scenes
+
+    root = node("material", node("box", half_size=(0.9, 0.6, 0.5)))
+    scene = new_scene(root, size=(64, 48), camera_location=(2.2, -3.2, 2.0),
+                      camera_rotation=(1.05, 0.0, 0.6))  # fmt: skip
+    material = bpy.data.materials.new("Rock")
+    if material.node_tree is None:
+        material.use_nodes = True
+    t = material.node_tree
+    bsdf = next(n for n in t.nodes if n.bl_idname == "ShaderNodeBsdfPrincipled")
+    coords = t.nodes.new("ShaderNodeTexCoord")
+    noise, ramp = t.nodes.new("ShaderNodeTexNoise"), t.nodes.new("ShaderNodeValToRGB")
+    noise.inputs["Scale"].default_value = 2.5
+    t.links.new(coords.outputs["Generated"], noise.inputs["Vector"])
+    t.links.new(noise.outputs["Fac"], ramp.inputs["Fac"])
+    ramp.color_ramp.elements[0].color = (0.7, 0.2, 0.05, 1.0)
+    image = bpy.data.images.new("Stripes", 8, 1)
+    stripes = np.ones((1, 8, 4), np.float32)
+    stripes[0, ::2, :3] = 0.2
+    image.pixels.foreach_set(stripes.ravel())
+    texture = t.nodes.new("ShaderNodeTexImage")  # (its Vector unlinked: the UV map)
+    texture.image, texture.interpolation = image, 'Closest'
+    mix = t.nodes.new("ShaderNodeMix")
+    mix.data_type, mix.blend_type = 'RGBA', 'MULTIPLY'
+    mix.inputs["Factor"].default_value = 1.0
+    t.links.new(ramp.outputs["Color"], mix.inputs[6])
+    t.links.new(texture.outputs["Color"], mix.inputs[7])
+    t.links.new(mix.outputs[2], bsdf.inputs["Base Color"])
+    next(
+        n for n in scene.sdf.node_tree.nodes if n.bl_idname == "SDFNodeMaterial"
+    ).blender_material = material
+    before = set(bpy.data.objects)
+    assert bpy.ops.spheretracer.bake_mesh(voxel_size=0.01) == {'FINISHED'}
+    (baked,) = set(bpy.data.objects) - before
+    assert baked.data.materials[1] == material, "the material itself, not a copy"
+    assert tuple(baked.data.texspace_size) == pytest.approx((0.9, 0.6, 0.5), abs=1e-3)
+    scene.sdf.integrator, scene.sdf.samples = 'PATH', 256
+    scene.sdf.texture_filter = False
+    baked.hide_render = True
+    ours = render_passes(scene, tmp_path / "ours.exr")["Combined"]
+    baked.hide_render = False
+    light_scenes.use_cycles(scene, 256)
+    theirs = render_passes(scene, tmp_path / "cycles.exr")["Combined"]
+    assert np.ptp(theirs[..., 0]) > 0.1  # (textured, not flat)
+    psnr = light_scenes.psnr(ours, theirs)
+    assert psnr >= 30.0, psnr
