@@ -65,7 +65,10 @@ def textured(material) -> object:
         GNode("gradient_texture", (0,), (), (Link(0, 0),)),  # 2 (Generated, along X)
         GNode("mix_color", (2, 1, 0), (0.35, None, (1.0, 1.0, 1.0)), (None, Link(1), Link(2))),
         GNode(  # 4: fBM noise, 3D, normalised
-            "noise_texture", (2, 3, 1), (None, 4.0, 2.0, 0.5, 2.0, 0.0, 1.0, 0.0), (Link(0, 3),)
+            "noise_texture",
+            (2, 3, 1),
+            (None, 0.0, 4.0, 2.0, 0.5, 2.0, 0.0, 1.0, 0.0),
+            (Link(0, 3),),
         ),
         GNode("mix_color", (8, 1, 0), (0.3,), (None, Link(3), Link(4, 1))),  # 5 (Overlay)
         GNode("voronoi_texture", (2, 0, 0, 0, 1), (None, 5.0), (Link(0, 3),)),  # 6 (F1)

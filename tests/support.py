@@ -453,7 +453,9 @@ def every_shader_node():
         GNode("emission", (), (None, 0.5), (k(3),)),  # 23
         GNode("mix_shader", (), (), (k(13), k(20), k(21))),  # 24
         GNode("mix_shader", (), (0.3,), (None, k(24), k(22))),  # 25
-        GNode("noise_texture", (2, 3, 1), (None, 4.0, 2.5, 0.5, 2.0, 0.0, 1.0, 0.2), (k(0, 3),)),
+        GNode(  # 26 (3D fBM, W unused)
+            "noise_texture", (2, 3, 1), (None, 0.0, 4.0, 2.5, 0.5, 2.0, 0.0, 1.0, 0.2), (k(0, 3),)
+        ),
         GNode(  # 27: three stops (Linear)
             "color_ramp",
             (3, 2, 0),

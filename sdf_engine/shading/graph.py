@@ -151,7 +151,9 @@ class Graph:
     def node_sources(self) -> dict[str, str]:
         """The GLSL the graph's function calls, by name, in the order a program needs it: the
         libraries, then the nodes' functions (a Color Ramp's one per stop count)."""
-        out = types.library_sources(lib for n in self.nodes for lib in n.definition.libraries)
+        out = types.library_sources(
+            lib for n in self.nodes for lib in n.definition.libraries_for(n.menus)
+        )
         for n in self.nodes:
             out[n.definition.name_for(n.menus)] = n.definition.source_for(n.menus)
         return out

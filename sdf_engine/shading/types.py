@@ -99,13 +99,17 @@ class NodeType:
     # The property that holds the node's curve as a lookup table in the pool (RGB Curves),
     # read from the Blender node's mapping.
     table: str | None = None
-    # GLSL libraries (glsl_library) the function calls: each emitted once, before it.
-    libraries: tuple[str, ...] = ()
+    # GLSL libraries (glsl_library) the function calls: each emitted once, before it. A
+    # function of the menus where they depend on them (Noise's dimensions).
+    libraries: tuple[str, ...] | Callable[..., tuple[str, ...]] = ()
     # The GLSL is made for the node's menu values (`glsl(*menus)`, a function named
     # `<glsl_name>_<menu>_<menu>...`, called without them), so the compiler sees only the
     # chosen operation: one function of every operation, chosen by an int argument, made a
     # 30-node material's program compile 3.5x as long as a plain Material's on llvmpipe.
     per_menus: bool = False
+
+    def libraries_for(self, menus) -> tuple[str, ...]:
+        return self.libraries(*menus) if callable(self.libraries) else self.libraries
 
     def reads_shading(self, menus) -> bool:
         return bool(self.shading(menus) if callable(self.shading) else self.shading)
@@ -178,8 +182,10 @@ def shader_node(**kwargs: Any) -> Callable[[Callable[..., Any]], Callable[..., A
     """Decorator: registers the decorated numpy function as the twin of one node's GLSL."""
 
     def wrap(fn: Callable[..., Any]) -> Callable[..., Any]:
-        for name in ("inputs", "outputs", "menus", "properties", "libraries"):
+        for name in ("inputs", "outputs", "menus", "properties"):
             kwargs[name] = tuple(kwargs.get(name, ()))
+        if not callable(kwargs.get("libraries")):
+            kwargs["libraries"] = tuple(kwargs.get("libraries", ()))
         kwargs.setdefault("glsl_name", "sn_" + kwargs["id"])
         defn = NodeType(fn=fn, **kwargs)
         if defn.id in _TYPES:

@@ -281,10 +281,23 @@ def _colour_to_number(t):
     return m.outputs[0]
 
 
-def _noise(kind, normalize=True, distortion=0.0, detail=2.5, output="Fac", roughness=0.55):
+def _noise(
+    kind,
+    normalize=True,
+    distortion=0.0,
+    detail=2.5,
+    output="Fac",
+    roughness=0.55,
+    dimensions='3D',
+):
     def build(t):
         n = t.nodes.new("ShaderNodeTexNoise")
-        n.noise_dimensions, n.noise_type, n.normalize = '3D', kind, normalize
+        n.noise_dimensions, n.noise_type, n.normalize = dimensions, kind, normalize
+        if dimensions in ('1D', '4D'):  # W varying over the plane too
+            x, _ = _object_xy(t, 1.3, 0.4)
+            t.links.new(x, _in(n, "W"))
+        if dimensions != '1D':
+            t.links.new(t.nodes.new("ShaderNodeTexCoord").outputs["Object"], n.inputs["Vector"])
         values = {"Scale": 2.5, "Detail": detail, "Roughness": roughness}
         values.update({"Distortion": distortion, "Offset": 0.3, "Gain": 1.2})
         for name, value in values.items():
@@ -699,6 +712,13 @@ CASES = {
     "noise_fbm_not_normalized": _noise('FBM', normalize=False, detail=3.0),
     "noise_distorted_colour": _noise('FBM', distortion=0.7, output="Color"),
     "noise_whole_detail_colour": _noise('FBM', detail=0.0, output="Color"),
+    **{
+        f"noise_{d.lower()}_{k.lower()}": _noise(k, dimensions=d, distortion=0.4, output="Color")
+        for d in ('1D', '2D', '4D')
+        for k in ('FBM', 'RIDGED_MULTIFRACTAL')
+    },
+    "noise_4d_plain": _noise('FBM', dimensions='4D', detail=0.0),
+    "noise_4d_plain_colour": _noise('FBM', dimensions='4D', detail=0.0, output="Color"),
     **{f"ramp_{k.lower()}": _ramp(k) for k in ('LINEAR', 'EASE', 'CONSTANT')},
     "ramp_alpha": _ramp('LINEAR', output="Alpha"),
     "ramp_one_stop": _ramp('LINEAR', stops=((0.3, (0.2, 0.6, 0.9, 1.0)),)),

@@ -6,7 +6,7 @@ Normalize. Detail above 0 (the fractal sum of octaves) is named in a warning and
 import numpy as np
 
 from ..types import COLOR, FLOAT, GENERATED, VECTOR, In, Menu, Out, glsl_library, shader_node
-from .white_noise import HASH4, hash_float3
+from .white_noise import FLOAT3, hash_float3
 
 FEATURES = ("F1", "F2", "SMOOTH_F1", "DISTANCE_TO_EDGE", "N_SPHERE_RADIUS")
 METRICS = ("EUCLIDEAN", "MANHATTAN", "CHEBYCHEV", "MINKOWSKI")
@@ -43,7 +43,7 @@ float sn_voronoi_distance(int metric, vec3 a, vec3 b, float exponent) {
     }
     return length(a - b);
 }""",
-    requires=(HASH4,),
+    requires=(FLOAT3,),
 )
 
 # The 27 cells around the point's, in Cycles' order (which decides between equal distances)

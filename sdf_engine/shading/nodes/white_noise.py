@@ -5,28 +5,11 @@ in 4D, reordered. lookup3 again (its mix and final), over the IEEE bits."""
 import numpy as np
 
 from ..types import COLOR, FLOAT, GENERATED, VECTOR, In, Menu, Out, glsl_library, shader_node
-from .noise_texture import HASH, M32, _bits, _final, _rot, hash1, hash2, hash3
+from .noise_texture import HASH4, _bits, hash1, hash2, hash3, hash4
 
-HASH4 = glsl_library(
-    "hash4",
+FLOAT3 = glsl_library(
+    "hash_float3",
     """
-uint sn_hash4(uint kx, uint ky, uint kz, uint kw) {
-    uint a = 0xdeadbeefu + (4u << 2) + 13u;
-    uint b = a;
-    uint c = a;
-    a += kx;
-    b += ky;
-    c += kz;
-    // lookup3's mix
-    a -= c; a ^= sn_rot(c, 4); c += b;
-    b -= a; b ^= sn_rot(a, 6); a += c;
-    c -= b; c ^= sn_rot(b, 8); b += a;
-    a -= c; a ^= sn_rot(c, 16); c += b;
-    b -= a; b ^= sn_rot(a, 19); a += c;
-    c -= b; c ^= sn_rot(b, 4); b += a;
-    return sn_final(a + kw, b, c);
-}
-
 // Blender's hash_float3_to_float3: the point's bits hashed, then again with a word 1 and 2
 vec3 sn_hash_float3(vec3 v) {
     uvec3 k = floatBitsToUint(v);
@@ -35,7 +18,7 @@ vec3 sn_hash_float3(vec3 v) {
                 float(sn_hash4(k.x, k.y, k.z, floatBitsToUint(2.0)))) / 4294967295.0;
 }
 """,
-    requires=(HASH,),
+    requires=(HASH4,),
 )
 
 
@@ -46,7 +29,7 @@ vec3 sn_hash_float3(vec3 v) {
     inputs=[In("Vector", VECTOR, implicit=GENERATED), In("W", FLOAT, 0.0)],
     outputs=[Out("Value", FLOAT), Out("Color", COLOR)],
     menus=[Menu("noise_dimensions", ("1D", "2D", "3D", "4D"))],
-    libraries=(HASH4,),
+    libraries=(FLOAT3,),
     glsl="""
 float sn_unit(uint h) {
     return float(h) / 4294967295.0;
@@ -86,20 +69,6 @@ def white_noise(dimensions, v, w):
     }[dimensions]
     color = np.stack([np.asarray(h, dtype=np.float64) / 4294967295.0 for h in hashes], axis=-1)
     return color[:, 0], color
-
-
-def hash4(kx, ky, kz, kw):
-    a = (np.uint64((0xDEADBEEF + (4 << 2) + 13) & 0xFFFFFFFF) + kx) & M32
-    b = (np.uint64((0xDEADBEEF + (4 << 2) + 13) & 0xFFFFFFFF) + ky) & M32
-    c = (np.uint64((0xDEADBEEF + (4 << 2) + 13) & 0xFFFFFFFF) + kz) & M32
-    for x, y, z, k in (("a", "c", "b", 4), ("b", "a", "c", 6), ("c", "b", "a", 8),
-                       ("a", "c", "b", 16), ("b", "a", "c", 19), ("c", "b", "a", 4)):  # fmt: skip
-        words = {"a": a, "b": b, "c": c}
-        words[x] = ((words[x] - words[y]) & M32) ^ _rot(words[y], k)
-        words[y] = (words[y] + words[z]) & M32
-        a, b, c = words["a"], words["b"], words["c"]
-    a = (a + kw) & M32
-    return _final(a, b, c).astype(np.float64)
 
 
 def hash_float3(v):
