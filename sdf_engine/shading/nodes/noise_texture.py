@@ -9,9 +9,9 @@ into about [-1, 1] by Blender's factor for each dimension (0.25, 0.6616, 0.982, 
 repeated every 100000 units (float precision). 1D reads W, 2D the vector's XY, 4D the vector
 and W. The octave sums are Musgrave's (Texturing and Modeling, ch. 16): fBM (normalised to
 [0, 1] when asked), multifractal, hybrid and ridged multifractal and heterogeneous terrain, the
-fractional part of Detail blending in one more octave. Distortion and the colour's G and B shift the point by
-constant offsets in [100, 200] hashed from small seeds (one a dimension for Distortion, the
-next two for the colour), as Blender's do."""
+fractional part of Detail blending in one more octave. Distortion and the colour's G and B
+shift the point by constant offsets in [100, 200] hashed from small seeds (one a dimension for
+Distortion, the next two for the colour), as Blender's do."""
 
 import numpy as np
 
