@@ -5,8 +5,9 @@ in one run through the standalone runner (bench/speed.py's way of timing a final
   against the same scene where every Material node carries a Blender material that gives it
   a texture: its colour a Checker in Object space multiplied by a Gradient and overlaid with
   fBM Noise, its roughness from a Voronoi (F1) through Math: 9 shader nodes a body, compiled
-  into the material pass, and an image in Box projection multiplied in (11 nodes). (The
-  issue's textured demo also has bump: not compiled yet.)
+  into the material pass, and an image in Box projection multiplied in (11 nodes); and the
+  same without the image (the last round's row). (The issue's textured demo also has bump:
+  not compiled yet.)
 - The compile time of a sphere whose Blender material has 30 nodes, against the same sphere
   with a plain Material node, for the viewport's program (values read from the block) and the
   final render's (values folded).
@@ -51,8 +52,9 @@ TARGETS = {
 }
 
 
-def textured(material) -> object:
-    """The Material node's look as a Blender material's graph, with a texture on it."""
+def textured(material, image: bool = True) -> object:
+    """The Material node's look as a Blender material's graph, with a texture on it (and an
+    image in Box projection multiplied in, unless not `image`: the row the last round had)."""
     from spheretracer.sdf_engine.shading import GNode, Graph, Link
     from spheretracer.sdf_engine.shading.nodes.math import OP
 
@@ -89,7 +91,7 @@ def textured(material) -> object:
                 tuple(p["emission"]),
                 p["emission_strength"],
             ),
-            (Link(9), None, Link(7)),
+            (Link(9 if image else 5), None, Link(7)),
         ),
     )
     return Graph(nodes, ((-1.0,) * 3, (1.0,) * 3), "Textured")
@@ -110,7 +112,7 @@ def texels_slot(name: str = "bench texels", size: int = 256) -> float:
     return float(POOL.add((name, size), name, pixels, srgb=True, byte=True))
 
 
-def with_blender_materials(root):
+def with_blender_materials(root, image: bool = True):
     """`root` with every Material node given a textured Blender material (its own values the
     look's colours, so the two scenes show the same bodies)."""
     from spheretracer.sdf_engine import ir
@@ -120,7 +122,7 @@ def with_blender_materials(root):
         inputs = tuple(made[id(c)] for c in n.inputs)
         params = dict(n.params)
         if n.definition.kind.value == "material":
-            params["blender_material"] = textured(n)
+            params["blender_material"] = textured(n, image)
         made[id(n)] = ir.Node(n.op, params, inputs)
     return made[id(root)]
 
@@ -249,11 +251,15 @@ def main(argv: list[str]) -> int:
         return [runner.render_frame(compiled, f, params)[1] for _ in range(args.frames)]
 
     own = bench_scenes.demo_scene(size=(960, 540))
-    blender = replace(own, root=with_blender_materials(own.root))
-    compiled = {name: runner.compile(folded(s)) for name, s in (("own", own), ("blender", blender))}
-    runs = {"own": [], "blender": []}
+    scenes = {
+        "own": own,
+        "blender": replace(own, root=with_blender_materials(own.root)),
+        "no_image": replace(own, root=with_blender_materials(own.root, image=False)),
+    }
+    compiled = {name: runner.compile(folded(s)) for name, s in scenes.items()}
+    runs = {name: [] for name in scenes}
     for _ in range(2):  # alternated: the machine's load drifts
-        for name, scene in (("own", own), ("blender", blender)):
+        for name, scene in scenes.items():
             runs[name] += times(scene, compiled[name])
     demo = {name: statistics.median(ms) for name, ms in runs.items()}
     result = {
@@ -263,6 +269,9 @@ def main(argv: list[str]) -> int:
             "own_ms_median": round(demo["own"], 1),
             "blender_ms_median": round(demo["blender"], 1),
             "ratio": round(demo["blender"] / demo["own"], 3),
+            # (the last round's textured demo, without the image: the same row as before)
+            "no_image_ms_median": round(demo["no_image"], 1),
+            "no_image_ratio": round(demo["no_image"] / demo["own"], 3),
             "shader_nodes_a_body": len(textured(ir.materials(own.root)[0]).nodes),
             "bodies": len(ir.materials(own.root)),
             "own_compile_ms": round(compiled["own"].compile_ms, 1),

@@ -29,19 +29,19 @@ vec4 sn_curve_lookup(float slot, float x) {
     if (size < 2) {
         return vec4(x);
     }
-    vec4 range = sn_image_texel(e, row, 0, 0, 1);
+    vec4 range = sn_image_texel(e, row, 0, 0);
     float f = (x - range.x) * range.y;
     if ((f < 0.0 || f > 1.0) && range.z > 0.5) {  // the line through the two end entries
         bool low = f < 0.0;
-        vec4 end = sn_image_texel(e, row, low ? 1 : size, 0, 1);
-        vec4 next = sn_image_texel(e, row, low ? 2 : size - 1, 0, 1);
+        vec4 end = sn_image_texel(e, row, low ? 1 : size, 0);
+        vec4 next = sn_image_texel(e, row, low ? 2 : size - 1, 0);
         return end + (end - next) * (low ? -f : f - 1.0) * float(size - 1);
     }
     f *= float(size - 1);
     int i = clamp(int(f), 0, size - 1);
     float t = f - float(i);
-    vec4 a = sn_image_texel(e, row, i + 1, 0, 1);
-    return t > 0.0 ? mix(a, sn_image_texel(e, row, min(i + 2, size), 0, 1), t) : a;
+    vec4 a = sn_image_texel(e, row, i + 1, 0);
+    return t > 0.0 ? mix(a, sn_image_texel(e, row, min(i + 2, size), 0), t) : a;
 }""",
     requires=(SAMPLING,),
 )

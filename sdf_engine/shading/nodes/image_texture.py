@@ -33,30 +33,35 @@ ivec3 sn_image_level(vec4 e, int k) {{
     }}
     return mip;
 }}
-// A texel at integer coordinates near the mip level (sn_image_at reduces the coordinates first,
-// so one period added or taken away is enough), extended past the edges.
-vec4 sn_image_texel(vec4 e, ivec3 mip, int x, int y, int extension) {{
-    int w = mip.y;
-    int h = mip.z;
-    bool inside = x >= 0 && x < w && y >= 0 && y < h;
+// An index along an axis of n texels near the mip level (sn_image_at reduces the coordinates
+// first, so one period added or taken away is enough), extended past the edges; -1 where Clip
+// gives transparent black. (Each axis once a lookup, not once a texel: a quarter of the integer
+// work of a Linear read, which on a CPU rasterizer was most of its cost.)
+int sn_image_wrap(int x, int n, int extension) {{
     if (extension == 0) {{
-        x = x < 0 ? x + w : (x >= w ? x - w : x);
-        y = y < 0 ? y + h : (y >= h ? y - h : y);
-    }} else if (extension == 3) {{
-        x = x < 0 ? x + 2 * w : (x >= 2 * w ? x - 2 * w : x);
-        y = y < 0 ? y + 2 * h : (y >= 2 * h ? y - 2 * h : y);
-        x = x < w ? x : 2 * w - 1 - x;
-        y = y < h ? y : 2 * h - 1 - y;
+        return x < 0 ? x + n : (x >= n ? x - n : x);
     }}
-    x = clamp(x, 0, w - 1);
-    y = clamp(y, 0, h - 1);
-    if (extension == 2 && !inside) {{
+    if (extension == 3) {{
+        x = x < 0 ? x + 2 * n : (x >= 2 * n ? x - 2 * n : x);
+        return x < n ? x : 2 * n - 1 - x;
+    }}
+    if (extension == 2 && (x < 0 || x >= n)) {{
+        return -1;
+    }}
+    return clamp(x, 0, n - 1);
+}}
+// The texel at wrapped coordinates (sn_image_wrap's).
+vec4 sn_image_texel(vec4 e, ivec3 mip, int x, int y) {{
+    if (x < 0 || y < 0) {{
         return vec4(0.0);
     }}
-    int i = mip.x + y * w + x;
+    int i = mip.x + y * mip.y + x;
     ivec2 at = ivec2(i & ((1 << SN_IMAGE_SHIFT) - 1), i >> SN_IMAGE_SHIFT);
-    return (int(e.w) & {images.BYTES}) != 0 ? texelFetch(sdf_image_bytes, at, 0)
-                                            : texelFetch(sdf_image_floats, at, 0);
+    // (a branch, not a select: a select fetched from both textures)
+    if ((int(e.w) & {images.BYTES}) != 0) {{
+        return texelFetch(sdf_image_bytes, at, 0);
+    }}
+    return texelFetch(sdf_image_floats, at, 0);
 }}
 float sn_srgb_decode(float c) {{
     return c < 0.04045 ? max(c, 0.0) / 12.92 : pow((c + 0.055) / 1.055, 2.4);
@@ -76,25 +81,29 @@ vec4 sn_image_at(vec4 e, ivec3 mip, vec2 uv, int interpolation, int extension) {
     vec2 t = r * vec2(mip.yz);
     if (interpolation == 1) {{
         ivec2 i = ivec2(floor(t));
-        return sn_image_texel(e, mip, i.x, i.y, extension);
+        return sn_image_texel(e, mip, sn_image_wrap(i.x, mip.y, extension),
+                              sn_image_wrap(i.y, mip.z, extension));
     }}
     vec2 x = t - 0.5;
     ivec2 i = ivec2(floor(x));
     vec2 f = x - floor(x);
     if (interpolation == 0) {{
-        return mix(mix(sn_image_texel(e, mip, i.x, i.y, extension),
-                       sn_image_texel(e, mip, i.x + 1, i.y, extension), f.x),
-                   mix(sn_image_texel(e, mip, i.x, i.y + 1, extension),
-                       sn_image_texel(e, mip, i.x + 1, i.y + 1, extension), f.x), f.y);
+        int x0 = sn_image_wrap(i.x, mip.y, extension);
+        int x1 = sn_image_wrap(i.x + 1, mip.y, extension);
+        int y0 = sn_image_wrap(i.y, mip.z, extension);
+        int y1 = sn_image_wrap(i.y + 1, mip.z, extension);
+        return mix(mix(sn_image_texel(e, mip, x0, y0), sn_image_texel(e, mip, x1, y0), f.x),
+                   mix(sn_image_texel(e, mip, x0, y1), sn_image_texel(e, mip, x1, y1), f.x), f.y);
     }}
     vec4 wx = sn_bspline(f.x);
     vec4 wy = sn_bspline(f.y);
+    ivec4 xs = ivec4(sn_image_wrap(i.x - 1, mip.y, extension), sn_image_wrap(i.x, mip.y, extension),
+                     sn_image_wrap(i.x + 1, mip.y, extension), sn_image_wrap(i.x + 2, mip.y, extension));
     vec4 c = vec4(0.0);
     for (int b = 0; b < 4; b++) {{
-        vec4 row = wx.x * sn_image_texel(e, mip, i.x - 1, i.y + b - 1, extension)
-                 + wx.y * sn_image_texel(e, mip, i.x, i.y + b - 1, extension)
-                 + wx.z * sn_image_texel(e, mip, i.x + 1, i.y + b - 1, extension)
-                 + wx.w * sn_image_texel(e, mip, i.x + 2, i.y + b - 1, extension);
+        int y = sn_image_wrap(i.y + b - 1, mip.z, extension);
+        vec4 row = wx.x * sn_image_texel(e, mip, xs.x, y) + wx.y * sn_image_texel(e, mip, xs.y, y)
+                 + wx.z * sn_image_texel(e, mip, xs.z, y) + wx.w * sn_image_texel(e, mip, xs.w, y);
         c += wy[b] * row;
     }}
     return c;
