@@ -128,7 +128,8 @@ def _evaluate(
                     if n.surface.uses_shading and not shaded:  # (once, for every graph)
                         shaded.append(shading_of(root, p0, ctx))
                     seen = shaded[0] if n.surface.uses_shading else None
-                    fields = n.surface.evaluate(p0, p, *args, shading=seen)
+                    camera = ctx.camera if ctx is not None else None
+                    fields = n.surface.evaluate(p0, p, *args, shading=seen, camera=camera)
                 own = {k: np.asarray(v, dtype=np.float64) for k, v in fields.items()}
                 own["id"] = np.full(count, material_index[id(n)], dtype=np.int64)
                 alive.append(own)  # type: ignore[arg-type]

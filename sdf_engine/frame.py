@@ -289,11 +289,13 @@ def frame_context(camera: Camera, film: Film, settings: Settings) -> FrameContex
     angle = pixel_angle(camera, film)
     origin = tuple(float(v) for v in camera_rows(camera)[:, 3])
     # why twice the range: a shadow or reflected ray starts up to max_distance away
+    rows = tuple(tuple(float(v) for v in row) for row in camera_rows(camera))
     return FrameContext(
         view_origin=origin,
         pixel_angle=angle,
         lod_scale=settings.lod_scale,
         view_range=2.0 * settings.max_distance,
+        camera=(rows, tuple(view_plane(camera, film)), projection(camera)),
     )
 
 

@@ -156,6 +156,10 @@ class FrameContext:
     pixel_angle: float = 0.0  # radians covered by one pixel at the image centre; 0 = ortho
     lod_scale: float = 1.0  # engine-wide LOD factor; 0 switches every LOD node off
     view_range: float = math.inf  # no point the tracer evaluates is farther from view_origin
+    # The camera as the frame block holds it, for the numpy twin of what reads it (Texture
+    # Coordinate's Camera and Window): (its rows camera_rows, (xmin, xmax, ymin, ymax) of its
+    # view plane, frame.projection); None: no camera
+    camera: tuple | None = None
 
 
 @dataclass(frozen=True)

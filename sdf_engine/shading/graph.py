@@ -192,11 +192,17 @@ class Graph:
 
     # numpy ----------------------------------------------------------------------------------
     def evaluate(
-        self, p: np.ndarray, q: np.ndarray, *args: Any, shading: tuple | None = None
+        self,
+        p: np.ndarray,
+        q: np.ndarray,
+        *args: Any,
+        shading: tuple | None = None,
+        camera: tuple | None = None,
     ) -> dict[str, np.ndarray]:
         """The twin of glsl(): (N, 3) points, the values in arguments() order -> the material's
         fields, as the Material op's numpy twin returns them. `shading`: (normal, incoming,
-        backfacing) per point, where the graph uses_shading."""
+        backfacing) per point, where the graph uses_shading; `camera`: FrameContext.camera,
+        for the nodes that read it."""
         count = len(p)
         if shading is None:  # (seen along +Z, as Cycles bakes a plane)
             up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), (count, 3))
@@ -213,6 +219,7 @@ class Graph:
             t = n.definition
             call: list[Any] = list(n.menus) + ([p, q, generated] if t.context else [])
             call += list(shading) if t.shading else []
+            call += [camera] if t.camera else []
             for j, (inp, link) in enumerate(zip(n.inputs, n.links, strict=False)):
                 if link is not None:
                     source = self.nodes[link.node].definition.outputs[link.output].type

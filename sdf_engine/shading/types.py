@@ -77,6 +77,9 @@ class NodeType:
     # three arguments after the context's, before the inputs. A function of the menus where
     # only some read it (Image Texture's Box projection).
     shading: bool | Callable[[tuple[int, ...]], bool] = False
+    # Reads the camera (in GLSL the frame block's F.camera, F.view_plane, F.lens; the numpy
+    # twin one argument after the shading's: FrameContext.camera, or None).
+    camera: bool = False
     # Inputs the integrators do not model, with the value that leaves each out of Blender's
     # result (a Principled BSDF's Coat Weight of 0): another value, or a link, is named in a
     # warning.

@@ -55,6 +55,9 @@ def test_each_types_numpy_twin_gives_its_outputs(t):
     n = 17
     args = list(_menus(t)) + ([rng.normal(size=(n, 3))] * 3 if t.context else [])
     args += [rng.normal(size=(n, 3))] * 2 + [np.zeros(n)] if t.shading else []
+    # (a camera at (0, -6, 1) looking along +Y, its view plane 0.36 x 0.2 at unit distance)
+    rows = ((1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 1.0, -6.0), (0.0, -1.0, 0.0, 1.0))
+    args += [(rows, (-0.18, 0.18, -0.1, 0.1), 0.0)] if t.camera else []
     inputs = t.inputs_for(_menus(t))
     args += [rng.uniform(0.1, 1.0, (n,) if i.type == FLOAT else (n, 3)) for i in inputs]
     out = t.fn(*args)

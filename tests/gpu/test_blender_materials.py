@@ -768,6 +768,8 @@ CASES = {
     "magic_depth_10": _magic(10, 1.5),
     "magic_undistorted": _magic(0, 0.0),
     "hue_saturation": _hue_saturation,
+    "texcoord_camera": _shading_vector("ShaderNodeTexCoord", "Camera"),
+    "texcoord_window": _shading_vector("ShaderNodeTexCoord", "Window"),
     "rgb_curves": _curves("rgb"),
     "rgb_curves_half": _curves("rgb", fac=0.6),
     "float_curve": _curves("float"),
@@ -915,6 +917,16 @@ def _engine_scene(scene, material, body=BODY):
     return tree
 
 
+def _camera_context(scene):
+    import bpy
+    from spheretracer.sdf_engine.blender import extract
+    from spheretracer.sdf_engine.blender.properties import settings_of
+    from spheretracer.sdf_engine.frame import frame_context
+
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    return frame_context(extract.camera_of(depsgraph), extract.film_of(scene), settings_of(scene))
+
+
 def _centres() -> np.ndarray:
     """The probe's points: the plane's pixel centres, rows bottom-up."""
     c = -1.0 + 2.0 * (np.arange(SIZE) + 0.5) / SIZE
@@ -939,9 +951,10 @@ def test_each_node_gives_blenders_value_in_numpy_and_on_the_gpu(case, cycles_poi
     conversion = convert(tree)
     assert not conversion.warnings, conversion.warnings  # every node of the case compiles
     root = conversion.root
-    twin = evaluate.surface(root, cycles_points)["base_color"]
+    ctx = _camera_context(scene)  # (the scene camera: Texture Coordinate's Camera, Window)
+    twin = evaluate.surface(root, cycles_points, ctx)["base_color"]
     gpu = render_passes(scene, tmp_path / "probe.exr")["Position"][..., :3].reshape(-1, 3)
-    at_centres = evaluate.surface(root, _centres())["base_color"]
+    at_centres = evaluate.surface(root, _centres(), ctx)["base_color"]
     assert np.ptp(blender) > 1e-3 or case.startswith(
         ("math_sign", "math_compare")
     ), "the case varies over the plane"

@@ -1,9 +1,11 @@
 """Texture Coordinate and Geometry: where the shaded point is. Object is the point in the
 Material node's own space (under a Transform: the body's, so a texture moves with its body);
 Generated maps the body's box to [0, 1]^3, as Blender's Generated coordinates of a mesh; UV is
-Generated's XY (bodies have no UV map yet). Position is the world-space point; Normal (the
-field's, facing the ray), Incoming (back along the ray), Reflection and Backfacing are where
-the point is shaded, as Cycles has them."""
+Generated's XY (bodies have no UV map yet); Camera the point in Cycles' camera space and
+Window where it falls in the frame (a panorama's too, by its view plane: not yet its
+mapping). Position is the world-space point; Normal (the field's, facing the ray), Incoming
+(back along the ray), Reflection and Backfacing are where the point is shaded, as Cycles has
+them."""
 
 import numpy as np
 
@@ -18,13 +20,14 @@ OBJECT_NORMAL = "needs the normal in the body's own space, which the material pa
     label="Texture Coordinate",
     context=True,
     shading=True,
+    camera=True,
     outputs=[
         Out("Generated", VECTOR),
         Out("Normal", VECTOR, note=OBJECT_NORMAL),
         Out("UV", VECTOR),
         Out("Object", VECTOR),
-        Out("Camera", VECTOR, note="needs the camera, which the material pass does not have yet"),
-        Out("Window", VECTOR, note="needs the camera, which the material pass does not have yet"),
+        Out("Camera", VECTOR),
+        Out("Window", VECTOR),
         Out("Reflection", VECTOR),
     ],
     menus=[Menu("from_instancer")],
@@ -36,17 +39,34 @@ void sn_texture_coordinate(int from_instancer, vec3 p, vec3 q, vec3 generated,
     normal = vec3(0.0);
     uv = vec3(generated.x, generated.y, 0.0);
     obj = q;
-    camera = vec3(0.0);
-    window = vec3(0.0);
+    // Camera: the point in Cycles' camera space (+Z ahead of the lens); Window: where it
+    // falls in the frame, [0, 1] across it
+    vec3 d = p - vec3(F.camera[0].w, F.camera[1].w, F.camera[2].w);
+    vec3 local = vec3(dot(vec3(F.camera[0].x, F.camera[1].x, F.camera[2].x), d),
+                      dot(vec3(F.camera[0].y, F.camera[1].y, F.camera[2].y), d),
+                      dot(vec3(F.camera[0].z, F.camera[1].z, F.camera[2].z), d));
+    camera = vec3(local.xy, -local.z);
+    vec2 plane = F.lens.x > 0.5 && F.lens.x < 1.5 ? local.xy : local.xy / max(-local.z, 1e-20);
+    window = vec3((plane - F.view_plane.xz) / (F.view_plane.yw - F.view_plane.xz), 0.0);
     vec3 n = sdf_shading_normal;
     reflection = 2.0 * dot(n, sdf_shading_incoming) * n - sdf_shading_incoming;
 }""",
 )
-def texture_coordinate(from_instancer, p, q, generated, normal, incoming, backfacing):
+def texture_coordinate(from_instancer, p, q, generated, normal, incoming, backfacing, camera):
     zero = np.zeros_like(q)
     uv = np.stack([generated[:, 0], generated[:, 1], np.zeros(len(q))], axis=-1)
     reflection = 2.0 * (normal * incoming).sum(-1)[:, None] * normal - incoming
-    return generated, zero, uv, q, zero, zero, reflection
+    seen, window = zero, zero
+    if camera is not None:
+        rows, (xmin, xmax, ymin, ymax), projection = camera
+        rows = np.asarray(rows, dtype=np.float64)
+        local = (p - rows[:, 3]) @ rows[:, :3]
+        seen = local * np.array([1.0, 1.0, -1.0])
+        ortho = 0.5 < projection < 1.5
+        plane = local[:, :2] if ortho else local[:, :2] / np.maximum(-local[:, 2:], 1e-20)
+        lo, span = np.array([xmin, ymin]), np.array([xmax - xmin, ymax - ymin])
+        window = np.concatenate([(plane - lo) / span, np.zeros((len(p), 1))], axis=-1)
+    return generated, zero, uv, q, seen, window, reflection
 
 
 @shader_node(

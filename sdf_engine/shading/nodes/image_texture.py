@@ -97,8 +97,10 @@ vec4 sn_image_at(vec4 e, ivec3 mip, vec2 uv, int interpolation, int extension) {
     }}
     vec4 wx = sn_bspline(f.x);
     vec4 wy = sn_bspline(f.y);
-    ivec4 xs = ivec4(sn_image_wrap(i.x - 1, mip.y, extension), sn_image_wrap(i.x, mip.y, extension),
-                     sn_image_wrap(i.x + 1, mip.y, extension), sn_image_wrap(i.x + 2, mip.y, extension));
+    ivec4 xs = ivec4(sn_image_wrap(i.x - 1, mip.y, extension),
+                     sn_image_wrap(i.x, mip.y, extension),
+                     sn_image_wrap(i.x + 1, mip.y, extension),
+                     sn_image_wrap(i.x + 2, mip.y, extension));
     vec4 c = vec4(0.0);
     for (int b = 0; b < 4; b++) {{
         int y = sn_image_wrap(i.y + b - 1, mip.z, extension);
