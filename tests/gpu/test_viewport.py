@@ -426,6 +426,27 @@ def _mover_scene():
     return scene, empty, ball
 
 
+def _edited(scene, view, edits):
+    """A viewport session converged on the scene, then after each edit in turn. -> (compiles
+    before the edits, compiles after them, the images: the first and one an edit)."""
+
+    def job(engine):
+        cache = gpu_runtime.ShaderCache()
+        session = viewport.ViewportSession(engine, cache)
+        target = display.Offscreen(*SIZE)
+        sync(session)
+        converge(session, view, target, scene)
+        compiles, images = cache.compiles, [target.read()["color"]]
+        for edit in edits:
+            edit()
+            sync(session)
+            converge(session, view, target, scene)
+            images.append(target.read()["color"])
+        return compiles, cache.compiles, images
+
+    return in_gpu_context(job)
+
+
 def test_value_edits_only_update_the_parameter_block():
     scene, empty, ball = _mover_scene()
     empty.location = (-1.5, -1.0, 0.2)
@@ -441,22 +462,8 @@ def test_value_edits_only_update_the_parameter_block():
         lambda: setattr(scene.objects["Sun"].data, "energy", 1.0),  # a light
     ]
 
-    def job(engine):
-        cache = gpu_runtime.ShaderCache()
-        session = viewport.ViewportSession(engine, cache)
-        target = display.Offscreen(*SIZE)
-        scene.frame_set(1)
-        sync(session)
-        converge(session, view, target, scene)
-        compiles, images = cache.compiles, [target.read()["color"]]
-        for edit in edits:
-            edit()
-            sync(session)
-            converge(session, view, target, scene)
-            images.append(target.read()["color"])
-        return compiles, cache.compiles, images
-
-    before, after, images = in_gpu_context(job)
+    scene.frame_set(1)
+    before, after, images = _edited(scene, view, edits)
     assert before == 1 and after == 1, "value edits compile nothing"
     for previous, current in zip(images, images[1:], strict=False):
         assert np.abs(current - previous).max() > 0.05, "every edit reached the GPU"
@@ -769,22 +776,7 @@ def test_an_image_swap_and_a_shader_editor_edit_compile_nothing():
         lambda: setattr(bsdf.inputs["Roughness"], "default_value", 0.05),
     ]
 
-    def job(engine):
-        cache = gpu_runtime.ShaderCache()
-        session = viewport.ViewportSession(engine, cache)
-        target = display.Offscreen(*SIZE)
-        sync(session)
-        converge(session, view, target, scene)
-        compiles, shown = cache.compiles, [target.read()["color"]]
-        for edit in edits:
-            edit()
-            sync(session)
-            converge(session, view, target, scene)
-            shown.append(target.read()["color"])
-        return compiles, cache.compiles, shown
-
-    view = camera_view(scene)
-    before, after, shown = in_gpu_context(job)
+    before, after, shown = _edited(scene, camera_view(scene), edits)
     assert before == 1 and after == 1, "image and value edits compile nothing"
     centre = [image[SIZE[1] // 2, SIZE[0] // 2, :3] for image in shown]
     assert centre[0][0] > 2 * centre[0][2], "red first"

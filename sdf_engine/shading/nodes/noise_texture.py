@@ -382,19 +382,12 @@ def hash2(kx, ky):
 
 def _mix(a, b, c):
     """lookup3's mix of three words (the first round of a four-word hash)."""
-    a = ((a - c) & M32) ^ _rot(c, 4)
-    c = (c + b) & M32
-    b = ((b - a) & M32) ^ _rot(a, 6)
-    a = (a + c) & M32
-    c = ((c - b) & M32) ^ _rot(b, 8)
-    b = (b + a) & M32
-    a = ((a - c) & M32) ^ _rot(c, 16)
-    c = (c + b) & M32
-    b = ((b - a) & M32) ^ _rot(a, 19)
-    a = (a + c) & M32
-    c = ((c - b) & M32) ^ _rot(b, 4)
-    b = (b + a) & M32
-    return a, b, c
+    words = [a, b, c]
+    for step, k in enumerate((4, 6, 8, 16, 19, 4)):  # x -= y; x ^= rot(y, k); y += z
+        x, y, z = ((0, 2, 1), (1, 0, 2), (2, 1, 0))[step % 3]
+        words[x] = ((words[x] - words[y]) & M32) ^ _rot(words[y], k)
+        words[y] = (words[y] + words[z]) & M32
+    return tuple(words)
 
 
 def hash4(kx, ky, kz, kw):
