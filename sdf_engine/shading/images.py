@@ -69,7 +69,7 @@ class ImagePool:
         self.by_key: dict[object, int] = {}
         self.version = 0  # changes whenever the arrays do: the GPU copy is made again
         self.generation = 0
-        self._arrays: tuple[np.ndarray, np.ndarray] | None = None
+        self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.missing = self.add(("missing",), "missing", np.array([[MISSING]], np.float32))
 
     def begin(self) -> None:
@@ -193,13 +193,14 @@ class ImagePool:
                 table[0, i] = (e.row, e.pixels.shape[1], e.pixels.shape[0], e.flags)
             texels = []
             for byte in (True, False):
-                rows = [np.zeros((1, WIDTH, 4), np.float32)]  # (a texture of none: one row)
                 held = [e for e in self.slots if e is not None and e.bytes == byte]
-                for e in sorted(held, key=lambda e: e.row):
-                    flat = np.zeros((e.rows * WIDTH, 4), np.float32)
+                # (each at its own row: a dropped image leaves a gap until room is needed)
+                total = max((e.row + e.rows for e in held), default=1)
+                rows = np.zeros((total, WIDTH, 4), np.float32)
+                for e in held:
+                    flat = rows[e.row : e.row + e.rows].reshape(-1, 4)
                     flat[: e.texels] = np.concatenate([v.reshape(-1, 4) for v in e.levels])
-                    rows.append(flat.reshape(e.rows, WIDTH, 4))
-                texels.append(np.concatenate(rows[1:] if len(rows) > 1 else rows))
+                texels.append(rows)
             as_bytes = np.round(texels[0] * 255.0).astype(np.uint8)
             self._arrays = (table, as_bytes, texels[1])
         return self._arrays

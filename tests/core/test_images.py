@@ -58,13 +58,18 @@ def test_images_nobody_asks_for_again_make_room_and_the_others_keep_their_slots(
         pool.add("5", "five", _pixels(side, side))
 
 
-def test_a_painted_image_replaces_its_earlier_state():
+def test_a_painted_image_replaces_its_earlier_state_and_the_others_keep_their_texels():
     pool = ImagePool()
     old = pool.add(("paint", 0), "Canvas", _pixels(2, 2, 0.1))
+    after = pool.add("after", "After", _pixels(3, 3, 0.5))  # (its rows follow the canvas's)
     pool.begin()
+    assert pool.slot("after") == after
     new = pool.add(("paint", 1), "Canvas", _pixels(2, 2, 0.9))
     assert new == old and pool.slot(("paint", 0)) is None
     assert pool.entry(new).pixels[0, 0, 0] == pytest.approx(0.9)
+    table, _, floats = pool.arrays()  # (the canvas's old rows a gap: the others stay put)
+    for slot, value in ((after, 0.5), (new, 0.9)):
+        assert floats[int(table[0, slot, 0]), 0, 0] == pytest.approx(value)
 
 
 def test_a_slot_that_holds_nothing_reads_magenta():
